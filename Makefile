@@ -1,0 +1,42 @@
+# The two set-up commands of the README: `make demo` and `make test`.
+# Both build a local .venv (torch from the local CPU wheel) and the system packages MuJoCo needs.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+export MUJOCO_GL ?= osmesa
+export PYOPENGL_PLATFORM ?= osmesa
+
+.PHONY: install system-deps demo test test-all bench lint clean
+
+system-deps:
+	@dpkg -s libosmesa6 >/dev/null 2>&1 || { \
+	  echo "installing libosmesa6 (MuJoCo offscreen rendering)"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6 >/dev/null; }
+
+$(VENV)/.installed: pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	# torch first, pinned to the local CPU wheel, so that nothing pulls a CUDA build.
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e ".[dev]"
+	@touch $@
+
+install: system-deps $(VENV)/.installed
+
+demo: install
+	$(PY) -m dlam.recipes.demo
+
+test: install
+	$(PY) -m pytest -q tests; rc=$$?; if [ $$rc -eq 5 ]; then echo "no tests collected"; exit 0; fi; exit $$rc
+
+test-all: install
+	$(PY) -m pytest -q -m "" tests
+
+bench: install
+	$(PY) -m dlam.bench pretrain-step
+
+lint: install
+	$(VENV)/bin/ruff check dlam tests
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,0 +1,113 @@
+"""Canonical TensorDict keys of dlam, with their shapes.
+
+Every module, loss, transform and sampler defaults to these keys and accepts overrides
+(``set_keys`` on losses, ``in_keys``/``out_keys`` on modules). Policy-side keys follow
+:mod:`torchrl.data.vla.schema` wherever it has a name.
+
+Pretraining (a triplet batch, batch size ``[B]``)::
+
+    pixels            uint8 or float [B, 3, C, H, W]   frames a, a + k, a + 2k
+    episode           int64 [B]                        episode id of the triplet
+    index             int64 [B]                        frame index of a inside its episode
+    gap               int64 [B]                        the frame gap k
+    ("latent", p, "loc")      float [B, K, d]          posterior mean of pair p
+    ("latent", p, "log_var")  float [B, K, d]          clipped log-variance of pair p
+    ("recon", p)              float [B, C, H, W]       decoder output for forward pair p
+
+with ``p`` in :data:`PAIRS`; forward pairs are :data:`FORWARD_PAIRS`.
+
+Policy (MetaWorld / LIBERO transfer)::
+
+    ("observation", "image", <view>)  uint8 [.., 3, H, W]
+    ("observation", "state")          float [.., S]
+    language_instruction              str (non-tensor)
+    action                            float [.., A]
+    ("vla_action", "chunk")           float [.., H, A]
+    action_is_pad                     bool  [.., H]
+    ("latent_target", <view>)         float [.., H, K, d]
+"""
+
+from __future__ import annotations
+
+from torchrl.data.vla.schema import (
+    ACTION_CHUNK_KEY,
+    ACTION_IS_PAD_KEY,
+    ACTION_KEY,
+    IMAGE_KEY,
+    INSTRUCTION_KEY,
+    STATE_KEY,
+)
+
+__all__ = [
+    "ACTION_CHUNK_KEY",
+    "ACTION_IS_PAD_KEY",
+    "ACTION_KEY",
+    "EPISODE_KEY",
+    "FORWARD_PAIRS",
+    "GAP_KEY",
+    "IMAGE_KEY",
+    "INDEX_KEY",
+    "INSTRUCTION_KEY",
+    "LATENT_KEY",
+    "LATENT_TARGET_KEY",
+    "PAIRS",
+    "PAIR_FRAMES",
+    "PIXELS_KEY",
+    "RECON_KEY",
+    "STATE_KEY",
+    "SUCCESS_KEY",
+    "image_key",
+    "latent_target_key",
+    "loc_key",
+    "log_var_key",
+    "recon_key",
+]
+
+#: Triplet frames ``[B, 3, C, H, W]``.
+PIXELS_KEY = "pixels"
+#: Episode id ``[B]``.
+EPISODE_KEY = "episode"
+#: Frame index of the first triplet frame ``[B]``.
+INDEX_KEY = "index"
+#: Frame gap k ``[B]``.
+GAP_KEY = "gap"
+#: Success flag of an env step ``[.., 1]``.
+SUCCESS_KEY = "success"
+#: Root of the per-pair posteriors.
+LATENT_KEY = "latent"
+#: Root of the per-pair reconstructions.
+RECON_KEY = "recon"
+#: Root of the per-view latent-mean targets of the policy.
+LATENT_TARGET_KEY = "latent_target"
+
+#: The four encoded pairs of a triplet, as (source, target) frame slots.
+PAIR_FRAMES: dict[str, tuple[int, int]] = {"ab": (0, 1), "bc": (1, 2), "ac": (0, 2), "ba": (1, 0)}
+#: All pairs, in encoding order.
+PAIRS: tuple[str, ...] = tuple(PAIR_FRAMES)
+#: The pairs whose target is reconstructed and regularised by the prior.
+FORWARD_PAIRS: tuple[str, ...] = ("ab", "bc", "ac")
+
+
+def loc_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "loc")``: posterior mean ``[B, K, d]``."""
+    return (LATENT_KEY, pair, "loc")
+
+
+def log_var_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "log_var")``: clipped log-variance ``[B, K, d]``."""
+    return (LATENT_KEY, pair, "log_var")
+
+
+def recon_key(pair: str) -> tuple[str, str]:
+    """``("recon", pair)``: reconstruction of the pair's target ``[B, C, H, W]``."""
+    return (RECON_KEY, pair)
+
+
+def image_key(view: str) -> tuple[str, str, str]:
+    """``("observation", "image", view)``: camera frame ``uint8 [.., 3, H, W]``."""
+    return (*IMAGE_KEY, view)
+
+
+def latent_target_key(view: str) -> tuple[str, str]:
+    """``("latent_target", view)``: per-view latent-mean chunk ``[.., H, K, d]``."""
+    return (LATENT_TARGET_KEY, view)

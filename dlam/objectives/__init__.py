@@ -1,0 +1,1 @@
+"""dlam.objectives."""
