@@ -1,1 +1,50 @@
-"""dlam.modules."""
+"""Networks and operators: tokenizer, relational encoder, Gaussian head, decoder, quantizer."""
+
+from dlam.modules.config import (
+    MODEL_PRESETS,
+    ModelConfig,
+    build_decoder,
+    build_encoder,
+    build_model,
+)
+from dlam.modules.decoder import SourceConditionedDecoder
+from dlam.modules.encoder import RelationalEncoder, TransitionEncoder, TransitionOutput
+from dlam.modules.gaussian import HEAD_MODES, GaussianHead
+from dlam.modules.operators import (
+    compose_additive,
+    compose_gaussians,
+    compose_sequence,
+    reverse_gaussian,
+)
+from dlam.modules.quantizer import VectorQuantizer
+from dlam.modules.tokenizer import PatchTokenizer, frames_to_float, unpatchify
+from dlam.modules.transformer import Attention, Transformer, TransformerBlock
+from dlam.modules.triplet import TripletDecoder, TripletEncoder, check_frames
+
+__all__ = [
+    "HEAD_MODES",
+    "MODEL_PRESETS",
+    "Attention",
+    "GaussianHead",
+    "ModelConfig",
+    "PatchTokenizer",
+    "RelationalEncoder",
+    "SourceConditionedDecoder",
+    "Transformer",
+    "TransformerBlock",
+    "TransitionEncoder",
+    "TransitionOutput",
+    "TripletDecoder",
+    "TripletEncoder",
+    "VectorQuantizer",
+    "build_decoder",
+    "build_encoder",
+    "build_model",
+    "check_frames",
+    "compose_additive",
+    "compose_gaussians",
+    "compose_sequence",
+    "frames_to_float",
+    "reverse_gaussian",
+    "unpatchify",
+]

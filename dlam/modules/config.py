@@ -1,0 +1,136 @@
+"""Model sizes and the factory that builds an encoder/decoder pair for a variant."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+from dlam.modules.decoder import SourceConditionedDecoder
+from dlam.modules.encoder import RelationalEncoder, TransitionEncoder
+from dlam.modules.gaussian import GaussianHead
+from dlam.modules.quantizer import VectorQuantizer
+from dlam.variants import VariantSpec, get_variant
+
+__all__ = ["MODEL_PRESETS", "ModelConfig", "build_decoder", "build_encoder", "build_model"]
+
+
+@dataclass
+class ModelConfig:
+    """Sizes of the encoder and decoder (one config group in hydra: ``model_size``).
+
+    Attributes:
+        image_size: frame side in pixels (square frames).
+        patch_size: patch side.
+        channels: image channels.
+        width: Transformer width of encoder and decoder.
+        encoder_depth, decoder_depth: number of Transformer blocks.
+        num_heads: attention heads.
+        mlp_ratio: MLP hidden width / width.
+        num_latents: K, transition tokens per pair.
+        latent_dim: d, width of one token.
+        stem: tokenizer stem, ``"patch"`` or ``"conv"``.
+        attn_impl: ``"math"`` or ``"sdpa"``.
+        log_var_min, log_var_max: the clip bounds ℓ_min, ℓ_max.
+        quantize: VQ the means (``lam`` only, the Genie/LAPA-style baseline).
+        num_codes: VQ codebook size.
+        vq_beta: VQ commitment weight.
+    """
+
+    image_size: int = 64
+    patch_size: int = 8
+    channels: int = 3
+    width: int = 192
+    encoder_depth: int = 4
+    decoder_depth: int = 4
+    num_heads: int = 3
+    mlp_ratio: float = 4.0
+    num_latents: int = 4
+    latent_dim: int = 32
+    stem: str = "patch"
+    attn_impl: str = "math"
+    log_var_min: float = -10.0
+    log_var_max: float = 2.0
+    quantize: bool = False
+    num_codes: int = 64
+    vq_beta: float = 0.25
+
+    @classmethod
+    def from_dict(cls, values: dict) -> ModelConfig:
+        """Build from a (hydra) mapping; unknown fields are an error that lists the valid ones."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise ValueError(f"unknown model fields {unknown}; valid fields are {sorted(names)}")
+        return cls(**values)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+#: CPU default (64 px, about 4 M parameters) and the paper-sized preset (ViT-B-like, K = 7, d = 128
+#: as in the public ALAM release).
+MODEL_PRESETS: dict[str, ModelConfig] = {
+    "cpu": ModelConfig(),
+    "paper": ModelConfig(
+        image_size=224,
+        patch_size=16,
+        width=768,
+        encoder_depth=12,
+        decoder_depth=12,
+        num_heads=12,
+        num_latents=7,
+        latent_dim=128,
+    ),
+}
+
+
+def build_encoder(config: ModelConfig, variant: str | VariantSpec) -> TransitionEncoder:
+    """The transition encoder for ``variant`` (its head mode comes from the variant)."""
+    spec = get_variant(variant)
+    if config.quantize and spec.name != "lam":
+        raise ValueError(f"quantize=True is the VQ 'lam' baseline; variant is {spec.name!r}")
+    relational = RelationalEncoder(
+        config.image_size,
+        config.patch_size,
+        config.width,
+        config.encoder_depth,
+        config.num_heads,
+        config.num_latents,
+        config.latent_dim,
+        channels=config.channels,
+        mlp_ratio=config.mlp_ratio,
+        stem=config.stem,
+        attn_impl=config.attn_impl,
+    )
+    head = GaussianHead(
+        mode=spec.head, log_var_min=config.log_var_min, log_var_max=config.log_var_max
+    )
+    quantizer = (
+        VectorQuantizer(config.num_codes, config.latent_dim, beta=config.vq_beta)
+        if config.quantize
+        else None
+    )
+    return TransitionEncoder(relational, head, quantizer=quantizer)
+
+
+def build_decoder(config: ModelConfig) -> SourceConditionedDecoder:
+    """The source-conditioned decoder of ``config``."""
+    return SourceConditionedDecoder(
+        config.image_size,
+        config.patch_size,
+        config.width,
+        config.decoder_depth,
+        config.num_heads,
+        config.num_latents,
+        config.latent_dim,
+        channels=config.channels,
+        mlp_ratio=config.mlp_ratio,
+        stem=config.stem,
+        attn_impl=config.attn_impl,
+    )
+
+
+def build_model(
+    config: ModelConfig, variant: str | VariantSpec
+) -> tuple[TransitionEncoder, SourceConditionedDecoder]:
+    """``(encoder, decoder)`` for a variant."""
+    return build_encoder(config, variant), build_decoder(config)

@@ -1,0 +1,73 @@
+"""Source-conditioned decoder: reconstructs the target frame from the source frame and the means."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from dlam.modules.tokenizer import PatchTokenizer, StemKind, unpatchify
+from dlam.modules.transformer import AttentionImpl, Transformer
+
+__all__ = ["SourceConditionedDecoder"]
+
+
+class SourceConditionedDecoder(nn.Module):
+    """``Ô_j = D(O_i, μ_i^j)``: a Transformer over the source patches and K projected mean tokens.
+
+    The decoder never sees a posterior sample or a log-variance, only the mean tokens.
+
+    Args:
+        image_size, patch_size, width, depth, num_heads: sizes of the tokenizer and Transformer.
+        num_latents (int): K.
+        latent_dim (int): d.
+
+    Keyword Args:
+        channels (int): image channels. Defaults to 3.
+        mlp_ratio (float): MLP width ratio. Defaults to 4.
+        stem (str): tokenizer stem. Defaults to ``"patch"``.
+        attn_impl (str): ``"math"`` or ``"sdpa"``. Defaults to ``"math"``.
+
+    Shape:
+        - source: float ``[B, C, H, W]`` in [0, 1]; loc: ``[B, K, d]``.
+        - output: ``[B, C, H, W]`` (unbounded; the loss and metrics compare it with [0, 1] frames).
+    """
+
+    def __init__(
+        self,
+        image_size: int,
+        patch_size: int,
+        width: int,
+        depth: int,
+        num_heads: int,
+        num_latents: int,
+        latent_dim: int,
+        *,
+        channels: int = 3,
+        mlp_ratio: float = 4.0,
+        stem: StemKind = "patch",
+        attn_impl: AttentionImpl = "math",
+    ) -> None:
+        super().__init__()
+        self.num_latents = num_latents
+        self.latent_dim = latent_dim
+        self.patch_size = patch_size
+        self.tokenizer = PatchTokenizer(image_size, patch_size, width, channels=channels, stem=stem)
+        self.latent_proj = nn.Linear(latent_dim, width)
+        self.slot_embed = nn.Parameter(torch.randn(num_latents, width) * 0.02)
+        self.transformer = Transformer(
+            width, depth, num_heads, mlp_ratio=mlp_ratio, attn_impl=attn_impl
+        )
+        self.to_pixels = nn.Linear(width, channels * patch_size * patch_size)
+        nn.init.zeros_(self.to_pixels.weight)
+        nn.init.constant_(self.to_pixels.bias, 0.5)
+
+    def forward(self, source: torch.Tensor, loc: torch.Tensor) -> torch.Tensor:
+        if loc.shape[-2:] != (self.num_latents, self.latent_dim):
+            raise ValueError(
+                f"latent means have shape {tuple(loc.shape)}; the decoder expects "
+                f"[B, {self.num_latents}, {self.latent_dim}]"
+            )
+        tokens = self.tokenizer(source)
+        latents = self.latent_proj(loc.to(tokens.dtype)) + self.slot_embed
+        x = self.transformer(torch.cat([latents, tokens], dim=1))[:, self.num_latents :]
+        return unpatchify(self.to_pixels(x), self.patch_size, self.tokenizer.grid)

@@ -1,0 +1,175 @@
+"""Relational transition encoder: a frame pair to K transition tokens."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from dlam.modules.gaussian import GaussianHead
+from dlam.modules.quantizer import VectorQuantizer
+from dlam.modules.tokenizer import PatchTokenizer, StemKind
+from dlam.modules.transformer import AttentionImpl, Transformer
+
+__all__ = ["RelationalEncoder", "TransitionEncoder", "TransitionOutput"]
+
+
+class RelationalEncoder(nn.Module):
+    """A Transformer over both frames' patch tokens plus K learnable query tokens.
+
+    Each frame is tokenized once (shared tokenizer), tagged with a source/target embedding, and the
+    K query outputs are mapped to a mean and a raw log-variance per token slot.
+
+    Args:
+        image_size, patch_size, width, depth, num_heads: sizes of the tokenizer and Transformer.
+        num_latents (int): K, the number of transition tokens.
+        latent_dim (int): d, the token width.
+
+    Keyword Args:
+        channels (int): image channels. Defaults to 3.
+        mlp_ratio (float): MLP width ratio. Defaults to 4.
+        stem (str): tokenizer stem, ``"patch"`` or ``"conv"``. Defaults to ``"patch"``.
+        attn_impl (str): ``"math"`` or ``"sdpa"``. Defaults to ``"math"``.
+
+    Shape:
+        - :meth:`forward`: source, target float ``[B, C, H, W]`` in [0, 1] → loc, raw_log_var
+          ``[B, K, d]``.
+        - :meth:`encode_pairs`: frames ``[B, T, C, H, W]`` and P (source, target) index pairs →
+          loc, raw_log_var ``[P, B, K, d]``, each frame tokenized once.
+    """
+
+    def __init__(
+        self,
+        image_size: int,
+        patch_size: int,
+        width: int,
+        depth: int,
+        num_heads: int,
+        num_latents: int,
+        latent_dim: int,
+        *,
+        channels: int = 3,
+        mlp_ratio: float = 4.0,
+        stem: StemKind = "patch",
+        attn_impl: AttentionImpl = "math",
+    ) -> None:
+        super().__init__()
+        self.num_latents = num_latents
+        self.latent_dim = latent_dim
+        self.tokenizer = PatchTokenizer(image_size, patch_size, width, channels=channels, stem=stem)
+        self.frame_embed = nn.Parameter(torch.randn(2, 1, width) * 0.02)
+        self.queries = nn.Parameter(torch.randn(num_latents, width) * 0.02)
+        self.transformer = Transformer(
+            width, depth, num_heads, mlp_ratio=mlp_ratio, attn_impl=attn_impl
+        )
+        self.out = nn.Linear(width, 2 * latent_dim)
+
+    def _encode_tokens(
+        self, source_tokens: torch.Tensor, target_tokens: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        batch = source_tokens.shape[0]
+        queries = self.queries.expand(batch, -1, -1).to(source_tokens.dtype)
+        x = torch.cat(
+            [queries, source_tokens + self.frame_embed[0], target_tokens + self.frame_embed[1]], 1
+        )
+        x = self.transformer(x)[:, : self.num_latents]
+        loc, raw_log_var = self.out(x).chunk(2, dim=-1)
+        return loc, raw_log_var
+
+    def forward(
+        self, source: torch.Tensor, target: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        return self._encode_tokens(self.tokenizer(source), self.tokenizer(target))
+
+    def encode_pairs(
+        self, frames: torch.Tensor, pairs: Sequence[tuple[int, int]]
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        batch, num_frames = frames.shape[:2]
+        tokens = self.tokenizer(frames.flatten(0, 1)).unflatten(0, (batch, num_frames))
+        src = torch.tensor([i for i, _ in pairs], device=frames.device)
+        tgt = torch.tensor([j for _, j in pairs], device=frames.device)
+        # [B, P, N, w] -> [P * B, N, w]: one Transformer pass over all pairs.
+        source_tokens = tokens[:, src].transpose(0, 1).flatten(0, 1)
+        target_tokens = tokens[:, tgt].transpose(0, 1).flatten(0, 1)
+        loc, raw_log_var = self._encode_tokens(source_tokens, target_tokens)
+        shape = (len(pairs), batch, self.num_latents, self.latent_dim)
+        return loc.view(shape), raw_log_var.view(shape)
+
+
+@dataclass
+class TransitionOutput:
+    """What :class:`TransitionEncoder` returns for a set of pairs.
+
+    Attributes:
+        loc: posterior mean (or point embedding) ``[..., K, d]``, float32.
+        log_var: clipped log-variance ``[..., K, d]`` (zeros for point and fixed-σ heads).
+        codes: VQ code indices ``[..., K]`` when quantizing, else ``None``.
+        vq_loss: per-example VQ loss ``[...]`` when quantizing, else ``None``.
+    """
+
+    loc: torch.Tensor
+    log_var: torch.Tensor
+    codes: torch.Tensor | None = None
+    vq_loss: torch.Tensor | None = None
+
+
+class TransitionEncoder(nn.Module):
+    """The full transition encoder F_φ: relational encoder, Gaussian head, optional quantizer.
+
+    This is what transfer freezes: ``loc, log_var = encoder(source, target)``.
+
+    Args:
+        encoder (RelationalEncoder): the relational Transformer.
+        head (GaussianHead): the log-variance clip / mode.
+
+    Keyword Args:
+        quantizer (VectorQuantizer, optional): quantize the means (VQ ``lam`` baseline).
+
+    Shape:
+        - :meth:`forward`: source, target ``[B, C, H, W]`` → loc, log_var ``[B, K, d]``.
+        - :meth:`encode_pairs`: frames ``[B, T, C, H, W]`` → :class:`TransitionOutput` with
+          ``[P, B, K, d]`` tensors.
+    """
+
+    def __init__(
+        self,
+        encoder: RelationalEncoder,
+        head: GaussianHead,
+        *,
+        quantizer: VectorQuantizer | None = None,
+    ) -> None:
+        super().__init__()
+        self.encoder = encoder
+        self.head = head
+        self.quantizer = quantizer
+
+    @property
+    def num_latents(self) -> int:
+        return self.encoder.num_latents
+
+    @property
+    def latent_dim(self) -> int:
+        return self.encoder.latent_dim
+
+    def _finish(self, loc: torch.Tensor, raw_log_var: torch.Tensor) -> TransitionOutput:
+        loc, log_var = self.head(loc, raw_log_var)
+        if self.quantizer is None:
+            return TransitionOutput(loc, log_var)
+        shape = loc.shape
+        z_q, codes, vq_loss = self.quantizer(loc.reshape(-1, *shape[-2:]))
+        return TransitionOutput(
+            z_q.view(shape), log_var, codes.view(shape[:-1]), vq_loss.view(shape[:-2])
+        )
+
+    def forward(
+        self, source: torch.Tensor, target: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        out = self._finish(*self.encoder(source, target))
+        return out.loc, out.log_var
+
+    def encode_pairs(
+        self, frames: torch.Tensor, pairs: Sequence[tuple[int, int]]
+    ) -> TransitionOutput:
+        return self._finish(*self.encoder.encode_pairs(frames, pairs))

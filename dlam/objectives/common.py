@@ -1,0 +1,77 @@
+"""Shared helpers of the pretraining losses: the posterior discrepancy and key checks."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.utils import NestedKey
+
+__all__ = ["check_finite_losses", "get_checked", "posterior_discrepancy"]
+
+
+def get_checked(tensordict: TensorDictBase, key: NestedKey, loss_name: str) -> torch.Tensor:
+    """``tensordict[key]`` with an error that names the loss and the missing key."""
+    value = tensordict.get(key, default=None)
+    if value is None:
+        raise KeyError(
+            f"{loss_name} needs the key {key!r}, which the input does not hold; "
+            f"set it with {loss_name}.set_keys(...) or produce it upstream"
+        )
+    return value
+
+
+def _check_same_shape(names: tuple[str, ...], *tensors: torch.Tensor) -> None:
+    shapes = {tuple(t.shape) for t in tensors}
+    if len(shapes) > 1:
+        listing = ", ".join(f"{n}: {tuple(t.shape)}" for n, t in zip(names, tensors, strict=True))
+        raise ValueError(f"mismatched posterior shapes (K or d differ between pairs): {listing}")
+
+
+def posterior_discrepancy(
+    loc: torch.Tensor,
+    log_var: torch.Tensor,
+    other_loc: torch.Tensor,
+    other_log_var: torch.Tensor,
+    *,
+    log_var_weight: float,
+    names: tuple[str, str] = ("q", "q'"),
+) -> torch.Tensor:
+    """``D(q, q') = (‖μ − μ'‖²_F + λ_ℓ ‖ℓ − ℓ'‖²_F) / (K d)`` per example.
+
+    Args:
+        loc, log_var: the first posterior ``[B, K, d]``.
+        other_loc, other_log_var: the second posterior ``[B, K, d]``.
+
+    Keyword Args:
+        log_var_weight: λ_ℓ.
+        names: the two posteriors' names, used in shape errors.
+
+    Returns:
+        ``[B]`` float32.
+    """
+    _check_same_shape(
+        (f"{names[0]}.loc", f"{names[0]}.log_var", f"{names[1]}.loc", f"{names[1]}.log_var"),
+        loc,
+        log_var,
+        other_loc,
+        other_log_var,
+    )
+    mean_term = (loc.float() - other_loc.float()).pow(2).flatten(1).mean(-1)
+    if log_var_weight == 0:
+        return mean_term
+    log_var_term = (log_var.float() - other_log_var.float()).pow(2).flatten(1).mean(-1)
+    return mean_term + log_var_weight * log_var_term
+
+
+def check_finite_losses(losses: TensorDict, *, step: int | None = None) -> None:
+    """Raise ``FloatingPointError`` naming the step and every non-finite entry of ``losses``."""
+    bad = [
+        f"{key}={value.item() if value.numel() == 1 else 'tensor'}"
+        for key, value in losses.items(include_nested=True, leaves_only=True)
+        if isinstance(value, torch.Tensor)
+        and value.is_floating_point()
+        and not torch.isfinite(value).all()
+    ]
+    if bad:
+        where = f"at step {step}" if step is not None else ""
+        raise FloatingPointError(f"non-finite loss {where}: {', '.join(bad)}")

@@ -1,0 +1,198 @@
+"""The full pretraining objective: encode, decode and the weighted component losses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictSequential
+from tensordict.utils import NestedKey
+from torchrl.objectives import LossModule
+
+from dlam.keys import FORWARD_PAIRS, LATENT_KEY, PAIRS, PIXELS_KEY, loc_key, log_var_key
+from dlam.modules.decoder import SourceConditionedDecoder
+from dlam.modules.encoder import TransitionEncoder
+from dlam.modules.quantizer import VectorQuantizer
+from dlam.modules.triplet import TripletDecoder, TripletEncoder
+from dlam.objectives.composition import CompositionLoss
+from dlam.objectives.prior import PriorLoss
+from dlam.objectives.reconstruction import ReconstructionLoss
+from dlam.objectives.reversal import ReversalLoss
+from dlam.variants import VariantSpec, get_variant
+
+__all__ = ["DLAMLoss"]
+
+
+class DLAMLoss(LossModule):
+    """``λ_rec L_rec + λ_prior L_prior + λ_comp L_comp + λ_rev L_rev`` for one of the six variants.
+
+    Takes a triplet batch, encodes the pairs ab, bc, ac (and ba when reversal is on) in one encoder
+    pass, decodes the three forward pairs from their means in one decoder pass, and runs the
+    component losses of the variant. Each ``loss_*`` entry is already weighted, so their sum is the
+    objective.
+
+    Args:
+        encoder (TransitionEncoder): F_φ; its head mode must match the variant.
+        decoder (SourceConditionedDecoder): D_ω.
+
+    Keyword Args:
+        variant (str): one of :data:`dlam.variants.VARIANTS`. Defaults to ``"dlam"``.
+        rec_coef, prior_coef, comp_coef, rev_coef (float): λ_rec, λ_prior, λ_comp, λ_rev
+            (paper: 1, 0.005, 0.05, 0.05).
+        lambda_log_var (float): λ_ℓ. Defaults to 0.1.
+        free_nats (float): KL floor. Defaults to 1.
+        free_nats_mode (str): ``"total"`` (paper) or ``"per_token"``. Defaults to ``"total"``.
+        rho_max (float): ρ_max. Defaults to 0.9.
+        vq_coef (float): weight of the VQ loss when the encoder quantizes. Defaults to 1.
+
+    Keys:
+        - in: ``pixels`` ``[B, 3, C, H, W]``.
+        - out: ``loss_rec``, ``rec_mse``; per variant ``loss_prior``, ``kl``, ``loss_comp``,
+          ``comp_discrepancy``, ``rho``, ``loss_rev``, ``rev_discrepancy``, ``loss_vq``,
+          ``perplexity``; diagnostics ``sigma_mean`` and ``loc_abs_mean`` (all scalars).
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from dlam.modules import ModelConfig, build_model
+        >>> cfg = ModelConfig(image_size=16, patch_size=8, width=32, encoder_depth=1,
+        ...                   decoder_depth=1, num_heads=2, num_latents=2, latent_dim=4)
+        >>> loss = DLAMLoss(*build_model(cfg, "dlam"), variant="dlam")
+        >>> batch = TensorDict({"pixels": torch.rand(2, 3, 3, 16, 16)}, [2])
+        >>> out = loss(batch)
+        >>> sorted(k for k in out.keys() if k.startswith("loss_"))
+        ['loss_comp', 'loss_prior', 'loss_rec', 'loss_rev']
+    """
+
+    @dataclass
+    class _AcceptedKeys:
+        """Configurable keys.
+
+        Attributes:
+            pixels (NestedKey): triplet frames ``[B, 3, C, H, W]``. Defaults to ``"pixels"``.
+        """
+
+        pixels: NestedKey = PIXELS_KEY
+
+    default_keys = _AcceptedKeys
+    tensor_keys: _AcceptedKeys
+
+    def __init__(
+        self,
+        encoder: TransitionEncoder,
+        decoder: SourceConditionedDecoder,
+        *,
+        variant: str | VariantSpec = "dlam",
+        rec_coef: float = 1.0,
+        prior_coef: float = 0.005,
+        comp_coef: float = 0.05,
+        rev_coef: float = 0.05,
+        lambda_log_var: float = 0.1,
+        free_nats: float = 1.0,
+        free_nats_mode: str = "total",
+        rho_max: float = 0.9,
+        vq_coef: float = 1.0,
+    ) -> None:
+        super().__init__()
+        spec = get_variant(variant)
+        if encoder.head.mode != spec.head:
+            raise ValueError(
+                f"variant {spec.name!r} needs a {spec.head!r} head; the encoder has "
+                f"{encoder.head.mode!r} (build it with build_encoder(cfg, {spec.name!r}))"
+            )
+        if (encoder.num_latents, encoder.latent_dim) != (decoder.num_latents, decoder.latent_dim):
+            raise ValueError(
+                f"encoder writes [K={encoder.num_latents}, d={encoder.latent_dim}] tokens; decoder "
+                f"reads [K={decoder.num_latents}, d={decoder.latent_dim}]"
+            )
+        self.variant = spec
+        self.encoder = encoder
+        self.decoder = decoder
+        self.vq_coef = vq_coef
+        self.pairs = PAIRS if spec.reversal else FORWARD_PAIRS
+        self.triplet_encoder = TripletEncoder(encoder, pairs=self.pairs)
+        self.triplet_decoder = TripletDecoder(decoder)
+        self.model = TensorDictSequential(self.triplet_encoder, self.triplet_decoder)
+        self.reconstruction = ReconstructionLoss(coef=rec_coef)
+        self.prior = (
+            PriorLoss(free_nats=free_nats, free_nats_mode=free_nats_mode, coef=prior_coef)
+            if spec.prior
+            else None
+        )
+        self.composition = (
+            CompositionLoss(
+                lambda_log_var=lambda_log_var if spec.head == "gaussian" else 0.0,
+                rho_max=rho_max,
+                learn_rho=spec.learn_rho,
+                operator=spec.composition,
+                coef=comp_coef,
+            )
+            if spec.composition is not None
+            else None
+        )
+        self.reversal = (
+            ReversalLoss(
+                lambda_log_var=lambda_log_var if spec.head == "gaussian" else 0.0, coef=rev_coef
+            )
+            if spec.reversal
+            else None
+        )
+
+    def _forward_value_estimator_keys(self, **kwargs) -> None:
+        pass
+
+    def set_keys(self, **kwargs) -> None:
+        super().set_keys(**kwargs)
+        pixels = self.tensor_keys.pixels
+        for module in (self.triplet_encoder, self.triplet_decoder):
+            module.pixels_key = pixels
+            module.in_keys = [pixels, *module.in_keys[1:]]
+        self.reconstruction.set_keys(pixels=pixels)
+
+    @property
+    def in_keys(self) -> list[NestedKey]:
+        return [self.tensor_keys.pixels]
+
+    @property
+    def rho(self) -> torch.Tensor:
+        """The current ρ (0 for variants without a learned correlation)."""
+        if self.composition is None:
+            return torch.zeros(())
+        return self.composition.rho
+
+    def components(self) -> list[LossModule]:
+        """The active component losses of the variant, in objective order."""
+        return [
+            m
+            for m in (self.reconstruction, self.prior, self.composition, self.reversal)
+            if m is not None
+        ]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        td = self.model(tensordict.copy())
+        out = TensorDict()
+        for component in self.components():
+            out.update(component(td))
+        if self.composition is None:
+            out.set("rho", self.rho.detach())
+        if self.encoder.quantizer is not None:
+            vq = torch.stack(
+                [td.get((LATENT_KEY, p, "vq_loss")).mean() for p in FORWARD_PAIRS]
+            ).mean()
+            codes = torch.stack([td.get((LATENT_KEY, p, "code")) for p in FORWARD_PAIRS])
+            out.set("loss_vq", self.vq_coef * vq)
+            out.set(
+                "perplexity", VectorQuantizer.perplexity(codes, self.encoder.quantizer.num_codes)
+            )
+        with torch.no_grad():
+            log_vars = torch.stack([td.get(log_var_key(p)) for p in FORWARD_PAIRS])
+            locs = torch.stack([td.get(loc_key(p)) for p in FORWARD_PAIRS])
+            out.set("sigma_mean", (0.5 * log_vars).exp().mean())
+            out.set("loc_abs_mean", locs.abs().mean())
+        return out
+
+    @staticmethod
+    def total(losses: TensorDictBase) -> torch.Tensor:
+        """The objective: the sum of every ``loss_*`` entry."""
+        return sum(value for key, value in losses.items() if key.startswith("loss_"))

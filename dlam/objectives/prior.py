@@ -1,0 +1,107 @@
+"""KL prior of the forward posteriors towards N(0, I), with a free-nats floor."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.utils import NestedKey
+from torchrl.objectives import LossModule
+
+from dlam.keys import FORWARD_PAIRS, loc_key, log_var_key
+from dlam.objectives.common import get_checked
+
+__all__ = ["PriorLoss", "gaussian_kl"]
+
+_FREE_NATS_MODES = ("total", "per_token")
+
+
+def gaussian_kl(loc: torch.Tensor, log_var: torch.Tensor) -> torch.Tensor:
+    """Element-wise ``KL(N(μ, e^ℓ) ‖ N(0, 1)) = ½(μ² + e^ℓ − 1 − ℓ)`` (same shape as the input)."""
+    loc, log_var = loc.float(), log_var.float()
+    return 0.5 * (loc.pow(2) + log_var.exp() - 1.0 - log_var)
+
+
+class PriorLoss(LossModule):
+    """``L_prior``: per example and forward pair, ``max(KL(q ‖ N(0, I)), free_nats)`` with the KL
+    summed over the K·d dimensions, then averaged over the pairs and the batch.
+
+    Keyword Args:
+        free_nats (float): the floor. Defaults to 1.
+        free_nats_mode (str): ``"total"`` (the paper: one floor on the K·d sum) or ``"per_token"``
+            (a departure: each token slot's KL is floored at ``free_nats / K`` before summing, so
+            one busy slot cannot hide K − 1 collapsed ones). Defaults to ``"total"``.
+        coef (float): λ_prior. Defaults to 1.
+
+    Returns ``loss_prior`` (weighted) and ``kl`` (raw KL summed over K·d, before the floor,
+    averaged over pairs and batch; detached).
+    """
+
+    @dataclass
+    class _AcceptedKeys:
+        """Configurable keys (posteriors ``[B, K, d]`` of the forward pairs).
+
+        Attributes:
+            loc_ab, log_var_ab, loc_bc, log_var_bc, loc_ac, log_var_ac (NestedKey): default to
+                ``("latent", <pair>, "loc" | "log_var")``.
+        """
+
+        loc_ab: NestedKey = loc_key("ab")
+        log_var_ab: NestedKey = log_var_key("ab")
+        loc_bc: NestedKey = loc_key("bc")
+        log_var_bc: NestedKey = log_var_key("bc")
+        loc_ac: NestedKey = loc_key("ac")
+        log_var_ac: NestedKey = log_var_key("ac")
+
+    default_keys = _AcceptedKeys
+    tensor_keys: _AcceptedKeys
+    out_keys = ["loss_prior", "kl"]
+
+    def __init__(
+        self, *, free_nats: float = 1.0, free_nats_mode: str = "total", coef: float = 1.0
+    ) -> None:
+        super().__init__()
+        if free_nats < 0:
+            raise ValueError(f"free_nats must be non-negative, got {free_nats}")
+        if free_nats_mode not in _FREE_NATS_MODES:
+            raise ValueError(
+                f"free_nats_mode={free_nats_mode!r}; expected one of {_FREE_NATS_MODES}"
+            )
+        self.free_nats = free_nats
+        self.free_nats_mode = free_nats_mode
+        self.coef = coef
+
+    def _forward_value_estimator_keys(self, **kwargs) -> None:
+        pass
+
+    @property
+    def in_keys(self) -> list[NestedKey]:
+        return [
+            getattr(self.tensor_keys, f"{kind}_{p}")
+            for p in FORWARD_PAIRS
+            for kind in ("loc", "log_var")
+        ]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        floored, raw = [], []
+        for pair in FORWARD_PAIRS:
+            loc = get_checked(tensordict, getattr(self.tensor_keys, f"loc_{pair}"), "PriorLoss")
+            log_var = get_checked(
+                tensordict, getattr(self.tensor_keys, f"log_var_{pair}"), "PriorLoss"
+            )
+            if loc.shape != log_var.shape or loc.ndim != 3:
+                raise ValueError(
+                    f"pair {pair!r}: loc {tuple(loc.shape)} and log_var {tuple(log_var.shape)} "
+                    "must both be [B, K, d]"
+                )
+            kl_per_token = gaussian_kl(loc, log_var).sum(-1)  # [B, K]
+            raw.append(kl_per_token.sum(-1))
+            if self.free_nats_mode == "total":
+                floored.append(kl_per_token.sum(-1).clamp_min(self.free_nats))
+            else:
+                floor = self.free_nats / kl_per_token.shape[-1]
+                floored.append(kl_per_token.clamp_min(floor).sum(-1))
+        loss = torch.stack(floored).mean()
+        kl = torch.stack(raw).mean()
+        return TensorDict({"loss_prior": self.coef * loss, "kl": kl.detach()})
