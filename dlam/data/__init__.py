@@ -1,1 +1,42 @@
-"""dlam.data."""
+"""dlam.data: on-disk episode datasets, importers and samplers.
+
+See :mod:`dlam.data.format` for the on-disk layout.
+"""
+
+from dlam.data.dataset import EpisodeDataset, load_dataset
+from dlam.data.format import (
+    DatasetFormatError,
+    EpisodeRecord,
+    IncompleteDatasetError,
+    incomplete_path,
+)
+from dlam.data.importing import ImportReport
+from dlam.data.lerobot import import_lerobot
+from dlam.data.rollouts import episode_from_rollout
+from dlam.data.samplers import VIEW_KEY, TripletSampler, benchmark_sampling, sample_eval_windows
+from dlam.data.splits import assign_splits
+from dlam.data.video import VideoDecodeError, read_video, resize_frames
+from dlam.data.video_folder import import_video_folder
+from dlam.data.writer import EpisodeDatasetWriter
+
+__all__ = [
+    "VIEW_KEY",
+    "DatasetFormatError",
+    "EpisodeDataset",
+    "EpisodeDatasetWriter",
+    "EpisodeRecord",
+    "ImportReport",
+    "IncompleteDatasetError",
+    "TripletSampler",
+    "VideoDecodeError",
+    "assign_splits",
+    "benchmark_sampling",
+    "episode_from_rollout",
+    "import_lerobot",
+    "import_video_folder",
+    "incomplete_path",
+    "load_dataset",
+    "read_video",
+    "resize_frames",
+    "sample_eval_windows",
+]

@@ -1,0 +1,14 @@
+# MetaWorld MT50 scripted-expert rollouts (action-labelled robot video).
+source: metaworld
+path: data/metaworld_mt50
+tasks: null               # null: all 50 MT50 tasks; or a list of v3 task names
+episodes_per_task: 10
+max_episode_steps: 200
+terminate_on_success: false
+cameras: [corner2, gripperPOV]
+resolution: 64
+action_noise_std: 0.0
+seed: 10
+fps: 80                   # MetaWorld steps at 80 Hz (frame_skip 5 x 2.5 ms)
+heldout_fraction: 0.1
+split_seed: 0

@@ -1,0 +1,164 @@
+import pytest
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModule, TensorDictSequential
+
+from dlam.keys import loc_key, log_var_key, recon_key
+from dlam.modules import (
+    MODEL_PRESETS,
+    Attention,
+    GaussianHead,
+    PatchTokenizer,
+    TripletDecoder,
+    TripletEncoder,
+    VectorQuantizer,
+    build_model,
+    unpatchify,
+)
+
+
+class TestGaussianHead:
+    def test_clips_log_variance(self):
+        head = GaussianHead(log_var_min=-10, log_var_max=2)
+        loc, log_var = head(torch.zeros(3), torch.tensor([-50.0, 0.5, 9.0]))
+        assert log_var.tolist() == [-10.0, 0.5, 2.0]
+        assert loc.dtype == torch.float32
+
+    @pytest.mark.parametrize("mode", ["fixed_sigma", "deterministic"])
+    def test_unit_sigma_modes(self, mode):
+        _, log_var = GaussianHead(mode=mode)(torch.randn(2, 3), torch.randn(2, 3))
+        assert torch.equal(log_var, torch.zeros(2, 3))
+
+    def test_bad_mode(self):
+        with pytest.raises(ValueError, match="mode"):
+            GaussianHead(mode="beta")
+
+
+class TestAttention:
+    def test_math_and_sdpa_agree(self):
+        attn = Attention(32, 4, impl="math")
+        sdpa = Attention(32, 4, impl="sdpa")
+        sdpa.load_state_dict(attn.state_dict())
+        x = torch.randn(2, 7, 32)
+        mask = torch.ones(7, 7, dtype=torch.bool).tril()
+        torch.testing.assert_close(attn(x), sdpa(x))
+        torch.testing.assert_close(attn(x, mask), sdpa(x, mask))
+
+
+class TestTokenizer:
+    def test_patchify_linear_round_trip(self):
+        tok = PatchTokenizer(16, 4, 48)
+        # a patchify + linear map with identity weights is a pure re-layout: unpatchify inverts it
+        with torch.no_grad():
+            tok.stem.weight.copy_(torch.eye(48).view(48, 3, 4, 4))
+            tok.stem.bias.zero_()
+            tok.pos_embed.zero_()
+        frames = torch.rand(2, 3, 16, 16)
+        tokens = tok(frames)
+        assert tokens.shape == (2, 16, 48)
+        torch.testing.assert_close(unpatchify(tokens, 4, tok.grid), frames * 2 - 1)
+
+    def test_bad_patch(self):
+        with pytest.raises(ValueError, match="does not divide"):
+            PatchTokenizer(16, 5, 8)
+
+
+class TestModel:
+    def test_shapes_and_keys(self, tiny_config):
+        encoder, decoder = build_model(tiny_config, "dlam")
+        td = TensorDict({"pixels": torch.rand(3, 3, 3, 16, 16)}, [3])
+        TensorDictSequential(TripletEncoder(encoder), TripletDecoder(decoder))(td)
+        for pair in ("ab", "bc", "ac", "ba"):
+            assert td[loc_key(pair)].shape == (3, 2, 4)
+            assert td[log_var_key(pair)].shape == (3, 2, 4)
+        for pair in ("ab", "bc", "ac"):
+            assert td[recon_key(pair)].shape == (3, 3, 16, 16)
+
+    def test_encode_pairs_matches_single_pair_calls(self, tiny_config):
+        encoder, _ = build_model(tiny_config, "dlam")
+        frames = torch.rand(2, 3, 3, 16, 16)
+        out = encoder.encode_pairs(frames, [(0, 1), (1, 0), (0, 2)])
+        for i, (s, t) in enumerate([(0, 1), (1, 0), (0, 2)]):
+            loc, log_var = encoder(frames[:, s], frames[:, t])
+            torch.testing.assert_close(out.loc[i], loc)
+            torch.testing.assert_close(out.log_var[i], log_var)
+
+    def test_encoder_as_tensordict_module(self, tiny_config):
+        encoder, _ = build_model(tiny_config, "dlam")
+        module = TensorDictModule(encoder, in_keys=["source", "target"], out_keys=["loc", "log_var"])
+        td = module(TensorDict({"source": torch.rand(2, 3, 16, 16), "target": torch.rand(2, 3, 16, 16)}, [2]))
+        assert td["loc"].shape == (2, 2, 4)
+
+    def test_decoder_sees_only_source_and_mean(self, tiny_config):
+        encoder, decoder = build_model(tiny_config, "dlam")
+        td = TensorDict({"pixels": torch.rand(2, 3, 3, 16, 16)}, [2])
+        TripletEncoder(encoder)(td)
+        before = TripletDecoder(decoder)(td.clone())[recon_key("ab")]
+        td[log_var_key("ab")] = td[log_var_key("ab")] + 5.0  # the log-variance must not matter
+        td["pixels"][:, 1] = torch.rand(2, 3, 16, 16)  # nor the target frame
+        after = TripletDecoder(decoder)(td)[recon_key("ab")]
+        torch.testing.assert_close(before, after)
+
+    def test_paper_preset_sizes(self):
+        cfg = MODEL_PRESETS["paper"]
+        assert (cfg.image_size, cfg.num_latents, cfg.latent_dim, cfg.width) == (224, 7, 128, 768)
+
+    def test_quantizer_only_for_lam(self, tiny_config):
+        tiny_config.quantize = True
+        with pytest.raises(ValueError, match="lam"):
+            build_model(tiny_config, "dlam")
+        encoder, _ = build_model(tiny_config, "lam")
+        assert isinstance(encoder.quantizer, VectorQuantizer)
+
+
+class TestVectorQuantizer:
+    def test_nearest_code_and_straight_through(self):
+        vq = VectorQuantizer(3, 2)
+        with torch.no_grad():
+            vq.codebook.weight.copy_(torch.tensor([[0.0, 0.0], [1.0, 1.0], [-1.0, 2.0]]))
+        z = torch.tensor([[[0.9, 1.2], [-0.8, 1.9]]], requires_grad=True)
+        z_q, codes, loss = vq(z)
+        assert codes.tolist() == [[1, 2]]
+        torch.testing.assert_close(z_q.detach(), torch.tensor([[[1.0, 1.0], [-1.0, 2.0]]]))
+        z_q.sum().backward()
+        torch.testing.assert_close(z.grad, torch.ones_like(z))
+        # codebook + 0.25 commitment, both the mean squared distance
+        sq = ((torch.tensor([[1.0, 1.0], [-1.0, 2.0]]) - z.detach()) ** 2).mean()
+        assert loss.item() == pytest.approx(1.25 * sq.item())
+
+    def test_perplexity(self):
+        assert VectorQuantizer.perplexity(torch.tensor([0, 1, 2, 3]), 4).item() == pytest.approx(4)
+        assert VectorQuantizer.perplexity(torch.tensor([2, 2, 2]), 4).item() == pytest.approx(1)
+
+
+class TestBadInput:
+    @pytest.fixture
+    def encoder_module(self, tiny_config):
+        return TripletEncoder(build_model(tiny_config, "dlam")[0])
+
+    def test_wrong_frame_count(self, encoder_module):
+        with pytest.raises(ValueError, match="holds 2 frames"):
+            encoder_module(TensorDict({"pixels": torch.rand(2, 2, 3, 16, 16)}, [2]))
+
+    def test_channels_last(self, encoder_module):
+        with pytest.raises(ValueError, match="channels-last"):
+            encoder_module(TensorDict({"pixels": torch.rand(2, 3, 16, 16, 3)}, [2]))
+
+    def test_nan_frames(self, encoder_module):
+        pixels = torch.rand(2, 3, 3, 16, 16)
+        pixels[0, 1, 0, 0, 0] = float("nan")
+        with pytest.raises(ValueError, match="NaN"):
+            encoder_module(TensorDict({"pixels": pixels}, [2]))
+
+    def test_float_out_of_range(self, encoder_module):
+        with pytest.raises(ValueError, match=r"\[0, 1\]"):
+            encoder_module(TensorDict({"pixels": torch.rand(2, 3, 3, 16, 16) * 255}, [2]))
+
+    def test_wrong_resolution(self, encoder_module):
+        with pytest.raises(ValueError, match="expects"):
+            encoder_module(TensorDict({"pixels": torch.rand(2, 3, 3, 32, 32)}, [2]))
+
+    def test_decoder_rejects_mismatched_latents(self, tiny_config):
+        _, decoder = build_model(tiny_config, "dlam")
+        with pytest.raises(ValueError, match="expects"):
+            decoder(torch.rand(2, 3, 16, 16), torch.rand(2, 3, 4))
