@@ -15,7 +15,7 @@ from tensordict import TensorDict
 
 from dlam.keys import EPISODE_KEY, GAP_KEY, INDEX_KEY, PIXELS_KEY
 
-__all__ = ["SpriteVideo", "make_sprite_video", "sample_sprite_triplets"]
+__all__ = ["SpriteVideo", "make_sprite_video", "make_translation_video", "sample_sprite_triplets"]
 
 
 @dataclass
@@ -104,6 +104,53 @@ def make_sprite_video(
         frames = torch.where(mask, colors[:, None, s, :, None, None], frames)
     frames = (frames * 255).round().to(torch.uint8)
     return SpriteVideo(frames, positions)
+
+
+def make_translation_video(
+    num_episodes: int,
+    length: int,
+    *,
+    image_size: int = 64,
+    max_speed: float = 2.0,
+    texture_scale: int = 8,
+    seed: int = 0,
+) -> SpriteVideo:
+    """A camera panning over a smooth random texture: every pixel moves with a known shift.
+
+    Frames are ``image_size`` crops of a ``2 * image_size`` texture whose top-left corner moves with
+    a constant integer-rounded velocity and bounces off the texture's borders. Unlike the sprite
+    video, copying the source frame explains almost nothing of the target, so a decoder has to use
+    the latent from the first steps: it is the quick test of whether the losses train a latent.
+
+    Args:
+        num_episodes: E.
+        length: T frames per episode.
+
+    Keyword Args:
+        image_size: frame side.
+        max_speed: the speed per axis is uniform in ``[-max_speed, max_speed]`` px/frame.
+        texture_scale: side of the coarse random grid the texture is upsampled from.
+        seed: generator seed.
+
+    Returns:
+        A :class:`SpriteVideo` whose ``positions`` ``[E, T, 1, 2]`` are the crop offsets.
+    """
+    gen = torch.Generator().manual_seed(seed)
+    side = 2 * image_size
+    coarse = torch.rand(num_episodes, 3, texture_scale, texture_scale, generator=gen)
+    texture = F.interpolate(coarse, size=(side, side), mode="bicubic").clamp(0, 1)
+    upper = float(side - image_size)
+    start = torch.rand(num_episodes, 1, 1, 2, generator=gen) * upper
+    velocity = (torch.rand(num_episodes, 1, 1, 2, generator=gen) * 2 - 1) * max_speed
+    t = torch.arange(length, dtype=torch.float32).view(1, length, 1, 1)
+    positions = _reflect(start + velocity * t, upper).round()
+    offsets = torch.arange(image_size)
+    rows = (positions[..., 0, 0, None] + offsets).long()  # [E, T, H]
+    cols = (positions[..., 0, 1, None] + offsets).long()  # [E, T, W]
+    ep = torch.arange(num_episodes).view(-1, 1, 1, 1)
+    channel = torch.arange(3).view(1, 1, 3, 1, 1)
+    frames = texture[ep[..., None], channel, rows[:, :, None, :, None], cols[:, :, None, None, :]]
+    return SpriteVideo((frames * 255).round().to(torch.uint8), positions)
 
 
 def sample_sprite_triplets(

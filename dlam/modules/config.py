@@ -29,6 +29,8 @@ class ModelConfig:
         latent_dim: d, width of one token.
         stem: tokenizer stem, ``"patch"`` or ``"conv"``.
         attn_impl: ``"math"`` or ``"sdpa"``.
+        fusion: encoder frame fusion, ``"late"`` (separate tokens per frame) or ``"early"``
+            (channel-stacked pair, half the sequence).
         log_var_min, log_var_max: the clip bounds ℓ_min, ℓ_max.
         quantize: VQ the means (``lam`` only, the Genie/LAPA-style baseline).
         num_codes: VQ codebook size.
@@ -47,6 +49,7 @@ class ModelConfig:
     latent_dim: int = 32
     stem: str = "patch"
     attn_impl: str = "math"
+    fusion: str = "late"
     log_var_min: float = -10.0
     log_var_max: float = 2.0
     quantize: bool = False
@@ -100,6 +103,7 @@ def build_encoder(config: ModelConfig, variant: str | VariantSpec) -> Transition
         mlp_ratio=config.mlp_ratio,
         stem=config.stem,
         attn_impl=config.attn_impl,
+        fusion=config.fusion,
     )
     head = GaussianHead(
         mode=spec.head, log_var_min=config.log_var_min, log_var_max=config.log_var_max

@@ -15,12 +15,17 @@ from dlam.modules.transformer import AttentionImpl, Transformer
 
 __all__ = ["RelationalEncoder", "TransitionEncoder", "TransitionOutput"]
 
+_FUSIONS = ("late", "early")
+
 
 class RelationalEncoder(nn.Module):
     """A Transformer over both frames' patch tokens plus K learnable query tokens.
 
-    Each frame is tokenized once (shared tokenizer), tagged with a source/target embedding, and the
-    K query outputs are mapped to a mean and a raw log-variance per token slot.
+    With ``fusion="late"`` each frame is tokenized once (shared tokenizer) and tagged with a
+    source/target embedding, so the sequence holds ``2N + K`` tokens. With ``fusion="early"`` the
+    two frames are stacked channel-wise before patchifying, so each of the ``N`` tokens already
+    holds the same patch of both frames (local change is visible inside one token) and the
+    sequence is half as long. The K query outputs are mapped to a mean and a raw log-variance.
 
     Args:
         image_size, patch_size, width, depth, num_heads: sizes of the tokenizer and Transformer.
@@ -32,6 +37,7 @@ class RelationalEncoder(nn.Module):
         mlp_ratio (float): MLP width ratio. Defaults to 4.
         stem (str): tokenizer stem, ``"patch"`` or ``"conv"``. Defaults to ``"patch"``.
         attn_impl (str): ``"math"`` or ``"sdpa"``. Defaults to ``"math"``.
+        fusion (str): ``"late"`` or ``"early"``. Defaults to ``"late"``.
 
     Shape:
         - :meth:`forward`: source, target float ``[B, C, H, W]`` in [0, 1] → loc, raw_log_var
@@ -54,11 +60,22 @@ class RelationalEncoder(nn.Module):
         mlp_ratio: float = 4.0,
         stem: StemKind = "patch",
         attn_impl: AttentionImpl = "math",
+        fusion: str = "late",
     ) -> None:
         super().__init__()
+        if fusion not in _FUSIONS:
+            raise ValueError(f"fusion={fusion!r}; expected one of {_FUSIONS}")
         self.num_latents = num_latents
         self.latent_dim = latent_dim
-        self.tokenizer = PatchTokenizer(image_size, patch_size, width, channels=channels, stem=stem)
+        self.fusion = fusion
+        self.channels = channels
+        self.tokenizer = PatchTokenizer(
+            image_size,
+            patch_size,
+            width,
+            channels=2 * channels if fusion == "early" else channels,
+            stem=stem,
+        )
         self.frame_embed = nn.Parameter(torch.randn(2, 1, width) * 0.02)
         self.queries = nn.Parameter(torch.randn(num_latents, width) * 0.02)
         self.transformer = Transformer(
@@ -66,36 +83,48 @@ class RelationalEncoder(nn.Module):
         )
         self.out = nn.Linear(width, 2 * latent_dim)
 
-    def _encode_tokens(
-        self, source_tokens: torch.Tensor, target_tokens: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        batch = source_tokens.shape[0]
-        queries = self.queries.expand(batch, -1, -1).to(source_tokens.dtype)
-        x = torch.cat(
-            [queries, source_tokens + self.frame_embed[0], target_tokens + self.frame_embed[1]], 1
-        )
-        x = self.transformer(x)[:, : self.num_latents]
+    def _encode_tokens(self, *frame_tokens: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        batch = frame_tokens[0].shape[0]
+        queries = self.queries.expand(batch, -1, -1).to(frame_tokens[0].dtype)
+        if self.fusion == "late":
+            source_tokens, target_tokens = frame_tokens
+            frame_tokens = (
+                source_tokens + self.frame_embed[0],
+                target_tokens + self.frame_embed[1],
+            )
+        x = self.transformer(torch.cat([queries, *frame_tokens], 1))[:, : self.num_latents]
         loc, raw_log_var = self.out(x).chunk(2, dim=-1)
         return loc, raw_log_var
 
     def forward(
         self, source: torch.Tensor, target: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.fusion == "early":
+            return self._encode_tokens(self.tokenizer(torch.cat([source, target], 1)))
         return self._encode_tokens(self.tokenizer(source), self.tokenizer(target))
 
     def encode_pairs(
         self, frames: torch.Tensor, pairs: Sequence[tuple[int, int]]
     ) -> tuple[torch.Tensor, torch.Tensor]:
         batch, num_frames = frames.shape[:2]
-        tokens = self.tokenizer(frames.flatten(0, 1)).unflatten(0, (batch, num_frames))
         src = torch.tensor([i for i, _ in pairs], device=frames.device)
         tgt = torch.tensor([j for _, j in pairs], device=frames.device)
-        # [B, P, N, w] -> [P * B, N, w]: one Transformer pass over all pairs.
-        source_tokens = tokens[:, src].transpose(0, 1).flatten(0, 1)
-        target_tokens = tokens[:, tgt].transpose(0, 1).flatten(0, 1)
-        loc, raw_log_var = self._encode_tokens(source_tokens, target_tokens)
+        if self.fusion == "early":
+            # [B, P, 2C, H, W] -> [P * B, 2C, H, W]: one pass over all pairs.
+            stacked = torch.cat([frames[:, src], frames[:, tgt]], dim=2)
+            loc, raw_log_var = self.forward_stacked(stacked.transpose(0, 1).flatten(0, 1))
+        else:
+            tokens = self.tokenizer(frames.flatten(0, 1)).unflatten(0, (batch, num_frames))
+            # [B, P, N, w] -> [P * B, N, w]: each frame tokenized once, one pass over all pairs.
+            source_tokens = tokens[:, src].transpose(0, 1).flatten(0, 1)
+            target_tokens = tokens[:, tgt].transpose(0, 1).flatten(0, 1)
+            loc, raw_log_var = self._encode_tokens(source_tokens, target_tokens)
         shape = (len(pairs), batch, self.num_latents, self.latent_dim)
         return loc.view(shape), raw_log_var.view(shape)
+
+    def forward_stacked(self, pairs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Early fusion on channel-stacked pairs ``[B, 2C, H, W]`` → ``[B, K, d]`` twice."""
+        return self._encode_tokens(self.tokenizer(pairs))
 
 
 @dataclass

@@ -121,7 +121,7 @@ class TripletEncoder(TensorDictModuleBase):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         image_size = self.encoder.encoder.tokenizer.image_size
-        channels = self.encoder.encoder.tokenizer.channels
+        channels = self.encoder.encoder.channels
         frames = check_frames(
             tensordict.get(self.pixels_key),
             key=self.pixels_key,

@@ -85,8 +85,14 @@ class TestModel:
 
     def test_encoder_as_tensordict_module(self, tiny_config):
         encoder, _ = build_model(tiny_config, "dlam")
-        module = TensorDictModule(encoder, in_keys=["source", "target"], out_keys=["loc", "log_var"])
-        td = module(TensorDict({"source": torch.rand(2, 3, 16, 16), "target": torch.rand(2, 3, 16, 16)}, [2]))
+        module = TensorDictModule(
+            encoder, in_keys=["source", "target"], out_keys=["loc", "log_var"]
+        )
+        td = module(
+            TensorDict(
+                {"source": torch.rand(2, 3, 16, 16), "target": torch.rand(2, 3, 16, 16)}, [2]
+            )
+        )
         assert td["loc"].shape == (2, 2, 4)
 
     def test_decoder_sees_only_source_and_mean(self, tiny_config):

@@ -81,7 +81,9 @@ class TestPriorLoss:
         td = posteriors()
         for pair in ("ab", "bc", "ac"):
             td[log_var_key(pair)] = torch.zeros(2, 2, 3)
-        expected = torch.stack([0.5 * td[loc_key(p)].pow(2).sum((-1, -2)) for p in ("ab", "bc", "ac")])
+        expected = torch.stack(
+            [0.5 * td[loc_key(p)].pow(2).sum((-1, -2)) for p in ("ab", "bc", "ac")]
+        )
         out = PriorLoss(free_nats=0.0)(td)
         assert out["loss_prior"].item() == pytest.approx(expected.mean().item(), rel=1e-6)
 

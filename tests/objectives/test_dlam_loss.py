@@ -19,7 +19,9 @@ EXPECTED_TERMS = {
 
 
 def batch(b=2, size=16):
-    return TensorDict({"pixels": torch.randint(0, 256, (b, 3, 3, size, size), dtype=torch.uint8)}, [b])
+    return TensorDict(
+        {"pixels": torch.randint(0, 256, (b, 3, 3, size, size), dtype=torch.uint8)}, [b]
+    )
 
 
 @pytest.mark.parametrize("variant", sorted(VARIANTS))

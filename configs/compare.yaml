@@ -1,0 +1,13 @@
+# Evaluate several checkpoints on the SAME windows and write comparison tables.
+#   python -m dlam.recipes.compare checkpoints=[runs/alam/checkpoint.pt,runs/dlam/checkpoint.pt] \
+#       names=[ALAM,DLAM] data_path=data/mt50 out_dir=eval/compare
+# Window, network and measurement settings are those of evaluate.yaml.
+defaults:
+  - evaluate
+  - _self_
+
+checkpoint: null
+checkpoints: ???         # list of checkpoints (or "untrained:<variant>" entries)
+names: null              # one label per checkpoint; defaults to their folder names
+out_dir: outputs/compare
+per_model_reports: true  # also write <out_dir>/<name>/{metrics.json,report.md,*.png}

@@ -1,0 +1,3 @@
+# TorchRL CSVLogger: ${output_dir}/<exp_name>/scalars/train/loss_rec.csv, ...
+backend: csv
+exp_name: logs

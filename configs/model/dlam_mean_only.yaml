@@ -1,0 +1,8 @@
+# sigma fixed to 1 (log_var = 0) and rho = 0: normalized composition and reversal of the means only.
+variant: dlam_mean_only
+rec_coef: 1.0
+prior_coef: 0.005
+free_nats: 1.0
+free_nats_mode: total
+comp_coef: 0.05
+rev_coef: 0.05

@@ -1,0 +1,20 @@
+# CPU default: 64 px frames, width 192, 4 + 4 blocks, K = 4, d = 32 (about 4 M parameters).
+# Fields of dlam.modules.ModelConfig; must equal MODEL_PRESETS['cpu'] (tested).
+image_size: 64
+patch_size: 8
+channels: 3
+width: 192
+encoder_depth: 4
+decoder_depth: 4
+num_heads: 3
+mlp_ratio: 4.0
+num_latents: 4
+latent_dim: 32
+stem: patch
+attn_impl: math
+fusion: late
+log_var_min: -10.0
+log_var_max: 2.0
+quantize: false
+num_codes: 64
+vq_beta: 0.25

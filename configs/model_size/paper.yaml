@@ -1,0 +1,20 @@
+# Paper-sized: 224 px, ViT-B-like width 768, 12 + 12 blocks, K = 7, d = 128 (public ALAM release).
+# Fields of dlam.modules.ModelConfig; must equal MODEL_PRESETS['paper'] (tested).
+image_size: 224
+patch_size: 16
+channels: 3
+width: 768
+encoder_depth: 12
+decoder_depth: 12
+num_heads: 12
+mlp_ratio: 4.0
+num_latents: 7
+latent_dim: 128
+stem: patch
+attn_impl: math
+fusion: late
+log_var_min: -10.0
+log_var_max: 2.0
+quantize: false
+num_codes: 64
+vq_beta: 0.25

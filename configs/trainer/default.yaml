@@ -1,0 +1,15 @@
+# The pretraining loop (fields of dlam.training.TrainerConfig).
+steps: 20000
+batch_size: 32          # global: split evenly over torchrun processes
+precision: bf16         # bf16 (autocast; losses stay fp32) | fp32
+grad_clip: 1.0          # max global grad norm; null or 0 disables clipping
+checkpoint_every: 1000
+keep_checkpoints: null  # keep every periodic checkpoint
+log_every: 50
+seed: 0
+device: auto            # auto | cpu | cuda | cuda:N
+compile: false
+num_threads: null       # intra-op CPU threads per process
+nan_check_every: 1      # NaN/Inf guard cadence (a host sync per check on GPU)
+stop_after: null        # debug: leave after this step without the final checkpoint, as if killed
+progress: true

@@ -1,0 +1,73 @@
+"""Synthetic evaluation windows from the procedural sprite video (known displacements).
+
+On-disk datasets provide windows through ``dlam.data.sample_eval_windows``; this builds the same
+layout from :func:`~dlam.data.synthetic.make_sprite_video` for tests and the controlled benchmark.
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict
+
+from dlam.data.synthetic import make_sprite_video
+from dlam.keys import EPISODE_KEY, INDEX_KEY, PIXELS_KEY
+
+__all__ = ["sprite_eval_windows"]
+
+
+def sprite_eval_windows(
+    num_windows: int,
+    *,
+    gap: int,
+    num_segments: int,
+    image_size: int = 64,
+    sprite_size: int = 12,
+    num_episodes: int = 32,
+    episode_length: int | None = None,
+    num_distractors: int = 0,
+    seed: int = 1,
+) -> TensorDict:
+    """Windows of ``num_segments`` k-gap segments from fresh sprite episodes.
+
+    Args:
+        num_windows: W.
+
+    Keyword Args:
+        gap: k, frames per segment.
+        num_segments: n; each window holds frames ``a, a + k, …, a + n k``.
+        image_size, sprite_size, num_distractors: rendering, see ``make_sprite_video``.
+        num_episodes: episodes rendered (windows are drawn from them at random).
+        episode_length: frames per episode; defaults to ``n k + 1 + k``.
+        seed: video and sampling seed; use one that pretraining did not see (default 1).
+
+    Returns:
+        TensorDict ``[W]``: ``pixels`` uint8 ``[W, n + 1, 3, H, W]``, ``episode`` and ``index``
+        int64 ``[W]``, ``displacement`` float ``[W, n, 2]`` (the agent's (row, col) motion over
+        each segment).
+    """
+    span = gap * num_segments
+    length = episode_length if episode_length is not None else span + 1 + gap
+    if length < span + 1:
+        raise ValueError(f"episodes of {length} frames are too short for {num_segments} x {gap}")
+    video = make_sprite_video(
+        num_episodes,
+        length,
+        image_size=image_size,
+        sprite_size=sprite_size,
+        num_distractors=num_distractors,
+        seed=seed,
+    )
+    gen = torch.Generator().manual_seed(seed)
+    episode = torch.randint(num_episodes, (num_windows,), generator=gen)
+    index = torch.randint(length - span, (num_windows,), generator=gen)
+    steps = index[:, None] + gap * torch.arange(num_segments + 1)
+    agent = video.positions[episode[:, None], steps, 0]
+    return TensorDict(
+        {
+            PIXELS_KEY: video.frames[episode[:, None], steps],
+            EPISODE_KEY: episode,
+            INDEX_KEY: index,
+            "displacement": agent[:, 1:] - agent[:, :-1],
+        },
+        [num_windows],
+    )

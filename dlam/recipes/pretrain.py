@@ -1,0 +1,130 @@
+"""Pretrain a latent-action model (DLAM or a baseline variant) on triplets of action-free video.
+
+Examples::
+
+    # DLAM on procedural sprite video, CPU model (bf16 autocast), into runs/pretrain/dlam-seed0
+    python -m dlam.recipes.pretrain
+    # a baseline on a collected MetaWorld dataset, shorter run, TensorBoard logs
+    python -m dlam.recipes.pretrain model=alam data=metaworld data.path=data/metaworld_mt50 \\
+        trainer.steps=5000 logger=tensorboard
+    # continue an interrupted run (same overrides; bit-for-bit the same losses on CPU)
+    python -m dlam.recipes.pretrain model=alam data=metaworld trainer.steps=5000 resume=true
+    # two CPU processes (gloo), global batch 32 split 16 + 16
+    torchrun --nproc_per_node 2 -m dlam.recipes.pretrain trainer.num_threads=1
+    # the paper-sized model on a GPU
+    python -m dlam.recipes.pretrain model_size=paper trainer.device=cuda trainer.batch_size=128
+
+Outputs under ``output_dir``: ``checkpoints/`` (see :mod:`dlam.training.checkpoint`; load one with
+:func:`dlam.training.load_pretrained`), ``logs/scalars/train/*.csv`` and hydra's ``.hydra/``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import hydra
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from dlam.training import (
+    CheckpointManager,
+    DistributedContext,
+    PretrainTrainer,
+    TrainerConfig,
+    TrainSummary,
+    checkpoint_description,
+    cleanup_distributed,
+    init_distributed,
+    make_logger,
+    make_loss,
+    make_model_config,
+    make_optimization,
+    make_triplet_source,
+    split_model_group,
+)
+
+__all__ = ["CONFIG_PATH", "main", "run"]
+
+CONFIG_PATH = str(Path(__file__).resolve().parents[2] / "configs")
+
+
+def run(cfg: DictConfig) -> TrainSummary:
+    """Build every part from the composed config, in a fixed order, and train.
+
+    Order: trainer settings and process group → seed → model and loss → data stream → optimizer
+    and schedule → checkpoints → trainer (→ resume) → logger → loop.
+    """
+    config = OmegaConf.to_container(cfg, resolve=True)
+    settings = TrainerConfig.from_dict(config["trainer"])
+    context = init_distributed(settings.device)
+    finished = False
+    try:
+        summary = _train(config, settings, context)
+        finished = True
+        return summary
+    finally:
+        cleanup_distributed(synchronize=finished)
+
+
+def _train(
+    config: dict[str, Any], settings: TrainerConfig, context: DistributedContext
+) -> TrainSummary:
+    if settings.num_threads:
+        torch.set_num_threads(settings.num_threads)
+    torch.manual_seed(settings.seed)
+
+    model_config = make_model_config(config["model_size"])
+    variant, loss_options = split_model_group(config["model"])
+    loss = make_loss(model_config, variant, **loss_options).to(context.device)
+    stream = make_triplet_source(
+        config["data"],
+        sampler=config.get("sampler"),
+        image_size=model_config.image_size,
+        batch_size=settings.batch_size,
+        seed=settings.seed,
+        rank=context.rank,
+        world_size=context.world_size,
+    )
+    optimizer, scheduler = make_optimization(loss, config["optim"], total_steps=settings.steps)
+
+    output_dir = Path(config["output_dir"])
+    checkpoints = CheckpointManager(output_dir / "checkpoints", keep=settings.keep_checkpoints)
+    latest = checkpoints.latest()
+    if latest is not None and not config["resume"]:
+        raise FileExistsError(
+            f"{output_dir} already holds a run (latest checkpoint {latest.name}); pass "
+            "resume=true to continue it, or choose another output_dir"
+        )
+    log_cfg = dict(config["logger"])
+    trainer = PretrainTrainer(
+        loss,
+        optimizer,
+        scheduler,
+        stream,
+        config=settings,
+        context=context,
+        checkpoints=checkpoints,
+        description=checkpoint_description(
+            variant=variant, model_config=model_config, loss_options=loss_options, config=config
+        ),
+        log_dir=output_dir if log_cfg.get("backend") == "csv" else None,
+        log_name=log_cfg.get("exp_name", "logs"),
+    )
+    if config["resume"]:
+        trainer.resume()
+    if context.is_main:
+        trainer.logger = make_logger(
+            **log_cfg, log_dir=output_dir, resume_state=trainer.logger_state, config=config
+        )
+    return trainer.train()
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="pretrain", version_base=None)
+def main(cfg: DictConfig) -> None:
+    """The ``dlam-pretrain`` console script."""
+    run(cfg)
+
+
+if __name__ == "__main__":
+    main()

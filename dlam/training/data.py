@@ -1,0 +1,260 @@
+"""Resumable, rank-sharded streams of triplet batches for pretraining.
+
+Every step's *global* batch is a pure function of ``(seed, step)``: the stream seeds a fresh
+``torch.Generator`` from the pair, draws ``global_batch_size`` triplets from the source and hands
+rank ``r`` of ``W`` the slice ``[r B / W, (r + 1) B / W)``. Hence
+
+- resuming needs no sampler state beyond the step counter (a killed run resumed from step ``s``
+  sees exactly the batches the uninterrupted run saw), and
+- ``W`` processes at global batch ``B`` train on the same triplets as one process at ``B``.
+
+Each rank draws the global batch's indices and gathers the global batch's frames, then keeps its
+shard; at the batch sizes of this project that costs far less than one model step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any
+
+import torch
+from tensordict import TensorDict
+
+__all__ = [
+    "DATA_SOURCES",
+    "BatchFn",
+    "TripletStream",
+    "make_triplet_source",
+    "step_generator",
+]
+
+#: Draws ``batch_size`` triplets with ``generator``: a TensorDict ``[batch_size]`` holding at least
+#: ``pixels`` uint8 ``[B, 3, C, H, W]``.
+BatchFn = Callable[[int, torch.Generator], TensorDict]
+
+_MASK64 = (1 << 64) - 1
+
+
+def _splitmix64(x: int) -> int:
+    x = (x + 0x9E3779B97F4A7C15) & _MASK64
+    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return x ^ (x >> 31)
+
+
+def step_generator(seed: int, step: int) -> torch.Generator:
+    """A CPU generator seeded from ``(seed, step)`` through splitmix64 (steps decorrelate)."""
+    mixed = _splitmix64(_splitmix64(int(seed) & _MASK64) ^ (int(step) & _MASK64))
+    return torch.Generator().manual_seed(mixed & ((1 << 63) - 1))
+
+
+class TripletStream:
+    """An endless, resumable iterator of this rank's shard of each step's global triplet batch.
+
+    Args:
+        batch_fn (BatchFn): draws a global batch from a generator.
+
+    Keyword Args:
+        global_batch_size (int): triplets per step over all ranks ``B``.
+        seed (int): the stream seed.
+        rank (int): this process's rank. Defaults to 0.
+        world_size (int): number of processes ``W``; must divide ``B``. Defaults to 1.
+        start_step (int): the step of the first batch :func:`next` returns. Defaults to 1
+            (steps count optimizer updates from 1).
+
+    Yields:
+        TensorDict ``[B / W]``: ``pixels`` uint8 ``[B / W, 3, C, H, W]`` plus the source's other
+        keys (``episode``, ``index``, ``gap``, ...).
+    """
+
+    def __init__(
+        self,
+        batch_fn: BatchFn,
+        *,
+        global_batch_size: int,
+        seed: int,
+        rank: int = 0,
+        world_size: int = 1,
+        start_step: int = 1,
+    ) -> None:
+        if global_batch_size < 1:
+            raise ValueError(f"global_batch_size must be positive, got {global_batch_size}")
+        if global_batch_size % world_size:
+            raise ValueError(
+                f"trainer.batch_size={global_batch_size} (the global batch) must be divisible by "
+                f"the number of processes {world_size}"
+            )
+        if not 0 <= rank < world_size:
+            raise ValueError(f"rank {rank} outside [0, {world_size})")
+        self.batch_fn = batch_fn
+        self.global_batch_size = global_batch_size
+        self.local_batch_size = global_batch_size // world_size
+        self.seed = seed
+        self.rank = rank
+        self.world_size = world_size
+        self.step = start_step
+
+    def batch(self, step: int) -> TensorDict:
+        """This rank's shard of the global batch of ``step`` (does not move the stream)."""
+        batch = self.batch_fn(self.global_batch_size, step_generator(self.seed, step))
+        if batch.batch_size != torch.Size([self.global_batch_size]):
+            raise ValueError(
+                f"the batch source returned batch size {list(batch.batch_size)}; expected "
+                f"[{self.global_batch_size}]"
+            )
+        start = self.rank * self.local_batch_size
+        return batch[start : start + self.local_batch_size]
+
+    def __iter__(self) -> Iterator[TensorDict]:
+        return self
+
+    def __next__(self) -> TensorDict:
+        batch = self.batch(self.step)
+        self.step += 1
+        return batch
+
+    def state_dict(self) -> dict[str, int]:
+        """``{"seed", "step"}``: all it takes to continue the stream."""
+        return {"seed": self.seed, "step": self.step}
+
+    def load_state_dict(self, state: Mapping[str, int]) -> None:
+        """Continue from a :meth:`state_dict`; a different seed is refused."""
+        if int(state["seed"]) != self.seed:
+            raise ValueError(
+                f"the saved data stream has seed {state['seed']}, this one {self.seed}"
+            )
+        self.step = int(state["step"])
+
+
+_SYNTHETIC_VIDEOS = ("sprites", "translation")
+
+
+def _synthetic_batch_fn(
+    cfg: Mapping[str, Any], image_size: int, sampler: Mapping[str, Any]
+) -> BatchFn:
+    from dlam.data.synthetic import (
+        make_sprite_video,
+        make_translation_video,
+        sample_sprite_triplets,
+    )
+
+    del sampler  # the synthetic source carries its own gap
+    kind = cfg.get("video", "sprites")
+    common = {
+        "image_size": image_size,
+        "max_speed": float(cfg.get("max_speed", 2.0)),
+        "seed": int(cfg.get("seed", 0)),
+    }
+    if kind == "sprites":
+        video = make_sprite_video(
+            int(cfg["num_episodes"]),
+            int(cfg["episode_length"]),
+            sprite_size=int(cfg.get("sprite_size") or max(2, image_size // 5)),
+            num_distractors=int(cfg.get("num_distractors", 0)),
+            textured_background=bool(cfg.get("textured_background", True)),
+            **common,
+        )
+    elif kind == "translation":
+        video = make_translation_video(
+            int(cfg["num_episodes"]), int(cfg["episode_length"]), **common
+        )
+    else:
+        raise ValueError(f"data.video={kind!r}; expected one of {_SYNTHETIC_VIDEOS}")
+    gap = int(cfg["gap"])
+
+    def batch_fn(batch_size: int, generator: torch.Generator) -> TensorDict:
+        return sample_sprite_triplets(video, batch_size, gap, generator=generator)
+
+    return batch_fn
+
+
+def _dataset_batch_fn(
+    cfg: Mapping[str, Any], image_size: int, sampler: Mapping[str, Any]
+) -> BatchFn:
+    from dlam.data.dataset import load_dataset
+    from dlam.data.samplers import TripletSampler
+
+    path = cfg.get("path")
+    if path is None:
+        raise ValueError(
+            f"data source {cfg.get('source')!r} reads an on-disk episode dataset: set data.path "
+            "to a directory written by dlam-collect (or the video-folder / LeRobot import)"
+        )
+    dataset = load_dataset(path)
+    if tuple(dataset.resolution) != (image_size, image_size):
+        raise ValueError(
+            f"{path} holds {tuple(dataset.resolution)} frames but model_size.image_size is "
+            f"{image_size}; collect at that resolution or set model_size.image_size"
+        )
+    gaps = sampler.get("gaps", 10)
+    triplets = TripletSampler(
+        dataset,
+        batch_size=1,
+        gaps=gaps if isinstance(gaps, int) else [int(g) for g in gaps],
+        cameras=sampler.get("cameras"),
+        split=sampler.get("split", "train"),
+    )
+
+    def batch_fn(batch_size: int, generator: torch.Generator) -> TensorDict:
+        triplets.generator = generator
+        return triplets.sample(batch_size)
+
+    return batch_fn
+
+
+_SourceFactory = Callable[[Mapping[str, Any], int, Mapping[str, Any]], BatchFn]
+
+#: ``data.source`` → the factory of its :data:`BatchFn` ``(data_cfg, image_size, sampler_cfg)``.
+#: Every other source name (``metaworld``, ``video_folder``, ``lerobot``) is an on-disk dataset.
+DATA_SOURCES: dict[str, _SourceFactory] = {
+    "synthetic": _synthetic_batch_fn,
+    "dataset": _dataset_batch_fn,
+}
+
+
+def make_triplet_source(
+    cfg: Mapping[str, Any],
+    *,
+    sampler: Mapping[str, Any] | None = None,
+    image_size: int,
+    batch_size: int,
+    seed: int,
+    rank: int = 0,
+    world_size: int = 1,
+) -> TripletStream:
+    """The triplet stream of a ``data`` config group.
+
+    Args:
+        cfg: the ``data`` group. ``source`` picks the kind: ``"synthetic"`` (procedural video;
+            keys ``video`` (``"sprites"`` or ``"translation"``, a panning texture),
+            ``num_episodes``, ``episode_length``, ``gap``, ``max_speed``, ``seed``, and for
+            sprites ``sprite_size``, ``num_distractors``, ``textured_background``) or any other
+            name for an on-disk episode dataset at ``path`` (``metaworld``, ``video_folder``,
+            ``lerobot``, ``dataset``). Other keys (collection settings) are ignored.
+
+    Keyword Args:
+        sampler: the ``sampler`` settings of on-disk sources: ``gaps`` (int or list, default
+            10), ``cameras`` (``None``: all), ``split`` (default ``"train"``).
+        image_size: the model's frame side (on-disk frames must match it).
+        batch_size: the global batch size.
+        seed: the stream seed (the trainer seed).
+        rank: this process's rank.
+        world_size: number of processes.
+
+    Returns:
+        A :class:`TripletStream` starting at step 1.
+    """
+    source = cfg.get("source")
+    if source is None:
+        raise ValueError(
+            f"the data config has no 'source' key; expected one of {sorted(DATA_SOURCES)} or the "
+            "name of an on-disk dataset source with a 'path'"
+        )
+    factory = DATA_SOURCES.get(source, _dataset_batch_fn)
+    return TripletStream(
+        factory(cfg, image_size, sampler or {}),
+        global_batch_size=batch_size,
+        seed=seed,
+        rank=rank,
+        world_size=world_size,
+    )

@@ -1,0 +1,419 @@
+"""The pretraining loop: bf16 autocast, gradient clipping, a NaN/Inf guard, logging, checkpoints.
+
+One step ``s`` (counted from 1) draws the global batch of ``s`` from the
+:class:`~dlam.training.data.TripletStream`, computes the :class:`~dlam.objectives.DLAMLoss` on this
+rank's shard under autocast, backpropagates (DDP averages gradients), clips the global gradient
+norm, checks every loss term and the gradient norm for NaN/Inf, then updates the weights and the
+learning rate. Metrics are summed on-device and reduced once per ``log_every`` steps.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import torch
+from tensordict import TensorDict
+from torch import nn
+from torchrl.record.loggers import Logger
+from tqdm.auto import tqdm
+
+from dlam.objectives import DLAMLoss, check_finite_losses
+from dlam.training.checkpoint import (
+    CheckpointError,
+    CheckpointManager,
+    capture_rng_state,
+    load_trainer_state,
+    load_weights,
+    read_checkpoint_config,
+    restore_rng_state,
+)
+from dlam.training.data import TripletStream
+from dlam.training.distributed import DistributedContext, all_reduce_sum, wrap_ddp
+from dlam.training.logging import logger_resume_state, truncate_csv_scalars
+from dlam.training.metrics import MetricMeter
+
+__all__ = [
+    "PRECISIONS",
+    "RESUME_MUST_MATCH",
+    "NonFiniteLossError",
+    "PretrainTrainer",
+    "TrainSummary",
+    "TrainerConfig",
+]
+
+log = logging.getLogger(__name__)
+
+#: Accepted ``trainer.precision`` values.
+PRECISIONS = ("bf16", "fp32")
+#: Config entries a resumed run must share with the checkpoint (dotted paths).
+RESUME_MUST_MATCH = (
+    "model",
+    "model_size",
+    "data",
+    "optim",
+    "trainer.steps",
+    "trainer.batch_size",
+    "trainer.seed",
+    "trainer.precision",
+    "trainer.grad_clip",
+)
+
+
+class NonFiniteLossError(FloatingPointError):
+    """A loss term or the gradient norm became NaN/Inf; the message names the step and term."""
+
+
+@dataclass
+class TrainerConfig:
+    """The ``trainer`` config group.
+
+    Attributes:
+        steps: optimizer updates of the run.
+        batch_size: global triplets per step (split evenly over processes).
+        precision: ``"bf16"`` (autocast; losses stay fp32) or ``"fp32"``.
+        grad_clip: max global gradient norm; ``None`` or 0 disables clipping (the norm is still
+            logged).
+        checkpoint_every: steps between periodic checkpoints (the last step is always saved).
+        keep_checkpoints: keep at most this many periodic checkpoints (``None``: all).
+        log_every: steps between logged means.
+        seed: seeds the model initialisation and the data stream.
+        device: ``"auto"``, ``"cpu"``, ``"cuda"`` (the local rank's GPU) or a torch device string.
+        compile: wrap the objective in :func:`torch.compile`.
+        num_threads: intra-op CPU threads per process (``None``: torch's default).
+        nan_check_every: steps between NaN/Inf checks (each check is a host sync on GPU); steps
+            that log or checkpoint are always checked.
+        stop_after: debug: leave the loop after this global step without the final checkpoint,
+            as a killed run would (``None``: run to ``steps``).
+        progress: show a tqdm progress bar on rank 0.
+    """
+
+    steps: int = 20000
+    batch_size: int = 32
+    precision: str = "bf16"
+    grad_clip: float | None = 1.0
+    checkpoint_every: int = 1000
+    keep_checkpoints: int | None = None
+    log_every: int = 50
+    seed: int = 0
+    device: str = "auto"
+    compile: bool = False
+    num_threads: int | None = None
+    nan_check_every: int = 1
+    stop_after: int | None = None
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"trainer.precision={self.precision!r}; expected one of {PRECISIONS}")
+        for name in ("steps", "batch_size", "checkpoint_every", "log_every", "nan_check_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"trainer.{name} must be >= 1, got {getattr(self, name)}")
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> TrainerConfig:
+        """Build from the hydra group; unknown keys are an error listing the valid ones."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise ValueError(f"unknown trainer options {unknown}; valid options: {sorted(names)}")
+        return cls(**values)
+
+
+@dataclass
+class TrainSummary:
+    """What :meth:`PretrainTrainer.train` returns.
+
+    Attributes:
+        step: the last completed step.
+        metrics: the last logged metrics (``train/...``, ``perf/...``).
+        checkpoint: the newest checkpoint directory (``None`` if none was written).
+    """
+
+    step: int
+    metrics: dict[str, float]
+    checkpoint: Path | None
+
+
+class _Objective(nn.Module):
+    """``batch -> (total, losses)``; returning the total as a tensor lets DDP see the graph."""
+
+    def __init__(self, loss: DLAMLoss) -> None:
+        super().__init__()
+        self.loss = loss
+
+    def forward(self, batch: TensorDict) -> tuple[torch.Tensor, TensorDict]:
+        losses = self.loss(batch)
+        return DLAMLoss.total(losses), losses
+
+
+def _dotted(config: Mapping[str, Any], path: str) -> Any:
+    value: Any = config
+    for part in path.split("."):
+        value = value.get(part) if isinstance(value, Mapping) else None
+    return value
+
+
+class PretrainTrainer:
+    """Runs the pretraining loop of one process.
+
+    Args:
+        loss (DLAMLoss): the objective with its encoder and decoder (on ``context.device``).
+        optimizer (torch.optim.Optimizer): over ``loss.parameters()``.
+        scheduler (torch.optim.lr_scheduler.LRScheduler): stepped once per update.
+        stream (TripletStream): this rank's triplet batches.
+
+    Keyword Args:
+        config (TrainerConfig): loop settings.
+        context (DistributedContext): rank, world size, device.
+        checkpoints (CheckpointManager, optional): where rank 0 writes checkpoints.
+        logger (torchrl Logger, optional): rank 0's metric logger.
+        description (dict): the checkpoint's ``config.json``
+            (:func:`~dlam.training.pretrained.checkpoint_description`); its ``config`` entry is
+            compared on resume.
+        log_dir, log_name: where a CSV logger writes (to drop rows past a resumed checkpoint).
+    """
+
+    def __init__(
+        self,
+        loss: DLAMLoss,
+        optimizer: torch.optim.Optimizer,
+        scheduler: torch.optim.lr_scheduler.LRScheduler,
+        stream: TripletStream,
+        *,
+        config: TrainerConfig,
+        context: DistributedContext,
+        checkpoints: CheckpointManager | None = None,
+        logger: Logger | None = None,
+        description: dict[str, Any] | None = None,
+        log_dir: str | Path | None = None,
+        log_name: str = "logs",
+    ) -> None:
+        self.loss = loss
+        self.optimizer = optimizer
+        self.scheduler = scheduler
+        self.stream = stream
+        self.config = config
+        self.context = context
+        self.checkpoints = checkpoints
+        self.logger = logger
+        self.description = description or {}
+        self.log_dir = log_dir
+        self.log_name = log_name
+        self.step = 0
+        #: the interrupted run's logger state after :meth:`resume` (give it to ``make_logger``).
+        self.logger_state: dict[str, Any] = {}
+        self.meter = MetricMeter(reduce=all_reduce_sum if context.distributed else None)
+        objective: nn.Module = wrap_ddp(_Objective(loss), context)
+        if config.compile:
+            objective = torch.compile(objective)
+        self.objective = objective
+        self._params = [p for p in loss.parameters() if p.requires_grad]
+
+    # -- resume ---------------------------------------------------------------------------------
+
+    def _check_compatible(self, saved: Mapping[str, Any], path: Path) -> None:
+        current = self.description.get("config", {})
+        saved_config = saved.get("config", {})
+        diffs = [
+            f"{key}: checkpoint {_dotted(saved_config, key)!r} vs now {_dotted(current, key)!r}"
+            for key in RESUME_MUST_MATCH
+            if _dotted(saved_config, key) != _dotted(current, key)
+        ]
+        if diffs:
+            raise CheckpointError(
+                f"cannot resume from {path}: the run's config changed:\n  "
+                + "\n  ".join(diffs)
+                + "\nresume with the original settings, or start a new run (another output_dir)"
+            )
+
+    def resume(self, path: str | Path | None = None) -> int:
+        """Continue from a checkpoint (default: the run's ``latest``); returns its step.
+
+        Restores weights (with ρ), optimizer, scheduler, RNG, data stream and metric meter, and
+        drops CSV rows logged after the checkpoint. With no checkpoint yet, starts fresh.
+
+        Raises:
+            CheckpointError: the checkpoint is unreadable or its config differs in one of
+                :data:`RESUME_MUST_MATCH`.
+        """
+        if path is None:
+            path = self.checkpoints.latest() if self.checkpoints is not None else None
+            if path is None:
+                log.warning("resume=true but no checkpoint exists yet: starting from step 0")
+                return 0
+        directory, saved = read_checkpoint_config(path)
+        self._check_compatible(saved, directory)
+        device = self.context.device
+        step = load_weights(self.loss, directory, device=device)
+        # On the CPU: the optimizer moves its state to each parameter's device, RNG states stay CPU.
+        state = load_trainer_state(directory, map_location="cpu")
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.scheduler.load_state_dict(state["scheduler"])
+        restore_rng_state(state["rng"])
+        self.stream.load_state_dict(state["data"])
+        self.meter.load_state_dict(state["meter"], device=device)
+        self.step = int(state["step"])
+        if self.step != step:
+            raise CheckpointError(f"{directory}: weights are from step {step}, state {self.step}")
+        self.logger_state = dict(state.get("logger", {}))
+        if self.context.is_main and self.log_dir is not None:
+            truncate_csv_scalars(self.log_dir, self.log_name, self.step)
+        log.info("resumed from %s at step %d", directory, self.step)
+        return self.step
+
+    # -- one step -------------------------------------------------------------------------------
+
+    def _check_finite(self, losses: TensorDict, step: int) -> None:
+        finite = torch.stack([v.float().reshape(()) for v in losses.values()]).isfinite().all()
+        if self.context.distributed:
+            bad = (~finite).float().reshape(1)
+            all_reduce_sum(bad)
+            finite = bad[0] == 0
+        if bool(finite):
+            return
+        latest = self.checkpoints.latest() if self.checkpoints is not None else None
+        advice = (
+            f"Training stopped before the update of step {step}; the last checkpoint "
+            f"({latest if latest is not None else 'none written yet'}) is unaffected. Try a lower "
+            "optim.lr, a trainer.grad_clip, or trainer.precision=fp32."
+        )
+        try:
+            check_finite_losses(losses, step=step)
+        except FloatingPointError as err:
+            raise NonFiniteLossError(f"{err}. {advice}") from None
+        raise NonFiniteLossError(f"non-finite loss at step {step} on another rank. {advice}")
+
+    def _update(self, batch: TensorDict, step: int) -> TensorDict:
+        device = self.context.device
+        with torch.autocast(
+            device.type, dtype=torch.bfloat16, enabled=self.config.precision == "bf16"
+        ):
+            total, losses = self.objective(batch)
+        self.optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        max_norm = self.config.grad_clip if self.config.grad_clip else math.inf
+        grad_norm = torch.nn.utils.clip_grad_norm_(self._params, max_norm)
+        losses = losses.detach()
+        losses.set("loss", total.detach())
+        losses.set("grad_norm", grad_norm.detach())
+        cfg = self.config
+        if (
+            step % cfg.nan_check_every == 0
+            or step % cfg.log_every == 0
+            or (step % cfg.checkpoint_every == 0 or step == cfg.steps)
+        ):
+            self._check_finite(losses, step)
+        self.optimizer.step()
+        self.scheduler.step()
+        return losses
+
+    # -- checkpoints and logs -------------------------------------------------------------------
+
+    def trainer_state(self) -> dict[str, Any]:
+        """The ``trainer.pt`` contents (without format fields)."""
+        return {
+            "optimizer": self.optimizer.state_dict(),
+            "scheduler": self.scheduler.state_dict(),
+            "rng": capture_rng_state(),
+            "data": self.stream.state_dict(),
+            "meter": self.meter.state_dict(),
+            "logger": logger_resume_state(self.logger),
+            "world_size": self.context.world_size,
+        }
+
+    def save(self) -> Path | None:
+        """Write the checkpoint of the current step (rank 0 only)."""
+        if self.checkpoints is None or not self.context.is_main:
+            return None
+        return self.checkpoints.save(
+            self.step,
+            model=self.loss,
+            trainer_state=self.trainer_state(),
+            config={**self.description, "step": self.step},
+            variant=self.loss.variant.name,
+        )
+
+    def _log(self, metrics: dict[str, float], bar: tqdm) -> None:
+        if self.logger is not None:
+            self.logger.log_metrics(metrics, step=self.step)
+        bar.set_postfix(
+            {
+                "loss": f"{metrics['train/loss']:.4g}",
+                "rec": f"{metrics['train/rec_mse']:.4g}",
+                "rho": f"{metrics['train/rho']:.3f}",
+                "sigma": f"{metrics['train/sigma_mean']:.3g}",
+                "trip/s": f"{metrics['perf/triplets_per_s']:.0f}",
+            },
+            refresh=False,
+        )
+
+    # -- the loop -------------------------------------------------------------------------------
+
+    def train(self) -> TrainSummary:
+        """Run from the current step to ``config.steps`` (or ``stop_after``)."""
+        cfg = self.config
+        self.loss.train()
+        self.stream.step = self.step + 1
+        last_metrics: dict[str, float] = {}
+        bar = tqdm(
+            total=cfg.steps,
+            initial=self.step,
+            desc=f"pretrain {self.loss.variant.name}",
+            unit="step",
+            disable=not (self.context.is_main and cfg.progress),
+            dynamic_ncols=True,
+        )
+        if self.context.is_main:
+            log.info(
+                "pretraining %s: steps %d -> %d, global batch %d over %d process(es), %s, %s, "
+                "%.2f M parameters",
+                self.loss.variant.name,
+                self.step,
+                cfg.steps,
+                self.stream.global_batch_size,
+                self.context.world_size,
+                self.context.device,
+                cfg.precision,
+                sum(p.numel() for p in self._params) / 1e6,
+            )
+        tic, tic_step = time.perf_counter(), self.step
+        try:
+            while self.step < cfg.steps:
+                step = self.step + 1
+                batch = next(self.stream).to(self.context.device, non_blocking=True)
+                losses = self._update(batch, step)
+                self.step = step
+                self.meter.update(losses)
+                bar.update(1)
+                if step % cfg.log_every == 0 or step == cfg.steps:
+                    elapsed = max(time.perf_counter() - tic, 1e-9)
+                    steps_per_s = (step - tic_step) / elapsed
+                    last_metrics = {f"train/{k}": v for k, v in self.meter.compute().items()}
+                    self.meter.reset()
+                    last_metrics["train/lr"] = self.scheduler.get_last_lr()[0]
+                    last_metrics["perf/steps_per_s"] = steps_per_s
+                    last_metrics["perf/triplets_per_s"] = (
+                        steps_per_s * self.stream.global_batch_size
+                    )
+                    self._log(last_metrics, bar)
+                    tic, tic_step = time.perf_counter(), step
+                if step % cfg.checkpoint_every == 0 or step == cfg.steps:
+                    self.save()
+                if cfg.stop_after is not None and step >= cfg.stop_after and step < cfg.steps:
+                    log.warning("stopping after step %d (trainer.stop_after)", step)
+                    break
+        finally:
+            bar.close()
+            if self.logger is not None:
+                self.logger.flush()
+        latest = self.checkpoints.latest() if self.checkpoints is not None else None
+        return TrainSummary(self.step, last_metrics, latest)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(step={self.step}, config={asdict(self.config)})"

@@ -1,0 +1,220 @@
+"""Evaluation outputs (metrics.json, figures, report.md), comparison tables, the recipes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+from eval_fakes import AddDecoder, CopyDecoder, FrameDifferenceEncoder, fake_model
+from hydra import compose, initialize_config_dir
+
+from dlam.data.synthetic import make_sprite_video
+from dlam.eval import (
+    EvalModel,
+    EvalSettings,
+    evaluate,
+    render_tables,
+    sprite_eval_windows,
+    write_outputs,
+)
+from dlam.eval.report import FIGURES
+from dlam.modules import build_model
+from dlam.recipes import compare
+from dlam.recipes import evaluate as evaluate_recipe
+from dlam.variants import get_variant
+
+SETTINGS = EvalSettings(batch_size=8, num_examples=2)
+TOP_KEYS = {
+    "schema_version",
+    "model",
+    "data",
+    "settings",
+    "spans",
+    "relations",
+    "reconstruction",
+    "bands",
+    "informativeness",
+    "action_probe",
+    "variance",
+    "seconds",
+}
+TINY = [
+    f"untrained.model.{key}={value}"
+    for key, value in dict(
+        image_size=16,
+        patch_size=8,
+        width=32,
+        encoder_depth=1,
+        decoder_depth=1,
+        num_heads=2,
+        num_latents=2,
+        latent_dim=4,
+    ).items()
+]
+RECIPE_OVERRIDES = [
+    *TINY,
+    "synthetic=true",
+    "gap=1",
+    "num_windows=8",
+    "eval.batch_size=8",
+    "synthetic_data.sprite_size=4",
+    "synthetic_data.num_episodes=4",
+]
+
+
+@pytest.fixture(scope="module")
+def windows():
+    return sprite_eval_windows(
+        8, gap=1, num_segments=10, image_size=16, sprite_size=4, num_episodes=4
+    )
+
+
+@pytest.fixture(scope="module")
+def dlam_result(windows):
+    from dlam.modules import ModelConfig
+
+    config = ModelConfig(
+        image_size=16,
+        patch_size=8,
+        width=32,
+        encoder_depth=1,
+        decoder_depth=1,
+        num_heads=2,
+        num_latents=2,
+        latent_dim=4,
+    )
+    encoder, decoder = build_model(config, "dlam")
+    model = EvalModel(encoder.eval(), decoder.eval(), get_variant("dlam"), 0.2, name="tiny-dlam")
+    return evaluate(model, windows, SETTINGS, data_info={"gap": 1, "source": "test"})
+
+
+class TestOutputs:
+    def test_metrics_schema(self, dlam_result):
+        m = dlam_result.metrics
+        assert set(m) == TOP_KEYS
+        assert m["spans"]["relation"] == list(range(1, 11))
+        assert m["spans"]["reconstruction_frames"] == [1, 2, 3, 4, 5]
+        assert len(m["relations"]["r_comp"]["mean"]) == 10
+        assert len(m["reconstruction"]["direct"]["psnr"]["mean"]) == 5
+        assert set(m["bands"]) == {"1k-2k", "3k-5k", "6k-10k"}
+        assert m["bands"]["6k-10k"]["direct_psnr"] is not None  # NaN until serialized
+        assert m["action_probe"]["target"] == "displacement"
+        assert m["variance"]["status"] == "ok" and m["variance"]["rho"] == pytest.approx(0.2)
+        assert m["reconstruction"]["lpips"].startswith("not computed")
+
+    def test_files_are_written(self, dlam_result, windows, tmp_path):
+        paths = write_outputs(dlam_result, tmp_path, windows=windows)
+        metrics = json.loads((tmp_path / "metrics.json").read_text())
+        assert metrics["bands"]["6k-10k"]["direct_psnr"] is None  # no reconstruction that far
+        for name in FIGURES.values():
+            assert (tmp_path / name).stat().st_size > 1000
+        report = paths["report"].read_text()
+        assert "collapsed" in report.lower()
+        assert metrics["informativeness"]["verdict"] in report
+        for name in FIGURES.values():
+            assert f"({name})" in report
+        assert "LPIPS: not computed" in report
+
+    def test_point_variant_skips_variance(self, windows, tmp_path):
+        model = fake_model(
+            FrameDifferenceEncoder(mode="additive", num_latents=2, latent_dim=8, project=True),
+            CopyDecoder(),
+        )
+        result = evaluate(model, windows, SETTINGS)
+        assert result.metrics["variance"]["status"] == "skipped"
+        write_outputs(result, tmp_path, windows=windows)  # no ellipses, no gap tables
+        assert "point-valued" in (tmp_path / "report.md").read_text()
+
+
+class TestTables:
+    def test_render_tables(self, dlam_result, windows):
+        oracle = evaluate(fake_model(FrameDifferenceEncoder(), AddDecoder()), windows, SETTINGS)
+        text = render_tables({"tiny-dlam": dlam_result.metrics, "oracle": oracle.metrics})
+        for heading in ("Relation residuals", "copy-source", "Table 3", "Informativeness"):
+            assert heading in text
+        ablation = text.split("Table 3")[1].split("##")[0]
+        assert "| tiny-dlam |" in ablation and "| oracle |" in ablation
+        assert "n/a" in ablation  # LPIPS
+        assert "*constant latent*" in text
+
+    def test_render_tables_needs_metrics(self):
+        with pytest.raises(ValueError):
+            render_tables({})
+
+
+def _compose(name: str, overrides: list[str]):
+    with initialize_config_dir(config_dir=evaluate_recipe.CONFIG_PATH, version_base="1.3"):
+        return compose(config_name=name, overrides=overrides)
+
+
+class TestRecipes:
+    def test_evaluate_recipe(self, tmp_path):
+        cfg = _compose(
+            "evaluate",
+            ["checkpoint=untrained:dlam", f"out_dir={tmp_path}", "plots=false", *RECIPE_OVERRIDES],
+        )
+        metrics = evaluate_recipe.run(cfg)
+        assert metrics["model"]["untrained"] is True
+        assert (tmp_path / "metrics.json").exists() and (tmp_path / "report.md").exists()
+
+    def test_compare_recipe(self, tmp_path):
+        cfg = _compose(
+            "compare",
+            [
+                "checkpoints=[untrained:alam,untrained:dlam]",
+                f"out_dir={tmp_path}",
+                "per_model_reports=false",
+                *RECIPE_OVERRIDES,
+            ],
+        )
+        by_name = compare.run(cfg)
+        assert list(by_name) == ["alam-untrained", "dlam-untrained"]
+        saved = json.loads((tmp_path / "comparison.json").read_text())
+        assert set(saved) == set(by_name)
+        text = (tmp_path / "comparison.md").read_text()
+        assert "| alam-untrained |" in text and "relations_vs_span.png" in text
+
+    def test_evaluate_recipe_on_a_dataset(self, tmp_path):
+        """The on-disk path: dlam.data's writer, sample_eval_windows and the summed actions."""
+        from dlam.data import EpisodeDatasetWriter
+
+        video = make_sprite_video(8, 12, image_size=16, sprite_size=4, seed=3)
+        with EpisodeDatasetWriter(
+            tmp_path / "data", cameras=["corner2"], resolution=16, fps=10, heldout_fraction=0.5
+        ) as writer:
+            for e in range(8):
+                writer.add_episode(
+                    {"corner2": video.frames[e]},
+                    task="sprites",
+                    actions=torch.randn(12, 3),
+                    states=torch.zeros(12, 1),
+                    success=True,
+                    instruction="move",
+                    source=f"sprites/{e}",
+                )
+        overrides = [o for o in RECIPE_OVERRIDES if o != "synthetic=true"]
+        cfg = _compose(
+            "evaluate",
+            [
+                "checkpoint=untrained:alam",
+                f"data_path={tmp_path / 'data'}",
+                f"out_dir={tmp_path / 'out'}",
+                "plots=false",
+                *overrides,
+            ],
+        )
+        metrics = evaluate_recipe.run(cfg)
+        assert metrics["data"]["camera"] == "corner2"
+        assert metrics["action_probe"]["target"] == "action_sum"
+        assert len(metrics["action_probe"]["r2_per_dim"]) == 3
+
+    def test_missing_data_is_a_clear_error(self, tmp_path):
+        cfg = _compose("evaluate", ["checkpoint=untrained:dlam", *TINY])
+        with pytest.raises(ValueError, match="data_path"):
+            evaluate_recipe.run(cfg)
+
+    def test_unique_names(self):
+        assert compare.unique_names(["runs/a/ckpt.pt", "other/a/ckpt.pt"], None) == ["a", "a-2"]
+        with pytest.raises(ValueError, match="distinct"):
+            compare.unique_names(["x", "y"], ["n", "n"])
