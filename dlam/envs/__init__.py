@@ -1,1 +1,41 @@
-"""dlam.envs."""
+"""dlam.envs: env factories and transforms (MetaWorld), scripted experts, rendering fixes."""
+
+from dlam.envs.experts import MetaWorldExpertPolicy
+from dlam.envs.instructions import METAWORLD_INSTRUCTIONS, metaworld_instruction
+from dlam.envs.metaworld import (
+    FULL_STATE_KEY,
+    METAWORLD_PRESETS,
+    MetaWorldWrapper,
+    make_metaworld_env,
+    make_metaworld_env_from_preset,
+)
+from dlam.envs.metaworld_tasks import (
+    FLIPPED_CAMERAS,
+    METAWORLD_CAMERAS,
+    METAWORLD_TIERS,
+    MT10_TASKS,
+    MT50_TASKS,
+    canonical_task,
+    validate_cameras,
+)
+from dlam.envs.transforms import LanguageInstruction, RenderCameras
+
+__all__ = [
+    "FLIPPED_CAMERAS",
+    "FULL_STATE_KEY",
+    "LanguageInstruction",
+    "METAWORLD_CAMERAS",
+    "METAWORLD_INSTRUCTIONS",
+    "METAWORLD_PRESETS",
+    "METAWORLD_TIERS",
+    "MT10_TASKS",
+    "MT50_TASKS",
+    "MetaWorldExpertPolicy",
+    "MetaWorldWrapper",
+    "RenderCameras",
+    "canonical_task",
+    "make_metaworld_env",
+    "make_metaworld_env_from_preset",
+    "metaworld_instruction",
+    "validate_cameras",
+]

@@ -1,0 +1,1 @@
+"""dlam.bench: throughput benchmarks, run as ``python -m dlam.bench <subcommand>``."""

@@ -1,0 +1,93 @@
+"""MetaWorld's scripted experts (``metaworld.policies``) as a TensorDict policy."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import torch
+from metaworld.policies import ENV_POLICY_MAP
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
+
+from dlam.envs.metaworld import FULL_STATE_KEY
+from dlam.envs.metaworld_tasks import TASK_SUFFIX, canonical_task
+from dlam.keys import ACTION_KEY
+
+__all__ = ["MetaWorldExpertPolicy"]
+
+
+class MetaWorldExpertPolicy(TensorDictModuleBase):
+    """The scripted MetaWorld expert of one task, reading and writing tensordicts.
+
+    Usable as ``env.rollout(policy=...)`` and in TorchRL collectors. The expert is
+    deterministic; optional Gaussian noise (own seeded generator, so runs repeat) is added
+    before the action is clipped to ``[-1, 1]``.
+
+    Keys (any batch shape ``*B``)::
+
+        in:  ("observation", "full_state")   float [*B, 39]
+        out: action                          float32 [*B, 4]
+
+    Args:
+        task: an MT50 task name, with or without ``-v3``.
+
+    Keyword Args:
+        noise_std: standard deviation of the Gaussian action noise. Defaults to ``0.0``.
+        seed: seed of the noise generator. Defaults to ``0``.
+        in_key: observation key. Defaults to ``("observation", "full_state")``.
+        out_key: action key. Defaults to :data:`dlam.keys.ACTION_KEY`.
+
+    Raises:
+        ValueError: on an unknown task (the message lists the valid ones) or a negative
+            ``noise_std``.
+
+    Examples:
+        >>> env = make_metaworld_env("reach", render=False)
+        >>> policy = MetaWorldExpertPolicy("reach")
+        >>> env.rollout(200, policy)["next", "success"].any()
+        tensor(True)
+    """
+
+    def __init__(
+        self,
+        task: str,
+        *,
+        noise_std: float = 0.0,
+        seed: int = 0,
+        in_key: NestedKey = FULL_STATE_KEY,
+        out_key: NestedKey = ACTION_KEY,
+    ) -> None:
+        super().__init__()
+        self.task = canonical_task(task)
+        if noise_std < 0:
+            raise ValueError(f"noise_std must be non-negative, got {noise_std}.")
+        self.noise_std = float(noise_std)
+        self.seed = int(seed)
+        self.in_keys = [in_key]
+        self.out_keys = [out_key]
+        self._expert = ENV_POLICY_MAP[self.task + TASK_SUFFIX]()
+        self._generator = torch.Generator().manual_seed(self.seed)
+
+    def reset_noise(self, seed: int | None = None) -> None:
+        """Restarts the noise generator (from ``seed``, else from the constructor's seed)."""
+        self._generator.manual_seed(self.seed if seed is None else int(seed))
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        obs = tensordict.get(self.in_keys[0])
+        flat = obs.detach().reshape(-1, obs.shape[-1]).to("cpu", torch.float64).numpy()
+        with warnings.catch_warnings():
+            # the experts' gains deliberately exceed the action range ("Constant(s) may be
+            # too high"); the actions are clipped below
+            warnings.simplefilter("ignore", UserWarning)
+            actions = np.stack([self._expert.get_action(row) for row in flat])
+        action = torch.as_tensor(actions, dtype=torch.float32).reshape(*obs.shape[:-1], -1)
+        if self.noise_std > 0:
+            noise = torch.randn(action.shape, generator=self._generator, dtype=action.dtype)
+            action = action + self.noise_std * noise
+        tensordict.set(self.out_keys[0], action.clamp_(-1.0, 1.0).to(obs.device))
+        return tensordict
+
+    def extra_repr(self) -> str:
+        return f"task={self.task!r}, noise_std={self.noise_std}, seed={self.seed}"

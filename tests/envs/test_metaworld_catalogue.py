@@ -1,0 +1,81 @@
+"""MetaWorld task / camera catalogue, instructions and protocol presets (no simulator)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import metaworld.env_dict
+import pytest
+import yaml
+
+from dlam.envs import (
+    METAWORLD_CAMERAS,
+    METAWORLD_INSTRUCTIONS,
+    METAWORLD_PRESETS,
+    METAWORLD_TIERS,
+    MT10_TASKS,
+    MT50_TASKS,
+    canonical_task,
+    make_metaworld_env_from_preset,
+    metaworld_instruction,
+    validate_cameras,
+)
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "env"
+PRESET_FILES = {
+    "default": "metaworld.yaml",
+    "alam": "metaworld_alam.yaml",
+    "lerobot": "metaworld_lerobot.yaml",
+}
+
+
+class TestTasks:
+    def test_mt50_and_mt10_follow_metaworld(self) -> None:
+        assert [name + "-v3" for name in MT50_TASKS] == list(metaworld.env_dict.MT50_V3)
+        assert [name + "-v3" for name in MT10_TASKS] == list(metaworld.env_dict.MT10_V3)
+
+    def test_tiers_partition_mt50(self) -> None:
+        sizes = {tier: len(tasks) for tier, tasks in METAWORLD_TIERS.items()}
+        assert sizes == {"easy": 28, "medium": 11, "hard": 6, "very_hard": 5}
+        merged = [task for tasks in METAWORLD_TIERS.values() for task in tasks]
+        assert sorted(merged) == sorted(MT50_TASKS)
+
+    def test_every_task_has_an_instruction(self) -> None:
+        assert set(METAWORLD_INSTRUCTIONS) == set(MT50_TASKS)
+        assert all(text.strip() for text in METAWORLD_INSTRUCTIONS.values())
+        assert metaworld_instruction("drawer-close-v3") == METAWORLD_INSTRUCTIONS["drawer-close"]
+
+    def test_canonical_task(self) -> None:
+        assert canonical_task("reach-v3") == canonical_task("reach") == "reach"
+
+    def test_unknown_task_lists_choices(self) -> None:
+        with pytest.raises(ValueError, match="Unknown MetaWorld task 'reach-v2'.*drawer-close"):
+            canonical_task("reach-v2")
+
+    def test_cameras(self) -> None:
+        assert validate_cameras("corner2") == ("corner2",)
+        with pytest.raises(ValueError, match="Unknown MetaWorld camera.*gripperPOV"):
+            validate_cameras(["corner2", "wrist"])
+        with pytest.raises(ValueError, match="Duplicate"):
+            validate_cameras(["corner2", "corner2"])
+        with pytest.raises(ValueError, match="At least one camera"):
+            validate_cameras([])
+        assert "corner2" in METAWORLD_CAMERAS
+
+
+class TestPresets:
+    @pytest.mark.parametrize("preset", sorted(PRESET_FILES))
+    def test_yaml_matches_python_preset(self, preset: str) -> None:
+        config = yaml.safe_load((CONFIG_DIR / PRESET_FILES[preset]).read_text())
+        assert config.pop("_target_") == "dlam.envs.make_metaworld_env"
+        assert config.pop("task") in MT50_TASKS
+        assert config == METAWORLD_PRESETS[preset]
+
+    def test_protocol_values(self) -> None:
+        alam, lerobot = METAWORLD_PRESETS["alam"], METAWORLD_PRESETS["lerobot"]
+        assert (alam["max_episode_steps"], alam["seed"], alam["cameras"]) == (200, 10, ["corner2"])
+        assert (lerobot["max_episode_steps"], lerobot["terminate_on_success"]) == (400, True)
+
+    def test_unknown_preset_lists_choices(self) -> None:
+        with pytest.raises(ValueError, match="Unknown MetaWorld preset 'libero'.*alam"):
+            make_metaworld_env_from_preset("libero", "reach")
