@@ -1,0 +1,254 @@
+"""Throughput and MFU of one DLAM pretraining step on CPU (bf16 autocast).
+
+Usage::
+
+    python -m dlam.bench pretrain-step [--batch-size 32] [--steps 5] [--variant dlam]
+        [--model-size cpu|paper] [--attn math|sdpa] [--compile] [--threads N]
+
+One run measures (a) the bf16 matmul peak of this machine (``2048 x 2048`` matmuls, median) and
+(b) the full training step on procedural sprite triplets: one encoder pass over all pairs, one
+decoder pass over the three forward pairs, the losses, backward and an AdamW step, all under
+``torch.autocast("cpu", dtype=torch.bfloat16)``. Model FLOPs (forward + backward) are counted once
+with :class:`torch.utils.flop_counter.FlopCounterMode` on the eager model. A peak measurement is
+taken before every timed step so that both see the same load on a shared machine; the reported
+numbers are medians. The last line is ``mfu=<achieved GFLOP/s / peak GFLOP/s>``.
+
+On a machine shared with other jobs use ``--threads 1`` (or set ``OMP_WAIT_POLICY=PASSIVE`` before
+starting Python): with more runnable processes than cores, libgomp's spin-waiting threads made
+element-wise ops up to 50x and the whole step 3-4x slower at 2 threads than at 1. On a quiet
+machine 2 threads are faster, and ``PASSIVE`` then costs about a third of the throughput.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import torch
+from tensordict import TensorDict
+from torch.utils.flop_counter import FlopCounterMode
+
+from dlam.bench.timing import matmul_peak_gflops, set_threads, time_call
+from dlam.data.synthetic import make_sprite_video, sample_sprite_triplets
+from dlam.modules import MODEL_PRESETS, ModelConfig, build_model
+from dlam.modules.transformer import Transformer
+from dlam.objectives.dlam_loss import DLAMLoss
+
+__all__ = ["StepResult", "build_step", "count_step_flops", "main", "run"]
+
+
+@dataclass
+class StepResult:
+    """What one benchmark run measured.
+
+    Attributes:
+        peak_gflops: median bf16 matmul GFLOP/s.
+        step_seconds: median seconds of one training step.
+        flops_per_step: model FLOPs of one step (forward + backward).
+        batch_size: triplets per step.
+        compile_seconds: wall time of the first (compiling) step, or ``None`` without compile.
+    """
+
+    peak_gflops: float
+    step_seconds: float
+    flops_per_step: int
+    batch_size: int
+    compile_seconds: float | None = None
+
+    @property
+    def triplets_per_second(self) -> float:
+        return self.batch_size / self.step_seconds
+
+    @property
+    def achieved_gflops(self) -> float:
+        return self.flops_per_step / self.step_seconds / 1e9
+
+    @property
+    def mfu(self) -> float:
+        return self.achieved_gflops / self.peak_gflops
+
+
+def build_step(
+    config: ModelConfig,
+    variant: str,
+    batch_size: int,
+    *,
+    compile_model: bool = False,
+    seed: int = 0,
+) -> tuple[Callable[[], None], DLAMLoss]:
+    """A closure that runs one full training step on a fixed synthetic triplet batch.
+
+    Args:
+        config: model sizes.
+        variant: the DLAM variant (loss components and head).
+        batch_size: triplets per step.
+
+    Keyword Args:
+        compile_model: ``torch.compile`` every Transformer stack (where the FLOPs are); the
+            tokenizers, heads and losses stay eager.
+        seed: seed of the weights and the data.
+
+    Returns:
+        ``(step, loss)``: calling ``step()`` does forward, backward and an AdamW update.
+    """
+    torch.manual_seed(seed)
+    loss = DLAMLoss(*build_model(config, variant), variant=variant)
+    if compile_model:
+        for module in loss.modules():
+            if isinstance(module, Transformer):
+                module.compile()
+    optimizer = torch.optim.AdamW(loss.parameters(), lr=1e-4)
+    video = make_sprite_video(8, 16, image_size=config.image_size, seed=seed)
+    batch: TensorDict = sample_sprite_triplets(
+        video, batch_size, gap=2, generator=torch.Generator().manual_seed(seed)
+    )
+
+    def step() -> None:
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            total = DLAMLoss.total(loss(batch))
+        optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        optimizer.step()
+
+    return step, loss
+
+
+def count_step_flops(step: Callable[[], None]) -> int:
+    """Model FLOPs (matmuls, convolutions, attention; forward + backward) of one ``step()``."""
+    counter = FlopCounterMode(display=False)
+    with counter:
+        step()
+    return counter.get_total_flops()
+
+
+def run(
+    config: ModelConfig,
+    *,
+    variant: str = "dlam",
+    batch_size: int = 32,
+    steps: int = 5,
+    warmup: int = 2,
+    compile_model: bool = False,
+    peak_size: int = 2048,
+) -> StepResult:
+    """Measure the peak and the training step, interleaved; see the module docstring.
+
+    Args:
+        config: model sizes.
+
+    Keyword Args:
+        variant: the DLAM variant.
+        batch_size: triplets per step.
+        steps: timed steps (each preceded by a peak measurement).
+        warmup: untimed steps first (the first one compiles under ``compile_model``).
+        compile_model: ``torch.compile`` the Transformer stacks.
+        peak_size: side of the square matmuls that measure the peak.
+    """
+    if steps < 1:
+        raise ValueError(f"steps must be >= 1, got {steps}")
+    if compile_model:
+        # FLOPs are counted on an eager twin with the same weights (same maths, no tracing).
+        eager_step, _ = build_step(config, variant, batch_size)
+        flops = count_step_flops(eager_step)
+        del eager_step
+        step, _ = build_step(config, variant, batch_size, compile_model=True)
+        compile_seconds: float | None = time_call(step)
+        warmup = max(warmup - 1, 0)
+    else:
+        step, _ = build_step(config, variant, batch_size)
+        flops = count_step_flops(step)
+        compile_seconds = None
+    for _ in range(warmup):
+        step()
+    peaks, times = [], []
+    for _ in range(steps):
+        peaks.append(matmul_peak_gflops(peak_size))
+        times.append(time_call(step))
+    return StepResult(
+        peak_gflops=statistics.median(peaks),
+        step_seconds=statistics.median(times),
+        flops_per_step=flops,
+        batch_size=batch_size,
+        compile_seconds=compile_seconds,
+    )
+
+
+def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m dlam.bench pretrain-step",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--batch-size", type=int, default=32, help="triplets per step")
+    parser.add_argument("--steps", type=int, default=5, help="timed steps (median)")
+    parser.add_argument("--warmup", type=int, default=2, help="untimed steps first")
+    parser.add_argument("--variant", default="dlam", help="DLAM variant")
+    parser.add_argument("--model-size", choices=sorted(MODEL_PRESETS), default="cpu")
+    parser.add_argument(
+        "--attn", choices=("math", "sdpa"), default=None, help="attention (default: the preset's)"
+    )
+    parser.add_argument(
+        "--compile", action="store_true", help="torch.compile the Transformer stacks"
+    )
+    parser.add_argument(
+        "--threads", type=int, default=None, help="torch.set_num_threads (default: torch's)"
+    )
+    parser.add_argument(
+        "--image-size", type=int, default=None, help="override the preset's frame side"
+    )
+    parser.add_argument(
+        "--width", type=int, default=None, help="override the preset's width (tiny smoke runs)"
+    )
+    parser.add_argument("--depth", type=int, default=None, help="override both depths")
+    parser.add_argument(
+        "--peak-size", type=int, default=2048, help="side of the peak-measuring matmuls"
+    )
+    return parser.parse_args(argv)
+
+
+def _config(args: argparse.Namespace) -> ModelConfig:
+    overrides: dict[str, object] = {}
+    if args.attn is not None:
+        overrides["attn_impl"] = args.attn
+    if args.image_size is not None:
+        overrides["image_size"] = args.image_size
+    if args.width is not None:
+        overrides["width"] = args.width
+    if args.depth is not None:
+        overrides["encoder_depth"] = overrides["decoder_depth"] = args.depth
+    return replace(MODEL_PRESETS[args.model_size], **overrides)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Run the benchmark and print its numbers; the last line is ``mfu=<ratio>``."""
+    args = _parse(argv)
+    threads = set_threads(args.threads)
+    config = _config(args)
+    print(
+        f"torch={torch.__version__} threads={threads} model_size={args.model_size} "
+        f"variant={args.variant} attn={config.attn_impl} batch_size={args.batch_size} "
+        f"image_size={config.image_size} width={config.width} "
+        f"depth={config.encoder_depth}+{config.decoder_depth} compile={args.compile}"
+    )
+    start = time.perf_counter()
+    result = run(
+        config,
+        variant=args.variant,
+        batch_size=args.batch_size,
+        steps=args.steps,
+        warmup=args.warmup,
+        compile_model=args.compile,
+        peak_size=args.peak_size,
+    )
+    if result.compile_seconds is not None:
+        print(f"compile_step_s={result.compile_seconds:.1f}")
+    print(f"peak_bf16_matmul_gflops={result.peak_gflops:.1f}")
+    print(f"flops_per_step_gflop={result.flops_per_step / 1e9:.2f}")
+    print(f"step_s={result.step_seconds:.3f} (median of {args.steps})")
+    print(f"triplets_per_s={result.triplets_per_second:.2f}")
+    print(f"achieved_gflops={result.achieved_gflops:.1f}")
+    print(f"bench_wall_s={time.perf_counter() - start:.1f}")
+    print(f"mfu={result.mfu:.3f}")

@@ -1,0 +1,47 @@
+"""Smoke tests of ``python -m dlam.bench pretrain-step`` and ``attention`` on tiny configs."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from dlam.bench.__main__ import main as bench_main
+
+TINY = ["--image-size", "16", "--width", "48", "--depth", "1", "--batch-size", "2"]
+TINY += ["--threads", "1", "--peak-size", "256"]
+
+
+def _lines(capsys: pytest.CaptureFixture[str]) -> list[str]:
+    return capsys.readouterr().out.strip().splitlines()
+
+
+def _value(lines: list[str], name: str) -> float:
+    (line,) = [line for line in lines if line.startswith(f"{name}=")]
+    return float(line.split("=", 1)[1].split()[0])
+
+
+@pytest.mark.parametrize("attn", ["math", "sdpa"])
+def test_pretrain_step_prints_mfu_last(capsys: pytest.CaptureFixture[str], attn: str) -> None:
+    bench_main(["pretrain-step", *TINY, "--steps", "2", "--warmup", "1", "--attn", attn])
+    lines = _lines(capsys)
+    assert re.fullmatch(r"mfu=\d+\.\d{3}", lines[-1])
+    assert _value(lines, "flops_per_step_gflop") > 0
+    assert _value(lines, "peak_bf16_matmul_gflops") > 0
+    assert _value(lines, "triplets_per_s") > 0
+
+
+def test_pretrain_step_counts_flops() -> None:
+    from dlam.bench.pretrain_step import build_step, count_step_flops
+    from dlam.modules import ModelConfig
+
+    config = ModelConfig(image_size=16, width=48, encoder_depth=1, decoder_depth=1)
+    step, _ = build_step(config, "dlam", batch_size=2)
+    assert count_step_flops(step) > 0
+
+
+def test_attention_prints_ratio_last(capsys: pytest.CaptureFixture[str]) -> None:
+    bench_main(["attention", "--batch-size", "1", "--repeats", "1"])
+    lines = _lines(capsys)
+    assert re.fullmatch(r"ratio=\d+\.\d{3}", lines[-1])
+    assert any(line.startswith("encoder:") for line in lines)
