@@ -90,4 +90,7 @@ class PatchTokenizer(nn.Module):
 
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
         x = self.stem(frames * 2.0 - 1.0)  # [B, width, gh, gw]
-        return x.flatten(2).transpose(1, 2) + self.pos_embed
+        tokens = x.flatten(2).transpose(1, 2)
+        # keep the residual stream in the stem's (autocast) dtype: an fp32 stream doubles its memory
+        # traffic and adds a cast before every linear layer
+        return tokens + self.pos_embed.to(tokens.dtype)
