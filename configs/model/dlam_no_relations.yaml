@@ -4,3 +4,7 @@ rec_coef: 1.0
 prior_coef: 0.005
 free_nats: 1.0
 free_nats_mode: total
+# Departures from the paper (issue 7), off by default:
+relation_warmup_steps: 0     # ramp comp/rev weights from 0 over this many steps
+rec_change_weight: 0.0       # extra weight on pixels that change between source and target
+rec_change_threshold: 0.05

@@ -2,3 +2,7 @@
 variant: lam
 rec_coef: 1.0
 vq_coef: 1.0
+# Departures from the paper (issue 7), off by default:
+relation_warmup_steps: 0     # ramp comp/rev weights from 0 over this many steps
+rec_change_weight: 0.0       # extra weight on pixels that change between source and target
+rec_change_threshold: 0.05

@@ -13,6 +13,7 @@ latent_dim: 32
 stem: patch
 attn_impl: math
 fusion: late
+decoder_source_mask_ratio: 0.0   # departure (issue 7): masked source tokens in training
 log_var_min: -10.0
 log_var_max: 2.0
 quantize: false

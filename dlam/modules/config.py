@@ -31,6 +31,8 @@ class ModelConfig:
         attn_impl: ``"math"`` or ``"sdpa"``.
         fusion: encoder frame fusion, ``"late"`` (separate tokens per frame) or ``"early"``
             (channel-stacked pair, half the sequence).
+        decoder_source_mask_ratio: fraction of source tokens the decoder sees masked in training
+            (a departure from the paper; 0 = off).
         log_var_min, log_var_max: the clip bounds ℓ_min, ℓ_max.
         quantize: VQ the means (``lam`` only, the Genie/LAPA-style baseline).
         num_codes: VQ codebook size.
@@ -50,6 +52,7 @@ class ModelConfig:
     stem: str = "patch"
     attn_impl: str = "math"
     fusion: str = "late"
+    decoder_source_mask_ratio: float = 0.0
     log_var_min: float = -10.0
     log_var_max: float = 2.0
     quantize: bool = False
@@ -130,6 +133,7 @@ def build_decoder(config: ModelConfig) -> SourceConditionedDecoder:
         mlp_ratio=config.mlp_ratio,
         stem=config.stem,
         attn_impl=config.attn_impl,
+        source_mask_ratio=config.decoder_source_mask_ratio,
     )
 
 

@@ -26,6 +26,11 @@ class SourceConditionedDecoder(nn.Module):
         mlp_ratio (float): MLP width ratio. Defaults to 4.
         stem (str): tokenizer stem. Defaults to ``"patch"``.
         attn_impl (str): ``"math"`` or ``"sdpa"``. Defaults to ``"math"``.
+        source_mask_ratio (float): a departure from the paper, off (0) by default: in training
+            mode this fraction of the source patch tokens is replaced by a learned mask token
+            (drawn per example from the global torch RNG), so that copying the source cannot
+            explain the target and the means have to carry the change. Evaluation always sees
+            the whole source.
 
     Shape:
         - source: float ``[B, C, H, W]`` in [0, 1]; loc: ``[B, K, d]``.
@@ -46,8 +51,13 @@ class SourceConditionedDecoder(nn.Module):
         mlp_ratio: float = 4.0,
         stem: StemKind = "patch",
         attn_impl: AttentionImpl = "math",
+        source_mask_ratio: float = 0.0,
     ) -> None:
         super().__init__()
+        if not 0 <= source_mask_ratio < 1:
+            raise ValueError(f"source_mask_ratio must lie in [0, 1), got {source_mask_ratio}")
+        self.source_mask_ratio = source_mask_ratio
+        self.mask_token = nn.Parameter(torch.zeros(width)) if source_mask_ratio else None
         self.num_latents = num_latents
         self.latent_dim = latent_dim
         self.patch_size = patch_size
@@ -68,6 +78,9 @@ class SourceConditionedDecoder(nn.Module):
                 f"[B, {self.num_latents}, {self.latent_dim}]"
             )
         tokens = self.tokenizer(source)
+        if self.training and self.mask_token is not None:
+            masked = torch.rand(tokens.shape[:2], device=tokens.device) < self.source_mask_ratio
+            tokens = torch.where(masked[..., None], self.mask_token.to(tokens.dtype), tokens)
         latents = self.latent_proj(loc.to(tokens.dtype)) + self.slot_embed
         x = self.transformer(torch.cat([latents, tokens], dim=1))[:, self.num_latents :]
         return unpatchify(self.to_pixels(x), self.patch_size, self.tokenizer.grid)

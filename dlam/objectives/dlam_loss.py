@@ -45,6 +45,13 @@ class DLAMLoss(LossModule):
         free_nats_mode (str): ``"total"`` (paper) or ``"per_token"``. Defaults to ``"total"``.
         rho_max (float): ρ_max. Defaults to 0.9.
         vq_coef (float): weight of the VQ loss when the encoder quantizes. Defaults to 1.
+        relation_warmup_steps (int): a departure from the paper, off (0) by default: the
+            composition and reversal weights ramp linearly from 0 to their value over the first
+            N training-mode calls, so that z = 0 (which satisfies both relations exactly) is not
+            the first minimum the encoder reaches. The call count is a buffer, saved and resumed
+            with the weights.
+        rec_change_weight, rec_change_threshold (float): see :class:`ReconstructionLoss`
+            (``change_weight``, ``change_threshold``; a departure, off by default).
 
     Keys:
         - in: ``pixels`` ``[B, 3, C, H, W]``.
@@ -93,6 +100,9 @@ class DLAMLoss(LossModule):
         free_nats_mode: str = "total",
         rho_max: float = 0.9,
         vq_coef: float = 1.0,
+        relation_warmup_steps: int = 0,
+        rec_change_weight: float = 0.0,
+        rec_change_threshold: float = 0.05,
     ) -> None:
         super().__init__()
         spec = get_variant(variant)
@@ -114,7 +124,13 @@ class DLAMLoss(LossModule):
         self.triplet_encoder = TripletEncoder(encoder, pairs=self.pairs)
         self.triplet_decoder = TripletDecoder(decoder)
         self.model = TensorDictSequential(self.triplet_encoder, self.triplet_decoder)
-        self.reconstruction = ReconstructionLoss(coef=rec_coef)
+        if relation_warmup_steps < 0:
+            raise ValueError(f"relation_warmup_steps must be >= 0, got {relation_warmup_steps}")
+        self.relation_warmup_steps = relation_warmup_steps
+        self.register_buffer("train_calls", torch.zeros((), dtype=torch.long))
+        self.reconstruction = ReconstructionLoss(
+            coef=rec_coef, change_weight=rec_change_weight, change_threshold=rec_change_threshold
+        )
         self.prior = (
             PriorLoss(free_nats=free_nats, free_nats_mode=free_nats_mode, coef=prior_coef)
             if spec.prior
@@ -169,11 +185,27 @@ class DLAMLoss(LossModule):
             if m is not None
         ]
 
+    @property
+    def relation_scale(self) -> float:
+        """The current factor on the composition and reversal weights (1 without warm-up)."""
+        if not self.relation_warmup_steps:
+            return 1.0
+        return min(1.0, self.train_calls.item() / self.relation_warmup_steps)
+
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        if self.training:
+            self.train_calls += 1
         td = self.model(tensordict.copy())
         out = TensorDict()
+        scale = self.relation_scale
         for component in self.components():
-            out.update(component(td))
+            terms = component(td)
+            if scale != 1.0 and component in (self.composition, self.reversal):
+                for key in [k for k in terms.keys() if k.startswith("loss_")]:
+                    terms.set(key, terms.get(key) * scale)
+            out.update(terms)
+        if self.relation_warmup_steps:
+            out.set("relation_scale", torch.tensor(scale))
         if self.composition is None:
             out.set("rho", self.rho.detach())
         if self.encoder.quantizer is not None:

@@ -21,6 +21,11 @@ class ReconstructionLoss(LossModule):
 
     Keyword Args:
         coef (float): λ_rec. Defaults to 1.
+        change_weight (float): a departure from the paper, off by default: pixels whose value
+            changes between source and target (``max_c |O_j − O_i| > change_threshold``) weigh
+            ``1 + change_weight`` in the mean instead of 1, so that static background cannot
+            dominate the loss. ``rec_mse`` stays the plain MSE. Defaults to 0.
+        change_threshold (float): the change threshold on [0, 1] pixel values. Defaults to 0.05.
 
     Returns a TensorDict with ``loss_rec`` (weighted, differentiable) and ``rec_mse`` (raw,
     detached).
@@ -45,9 +50,15 @@ class ReconstructionLoss(LossModule):
     tensor_keys: _AcceptedKeys
     out_keys = ["loss_rec", "rec_mse"]
 
-    def __init__(self, *, coef: float = 1.0) -> None:
+    def __init__(
+        self, *, coef: float = 1.0, change_weight: float = 0.0, change_threshold: float = 0.05
+    ) -> None:
         super().__init__()
+        if change_weight < 0:
+            raise ValueError(f"change_weight must be non-negative, got {change_weight}")
         self.coef = coef
+        self.change_weight = change_weight
+        self.change_threshold = change_threshold
 
     def _forward_value_estimator_keys(self, **kwargs) -> None:
         pass
@@ -61,7 +72,7 @@ class ReconstructionLoss(LossModule):
         frames = frames_to_float(
             get_checked(tensordict, self.tensor_keys.pixels, "ReconstructionLoss")
         )
-        errors = []
+        errors, weighted = [], []
         for pair in FORWARD_PAIRS:
             recon = get_checked(
                 tensordict, getattr(self.tensor_keys, f"recon_{pair}"), "ReconstructionLoss"
@@ -72,6 +83,13 @@ class ReconstructionLoss(LossModule):
                     f"reconstruction of pair {pair!r} has shape {tuple(recon.shape)}; "
                     f"the target frame has {tuple(target.shape)}"
                 )
-            errors.append((recon.float() - target).pow(2).mean())
+            squared = (recon.float() - target).pow(2)
+            errors.append(squared.mean())
+            if self.change_weight:
+                source = frames[:, PAIR_FRAMES[pair][0]]
+                changed = (target - source).abs().amax(dim=1, keepdim=True) > self.change_threshold
+                weight = 1.0 + self.change_weight * changed.float()
+                weighted.append((squared * weight).sum() / weight.expand_as(squared).sum())
         mse = torch.stack(errors).mean()
-        return TensorDict({"loss_rec": self.coef * mse, "rec_mse": mse.detach()})
+        objective = torch.stack(weighted).mean() if weighted else mse
+        return TensorDict({"loss_rec": self.coef * objective, "rec_mse": mse.detach()})

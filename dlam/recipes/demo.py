@@ -47,6 +47,9 @@ def demo_stages(out: Path, *, steps: int, episodes: int, batch_size: int) -> lis
             "sampler.gaps=10",
             f"trainer.steps={steps}",
             f"trainer.batch_size={batch_size}",
+            # one thread: two OpenMP threads spin against any other job on a 2-core machine and
+            # run several times slower than one
+            "trainer.num_threads=1",
             f"trainer.checkpoint_every={max(steps // 4, 1)}",
             f"trainer.log_every={max(steps // 20, 1)}",
             f"optim.warmup_steps={max(steps // 10, 1)}",

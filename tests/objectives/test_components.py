@@ -171,3 +171,19 @@ def test_components_compose_in_a_tensordict_sequential(tiny_config):
     for loss in (ReconstructionLoss(), PriorLoss(), CompositionLoss(), ReversalLoss()):
         out.update(loss(td))
     assert {"loss_rec", "loss_prior", "loss_comp", "loss_rev"} <= set(out.keys())
+
+
+def test_change_weighted_reconstruction_hand_computed():
+    pixels = torch.zeros(1, 3, 1, 1, 2)
+    pixels[:, 1, 0, 0, 1] = 1.0  # b differs from a in pixel 1 only
+    pixels[:, 2] = pixels[:, 1]  # c equals b
+    td = TensorDict({"pixels": pixels}, [1])
+    td[recon_key("ab")] = torch.tensor([[[[0.5, 0.5]]]])  # squared errors 0.25, 0.25
+    td[recon_key("bc")] = torch.tensor([[[[0.0, 1.0]]]])  # 0, 0 (nothing changed b -> c)
+    td[recon_key("ac")] = torch.tensor([[[[0.0, 0.0]]]])  # 0, 1 (pixel 1 changed a -> c)
+    out = ReconstructionLoss(change_weight=3.0, change_threshold=0.5)(td)
+    # weights: ab [1, 4], bc [1, 1], ac [1, 4]
+    ab = (0.25 * 1 + 0.25 * 4) / 5
+    ac = (0 * 1 + 1 * 4) / 5
+    assert out["loss_rec"].item() == pytest.approx((ab + 0 + ac) / 3)
+    assert out["rec_mse"].item() == pytest.approx((0.25 + 0 + 0.5) / 3)

@@ -116,3 +116,32 @@ def test_exploding_log_variance_is_reported_with_step():
     with pytest.raises(FloatingPointError, match="step 12.*loss_comp"):
         check_finite_losses(losses, step=12)
     check_finite_losses(TensorDict({"loss_rec": torch.tensor(0.1)}), step=1)
+
+
+def test_relation_warmup_ramps_the_relation_weights(tiny_config):
+    loss = DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam", relation_warmup_steps=4)
+    data = batch()
+    scales = []
+    for _ in range(6):
+        out = loss(data)
+        scales.append(out["relation_scale"].item())
+        ratio = out["loss_comp"].item() / (0.05 * out["comp_discrepancy"].item())
+        assert ratio == pytest.approx(scales[-1], rel=1e-4)
+    assert scales == [0.25, 0.5, 0.75, 1.0, 1.0, 1.0]
+    loss.eval()
+    loss(data)
+    assert loss.train_calls.item() == 6  # evaluation calls do not advance the ramp
+
+
+def test_decoder_source_masking_only_in_training(tiny_config):
+    tiny_config.decoder_source_mask_ratio = 0.5
+    _, decoder = build_model(tiny_config, "dlam")
+    torch.nn.init.normal_(decoder.to_pixels.weight)  # the zero-initialised output hides inputs
+    source, loc = torch.rand(4, 3, 16, 16), torch.randn(4, 2, 4)
+    decoder.eval()
+    torch.testing.assert_close(decoder(source, loc), decoder(source, loc))
+    decoder.train()
+    torch.manual_seed(1)
+    a = decoder(source, loc)
+    torch.manual_seed(2)
+    assert not torch.allclose(a, decoder(source, loc))
