@@ -48,8 +48,8 @@ class DLAMLoss(LossModule):
         relation_warmup_steps (int): a departure from the paper, off (0) by default: the
             composition and reversal weights ramp linearly from 0 to their value over the first
             N training-mode calls, so that z = 0 (which satisfies both relations exactly) is not
-            the first minimum the encoder reaches. The call count is a buffer, saved and resumed
-            with the weights.
+            the first minimum the encoder reaches. The count is the non-persistent buffer
+            ``train_calls`` (a trainer that resumes sets it to the resumed step).
         rec_change_weight, rec_change_threshold (float): see :class:`ReconstructionLoss`
             (``change_weight``, ``change_threshold``; a departure, off by default).
 
@@ -127,7 +127,7 @@ class DLAMLoss(LossModule):
         if relation_warmup_steps < 0:
             raise ValueError(f"relation_warmup_steps must be >= 0, got {relation_warmup_steps}")
         self.relation_warmup_steps = relation_warmup_steps
-        self.register_buffer("train_calls", torch.zeros((), dtype=torch.long))
+        self.register_buffer("train_calls", torch.zeros((), dtype=torch.long), persistent=False)
         self.reconstruction = ReconstructionLoss(
             coef=rec_coef, change_weight=rec_change_weight, change_threshold=rec_change_threshold
         )

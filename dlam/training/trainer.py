@@ -261,6 +261,7 @@ class PretrainTrainer:
         self.step = int(state["step"])
         if self.step != step:
             raise CheckpointError(f"{directory}: weights are from step {step}, state {self.step}")
+        self.loss.train_calls.fill_(self.step)  # one training call per step (relation warm-up)
         self.logger_state = dict(state.get("logger", {}))
         if self.context.is_main and self.log_dir is not None:
             truncate_csv_scalars(self.log_dir, self.log_name, self.step)

@@ -233,3 +233,20 @@ class TestDistributed:
                 assert ddp[name][step] == pytest.approx(value, rel=1e-4, abs=1e-6), (name, step)
         config = load_pretrained(tmp_path / "ddp").config
         assert config["trainer"]["batch_size"] == 8
+
+
+
+def test_relation_warmup_resumes_exactly(tmp_path):
+    """The warm-up ramp continues from the resumed step: the curve equals an uninterrupted run."""
+    common = [
+        "trainer.steps=8",
+        "trainer.checkpoint_every=3",
+        "trainer.log_every=1",
+        "model.relation_warmup_steps=6",
+    ]
+    run(compose_pretrain(tmp_path / "full", *common))
+    run(compose_pretrain(tmp_path / "cut", *common, "trainer.stop_after=5"))
+    run(compose_pretrain(tmp_path / "cut", *common, "resume=true"))
+    full, cut = train_curves(tmp_path / "full"), train_curves(tmp_path / "cut")
+    assert "train/relation_scale" in full
+    assert full == cut
