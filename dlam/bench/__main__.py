@@ -5,6 +5,7 @@ Subcommands (each module is imported only when chosen)::
     env             MetaWorld step + render throughput, ours vs raw   (dlam.bench.env)
     pretrain-step   one pretraining step's throughput                 (dlam.bench.pretrain_step)
     attention       math vs sdpa attention, fwd+bwd in bf16           (dlam.bench.attention)
+    policy          flow-policy chunk latency at batch 1              (dlam.bench.policy)
 
 ``python -m dlam.bench <subcommand> --help`` lists a subcommand's options.
 """
@@ -21,6 +22,7 @@ SUBCOMMANDS: dict[str, str] = {
     "env": "dlam.bench.env",
     "pretrain-step": "dlam.bench.pretrain_step",
     "attention": "dlam.bench.attention",
+    "policy": "dlam.bench.policy",
 }
 
 

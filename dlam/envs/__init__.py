@@ -2,6 +2,7 @@
 
 from dlam.envs.experts import MetaWorldExpertPolicy
 from dlam.envs.instructions import METAWORLD_INSTRUCTIONS, metaworld_instruction
+from dlam.envs.latent_target import LatentTargetTransform, encode_latent_targets
 from dlam.envs.metaworld import (
     FULL_STATE_KEY,
     METAWORLD_PRESETS,
@@ -38,4 +39,6 @@ __all__ = [
     "make_metaworld_env_from_preset",
     "metaworld_instruction",
     "validate_cameras",
+    "LatentTargetTransform",
+    "encode_latent_targets",
 ]

@@ -9,7 +9,17 @@ from dlam.modules.config import (
 )
 from dlam.modules.decoder import SourceConditionedDecoder
 from dlam.modules.encoder import RelationalEncoder, TransitionEncoder, TransitionOutput
+from dlam.modules.flow_actor import (
+    ChunkExecutor,
+    FlowActorConfig,
+    FlowMatchingActor,
+    InstructionEmbedding,
+    block_causal_mask,
+    chunk_executor,
+    generated_latent_key,
+)
 from dlam.modules.gaussian import HEAD_MODES, GaussianHead
+from dlam.modules.image_encoder import IMAGE_ENCODERS, ConvImageEncoder, make_image_encoder
 from dlam.modules.operators import (
     compose_additive,
     compose_gaussians,
@@ -47,4 +57,14 @@ __all__ = [
     "frames_to_float",
     "reverse_gaussian",
     "unpatchify",
+    "ChunkExecutor",
+    "FlowActorConfig",
+    "FlowMatchingActor",
+    "InstructionEmbedding",
+    "block_causal_mask",
+    "chunk_executor",
+    "generated_latent_key",
+    "IMAGE_ENCODERS",
+    "ConvImageEncoder",
+    "make_image_encoder",
 ]

@@ -1,0 +1,177 @@
+"""Policy success protocols: presets, per-task Wilson intervals, tier means and their macro average.
+
+The MetaWorld headline number is the macro average of the four tier means (Easy, Medium, Hard,
+Very Hard; PROTOCOLS.md), computed on unrounded values; rounding happens only when rendering.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from dlam.envs.metaworld_tasks import METAWORLD_TIERS, MT10_TASKS, MT50_TASKS
+
+__all__ = [
+    "POLICY_PROTOCOLS",
+    "SUITES",
+    "TIER_LABELS",
+    "PolicyProtocol",
+    "TaskResult",
+    "get_protocol",
+    "render_policy_table",
+    "summarize_policy_results",
+    "wilson_interval",
+]
+
+#: Task suites of the evaluation recipe.
+SUITES: dict[str, tuple[str, ...]] = {"mt50": MT50_TASKS, "mt10": MT10_TASKS}
+#: Column headers of the paper's Table 1, per tier.
+TIER_LABELS: dict[str, str] = {
+    "easy": "Easy", "medium": "Med", "hard": "Hard", "very_hard": "V-Hard",
+}
+
+
+@dataclass(frozen=True)
+class PolicyProtocol:
+    """Evaluation-side settings of a protocol (the env side is a
+    :data:`~dlam.envs.METAWORLD_PRESETS` entry of the same name).
+
+    Attributes:
+        env_preset: the env preset.
+        episodes_per_task: episodes per task.
+        replan_every: executed actions between re-plans (``None``: the policy's own setting).
+        seed_stride: episode ``e`` of a task runs with env seed ``preset seed + seed_stride * e``.
+    """
+
+    env_preset: str
+    episodes_per_task: int
+    replan_every: int | None = None
+    seed_stride: int = 1
+
+
+#: Named protocols (PROTOCOLS.md).
+POLICY_PROTOCOLS: dict[str, PolicyProtocol] = {
+    "alam": PolicyProtocol(env_preset="alam", episodes_per_task=10, replan_every=5),
+    "lerobot": PolicyProtocol(env_preset="lerobot", episodes_per_task=10),
+    "default": PolicyProtocol(env_preset="default", episodes_per_task=10),
+}
+
+
+def get_protocol(name: str) -> PolicyProtocol:
+    """The protocol ``name``; an unknown name raises ``ValueError`` listing the valid ones."""
+    if name not in POLICY_PROTOCOLS:
+        raise ValueError(f"unknown protocol {name!r}; valid: {sorted(POLICY_PROTOCOLS)}")
+    return POLICY_PROTOCOLS[name]
+
+
+def wilson_interval(
+    successes: int, trials: int, *, z: float = 1.959963984540054
+) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95 % for the default ``z``).
+
+    Returns:
+        ``(low, high)`` in [0, 1]; ``(0, 1)`` when ``trials`` is 0.
+    """
+    if not 0 <= successes <= trials:
+        raise ValueError(f"need 0 <= successes <= trials, got {successes} / {trials}")
+    if trials == 0:
+        return 0.0, 1.0
+    p = successes / trials
+    denom = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+@dataclass
+class TaskResult:
+    """Outcomes of one task's episodes.
+
+    Attributes:
+        task: the task name.
+        successes: per episode, whether it succeeded (a crashed episode counts as a failure).
+        errors: per crashed episode, ``"episode <e>: <reason>"``.
+    """
+
+    task: str
+    successes: list[bool] = field(default_factory=list)
+    errors: list[str] = field(default_factory=list)
+
+    @property
+    def rate(self) -> float:
+        return sum(self.successes) / len(self.successes) if self.successes else math.nan
+
+    def to_json(self) -> dict[str, Any]:
+        low, high = wilson_interval(sum(self.successes), len(self.successes))
+        return {
+            "episodes": len(self.successes),
+            "successes": int(sum(self.successes)),
+            "success_rate": self.rate,
+            "wilson95": [low, high],
+            "per_episode": [bool(s) for s in self.successes],
+            "errors": list(self.errors),
+        }
+
+
+def summarize_policy_results(
+    results: Sequence[TaskResult], *, tiers: Mapping[str, Sequence[str]] = METAWORLD_TIERS
+) -> dict[str, Any]:
+    """Per-task rates with Wilson intervals, tier means and the macro average.
+
+    Args:
+        results: one :class:`TaskResult` per evaluated task.
+
+    Keyword Args:
+        tiers: tier name → its tasks.
+
+    Returns:
+        ``{"tasks": {task: TaskResult.to_json()}, "tiers": {tier: {"mean", "tasks"}},
+        "average": float, "task_mean": float}``. A tier's mean averages its evaluated tasks' rates
+        (``None`` for a tier with none); ``average`` is the unrounded mean of the non-empty tier
+        means; ``task_mean`` the plain mean over tasks.
+    """
+    by_task = {r.task: r for r in results}
+    tier_out: dict[str, dict[str, Any]] = {}
+    for tier, tasks in tiers.items():
+        rates = [by_task[t].rate for t in tasks if t in by_task]
+        tier_out[tier] = {
+            "mean": sum(rates) / len(rates) if rates else None,
+            "tasks": [t for t in tasks if t in by_task],
+        }
+    means = [v["mean"] for v in tier_out.values() if v["mean"] is not None]
+    rates = [r.rate for r in results]
+    return {
+        "tasks": {r.task: r.to_json() for r in results},
+        "tiers": tier_out,
+        "average": sum(means) / len(means) if means else math.nan,
+        "task_mean": sum(rates) / len(rates) if rates else math.nan,
+    }
+
+
+def _pct(value: float | None) -> str:
+    return "–" if value is None or math.isnan(value) else f"{100 * value:.1f}"
+
+
+def render_policy_table(summary: Mapping[str, Any], *, name: str = "policy") -> str:
+    """Markdown in the layout of the paper's Table 1 (percent, one decimal), then per-task rows
+    with their Wilson 95 % intervals."""
+    tiers = summary["tiers"]
+    head = ["Method", *(TIER_LABELS.get(t, t) for t in tiers), "Avg"]
+    row = [name, *(_pct(tiers[t]["mean"]) for t in tiers), _pct(summary["average"])]
+    lines = [
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+        "| " + " | ".join(row) + " |",
+        "",
+        "| Task | Success (%) | Wilson 95 % | Episodes | Crashed |",
+        "|---|---|---|---|---|",
+    ]
+    for task, res in summary["tasks"].items():
+        low, high = res["wilson95"]
+        lines.append(
+            f"| {task} | {_pct(res['success_rate'])} | [{_pct(low)}, {_pct(high)}] | "
+            f"{res['episodes']} | {len(res['errors'])} |"
+        )
+    return "\n".join(lines) + "\n"

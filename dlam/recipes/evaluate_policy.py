@@ -1,0 +1,214 @@
+"""Evaluate a trained policy on MetaWorld: per-task success, tier means, their macro average.
+
+Examples::
+
+    # MT50 under the ALAM release protocol (10 episodes per task, 200 steps, seed 10)
+    MUJOCO_GL=osmesa python -m dlam.recipes.evaluate_policy checkpoint=runs/policy/dlam-seed0
+    # MT10, 3 episodes per task, no videos
+    python -m dlam.recipes.evaluate_policy checkpoint=runs/policy/dlam-seed0 suite=mt10 \\
+        episodes_per_task=3 num_videos=0
+    # a few named tasks under the LeRobot protocol
+    python -m dlam.recipes.evaluate_policy checkpoint=... tasks=[reach,door-open] protocol=lerobot
+
+Writes into ``output_dir``: ``results.json`` (protocol, checkpoint, per-task successes with Wilson
+95 % intervals and crash reasons, tier means, macro average), ``results.md`` (the paper's Table 1
+layout plus per-task rows) and ``videos/<task>_ep<e>.mp4`` for the first ``num_videos`` episodes.
+An episode whose simulation raises (MuJoCo instability, NaN state, ...) counts as a failure and
+its reason is recorded.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import hydra
+import torch
+from omegaconf import DictConfig, OmegaConf
+from torchrl.envs import InitTracker
+from tqdm.auto import tqdm
+
+from dlam.envs import METAWORLD_PRESETS, make_metaworld_env_from_preset, metaworld_instruction
+from dlam.eval.policy_protocol import (
+    SUITES,
+    TaskResult,
+    get_protocol,
+    render_policy_table,
+    summarize_policy_results,
+)
+from dlam.keys import SUCCESS_KEY, image_key
+from dlam.modules.flow_actor import chunk_executor
+from dlam.recipes.train_policy import CONFIG_PATH, load_policy
+
+__all__ = ["evaluate_policy", "main", "write_video"]
+
+logger = logging.getLogger(__name__)
+
+
+def write_video(path: str | os.PathLike, frames: torch.Tensor, *, fps: int = 20) -> Path:
+    """Write uint8 frames ``[T, 3, H, W]`` as an H.264 mp4 (PyAV)."""
+    import av
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    array = frames.permute(0, 2, 3, 1).contiguous().numpy()
+    with av.open(str(path), mode="w") as container:
+        stream = container.add_stream("libx264", rate=fps)
+        stream.height, stream.width = array.shape[1], array.shape[2]
+        stream.pix_fmt = "yuv420p"
+        for image in array:
+            container.mux(stream.encode(av.VideoFrame.from_ndarray(image, format="rgb24")))
+        container.mux(stream.encode())
+    return path
+
+
+def _tasks(suite: str | None, tasks: Sequence[str] | None) -> list[str]:
+    if tasks:
+        return list(tasks)
+    if suite not in SUITES:
+        raise ValueError(f"suite={suite!r}; expected one of {sorted(SUITES)} (or pass tasks=[...])")
+    return list(SUITES[suite])
+
+
+def evaluate_policy(
+    checkpoint: str | os.PathLike,
+    output_dir: str | os.PathLike,
+    *,
+    protocol: str = "alam",
+    suite: str | None = "mt50",
+    tasks: Sequence[str] | None = None,
+    episodes_per_task: int | None = None,
+    max_episode_steps: int | None = None,
+    replan_every: int | None = None,
+    num_videos: int = 3,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Roll the policy on every task and write ``results.json``, ``results.md`` and videos.
+
+    Args:
+        checkpoint: a policy checkpoint (see :func:`~dlam.recipes.train_policy.load_policy`).
+        output_dir: where results go.
+
+    Keyword Args:
+        protocol: a :data:`~dlam.eval.policy_protocol.POLICY_PROTOCOLS` name.
+        suite: ``"mt50"`` or ``"mt10"`` (ignored when ``tasks`` is given).
+        tasks: explicit task names.
+        episodes_per_task, max_episode_steps, replan_every: override the protocol's values.
+        num_videos: episodes recorded as mp4 (the first ones, over all tasks).
+        progress: show a tqdm bar.
+
+    Returns:
+        The results dict written to ``results.json``.
+
+    Raises:
+        ValueError: a task's instruction is not in the policy's instruction table.
+    """
+    spec = get_protocol(protocol)
+    env_preset = METAWORLD_PRESETS[spec.env_preset]
+    loaded = load_policy(checkpoint)
+    cfg = loaded.config
+    episodes = episodes_per_task or spec.episodes_per_task
+    max_steps = max_episode_steps or env_preset["max_episode_steps"]
+    replan = replan_every or spec.replan_every or loaded.replan_every
+    if replan > cfg.horizon:
+        logger.warning("replan_every=%d exceeds the policy's horizon %d; re-planning every %d",
+                       replan, cfg.horizon, cfg.horizon)
+        replan = cfg.horizon
+    out = Path(output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    policy = chunk_executor(loaded.actor, horizon=cfg.horizon, replan_every=replan)
+    results, videos = [], []
+    task_list = _tasks(suite, tasks)
+    unknown = [t for t in task_list if metaworld_instruction(t) not in cfg.instructions]
+    if unknown:
+        raise ValueError(
+            f"the policy at {loaded.path} was not trained on the instructions of tasks {unknown} "
+            f"(it knows {len(cfg.instructions)}: {list(cfg.instructions)[:5]}...); evaluate "
+            "tasks its dataset covers"
+        )
+    bar = tqdm(total=len(task_list) * episodes, disable=not progress, desc="evaluate",
+               unit="episode")
+    for task in task_list:
+        result = TaskResult(task)
+        for episode in range(episodes):
+            seed = env_preset["seed"] + spec.seed_stride * episode
+            success, frames = False, None
+            env = None
+            try:
+                env = make_metaworld_env_from_preset(
+                    spec.env_preset, task, cameras=list(cfg.views), resolution=cfg.image_size,
+                    max_episode_steps=max_steps, seed=seed,
+                )
+                env.append_transform(InitTracker())
+                with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
+                    rollout = env.rollout(max_steps, policy, break_when_any_done=True)
+                success = bool(rollout["next", SUCCESS_KEY].any())
+                frames = rollout.get(image_key(cfg.views[0]))
+            except Exception as err:  # a crashed episode is a failure with its reason
+                reason = f"episode {episode}: {type(err).__name__}: {err}"
+                logger.warning("%s %s", task, reason)
+                result.errors.append(reason)
+            finally:
+                if env is not None:
+                    env.close()
+            result.successes.append(success)
+            if frames is not None and len(videos) < num_videos:
+                try:
+                    videos.append(str(write_video(out / "videos" / f"{task}_ep{episode}.mp4",
+                                                  frames)))
+                except Exception as err:  # videos are a nicety: never lose the results
+                    logger.warning("could not write the video of %s/%d: %s", task, episode, err)
+            bar.update()
+        results.append(result)
+        bar.set_postfix(task=task, rate=f"{result.rate:.2f}")
+    bar.close()
+    summary = summarize_policy_results(results)
+    report = {
+        "protocol": protocol,
+        "env_preset": spec.env_preset,
+        "episodes_per_task": episodes,
+        "max_episode_steps": max_steps,
+        "replan_every": replan,
+        "checkpoint": str(loaded.path),
+        "step": loaded.step,
+        "encoder": loaded.encoder,
+        "videos": videos,
+        **summary,
+    }
+    (out / "results.json").write_text(json.dumps(report, indent=2, allow_nan=True) + "\n")
+    variant = (loaded.encoder or {}).get("variant")
+    name = "flow policy (action-only)" if not cfg.latent_views else f"flow policy + {variant}"
+    (out / "results.md").write_text(render_policy_table(summary, name=name))
+    average = summary["average"]
+    logger.info("average success %s", "nan" if math.isnan(average) else f"{100 * average:.1f}%")
+    return report
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="evaluate_policy", version_base=None)
+def main(cfg: DictConfig) -> None:
+    """Entry point of ``python -m dlam.recipes.evaluate_policy``."""
+    config = OmegaConf.to_container(cfg, resolve=True)
+    if config["num_threads"]:
+        torch.set_num_threads(config["num_threads"])
+    report = evaluate_policy(
+        config["checkpoint"],
+        config["output_dir"],
+        protocol=config["protocol"],
+        suite=config["suite"],
+        tasks=config["tasks"],
+        episodes_per_task=config["episodes_per_task"],
+        max_episode_steps=config["max_episode_steps"],
+        replan_every=config["replan_every"],
+        num_videos=config["num_videos"],
+        progress=config["progress"],
+    )
+    print(f"average success: {report['average']:.4f} ({config['output_dir']}/results.md)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,30 @@
+"""Fixtures of the policy tests: one CPU thread, a tiny dataset, a tiny pretrained encoder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+from policy_helpers import save_pretrained, write_tiny_dataset
+
+from dlam.data import EpisodeDataset
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    # the 2 shared cores are contended: one thread is ~100x faster than two here
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+@pytest.fixture
+def tiny_dataset(tmp_path: Path) -> EpisodeDataset:
+    return write_tiny_dataset(tmp_path / "data")
+
+
+@pytest.fixture
+def pretrained_path(tmp_path: Path) -> Path:
+    return save_pretrained(tmp_path / "pretrain")
