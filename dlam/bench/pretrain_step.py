@@ -202,6 +202,7 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--width", type=int, default=None, help="override the preset's width (tiny smoke runs)"
     )
+    parser.add_argument("--heads", type=int, default=None, help="override the preset's heads")
     parser.add_argument("--depth", type=int, default=None, help="override both depths")
     parser.add_argument(
         "--peak-size", type=int, default=2048, help="side of the peak-measuring matmuls"
@@ -217,6 +218,8 @@ def _config(args: argparse.Namespace) -> ModelConfig:
         overrides["image_size"] = args.image_size
     if args.width is not None:
         overrides["width"] = args.width
+    if args.heads is not None:
+        overrides["num_heads"] = args.heads
     if args.depth is not None:
         overrides["encoder_depth"] = overrides["decoder_depth"] = args.depth
     return replace(MODEL_PRESETS[args.model_size], **overrides)
