@@ -89,24 +89,30 @@ MODEL_PRESETS: dict[str, ModelConfig] = {
 }
 
 
+def _trunk_kwargs(config: ModelConfig, depth: int) -> dict:
+    """The tokenizer and Transformer sizes that the encoder and decoder share."""
+    return dict(
+        image_size=config.image_size,
+        patch_size=config.patch_size,
+        width=config.width,
+        depth=depth,
+        num_heads=config.num_heads,
+        num_latents=config.num_latents,
+        latent_dim=config.latent_dim,
+        channels=config.channels,
+        mlp_ratio=config.mlp_ratio,
+        stem=config.stem,
+        attn_impl=config.attn_impl,
+    )
+
+
 def build_encoder(config: ModelConfig, variant: str | VariantSpec) -> TransitionEncoder:
     """The transition encoder for ``variant`` (its head mode comes from the variant)."""
     spec = get_variant(variant)
     if config.quantize and spec.name != "lam":
         raise ValueError(f"quantize=True is the VQ 'lam' baseline; variant is {spec.name!r}")
     relational = RelationalEncoder(
-        config.image_size,
-        config.patch_size,
-        config.width,
-        config.encoder_depth,
-        config.num_heads,
-        config.num_latents,
-        config.latent_dim,
-        channels=config.channels,
-        mlp_ratio=config.mlp_ratio,
-        stem=config.stem,
-        attn_impl=config.attn_impl,
-        fusion=config.fusion,
+        **_trunk_kwargs(config, config.encoder_depth), fusion=config.fusion
     )
     head = GaussianHead(
         mode=spec.head, log_var_min=config.log_var_min, log_var_max=config.log_var_max
@@ -122,17 +128,7 @@ def build_encoder(config: ModelConfig, variant: str | VariantSpec) -> Transition
 def build_decoder(config: ModelConfig) -> SourceConditionedDecoder:
     """The source-conditioned decoder of ``config``."""
     return SourceConditionedDecoder(
-        config.image_size,
-        config.patch_size,
-        config.width,
-        config.decoder_depth,
-        config.num_heads,
-        config.num_latents,
-        config.latent_dim,
-        channels=config.channels,
-        mlp_ratio=config.mlp_ratio,
-        stem=config.stem,
-        attn_impl=config.attn_impl,
+        **_trunk_kwargs(config, config.decoder_depth),
         source_mask_ratio=config.decoder_source_mask_ratio,
     )
 

@@ -2,11 +2,37 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.utils import NestedKey
 
-__all__ = ["check_finite_losses", "get_checked", "posterior_discrepancy"]
+from dlam.keys import loc_key, log_var_key
+
+__all__ = [
+    "TripletPosteriorKeys",
+    "check_finite_losses",
+    "get_checked",
+    "posterior_discrepancy",
+]
+
+
+@dataclass
+class TripletPosteriorKeys:
+    """Keys of the three forward posteriors ``[B, K, d]`` (a base of the losses' key dataclasses).
+
+    Attributes:
+        loc_ab, log_var_ab, loc_bc, log_var_bc, loc_ac, log_var_ac (NestedKey): default to
+            ``("latent", <pair>, "loc" | "log_var")``.
+    """
+
+    loc_ab: NestedKey = loc_key("ab")
+    log_var_ab: NestedKey = log_var_key("ab")
+    loc_bc: NestedKey = loc_key("bc")
+    log_var_bc: NestedKey = log_var_key("bc")
+    loc_ac: NestedKey = loc_key("ac")
+    log_var_ac: NestedKey = log_var_key("ac")
 
 
 def get_checked(tensordict: TensorDictBase, key: NestedKey, loss_name: str) -> torch.Tensor:

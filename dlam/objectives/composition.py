@@ -10,9 +10,8 @@ from tensordict.utils import NestedKey
 from torch import nn
 from torchrl.objectives import LossModule
 
-from dlam.keys import loc_key, log_var_key
 from dlam.modules.operators import compose_additive, compose_gaussians
-from dlam.objectives.common import get_checked, posterior_discrepancy
+from dlam.objectives.common import TripletPosteriorKeys, get_checked, posterior_discrepancy
 
 __all__ = ["CompositionLoss"]
 
@@ -38,20 +37,8 @@ class CompositionLoss(LossModule):
     """
 
     @dataclass
-    class _AcceptedKeys:
-        """Configurable keys (posteriors ``[B, K, d]``).
-
-        Attributes:
-            loc_ab, log_var_ab, loc_bc, log_var_bc, loc_ac, log_var_ac (NestedKey): default to
-                ``("latent", <pair>, "loc" | "log_var")``.
-        """
-
-        loc_ab: NestedKey = loc_key("ab")
-        log_var_ab: NestedKey = log_var_key("ab")
-        loc_bc: NestedKey = loc_key("bc")
-        log_var_bc: NestedKey = log_var_key("bc")
-        loc_ac: NestedKey = loc_key("ac")
-        log_var_ac: NestedKey = log_var_key("ac")
+    class _AcceptedKeys(TripletPosteriorKeys):
+        """Configurable keys: the posteriors of ab, bc and ac."""
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys

@@ -310,9 +310,11 @@ class FlowMatchingLoss(LossModule):
             condition, noisy["action"], {v: noisy[v] for v in self.latent_views}, tau
         )
         out: dict[str, torch.Tensor] = {}
-        raw = {"action": masked_flow_error(
-            v_action, flow_target_velocity(action, noise["action"]), is_pad, self.error
-        )}
+        raw = {
+            "action": masked_flow_error(
+                v_action, flow_target_velocity(action, noise["action"]), is_pad, self.error
+            )
+        }
         for view in self.latent_views:
             raw[view] = masked_flow_error(
                 v_latents[view],

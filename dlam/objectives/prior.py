@@ -9,8 +9,8 @@ from tensordict import TensorDict, TensorDictBase
 from tensordict.utils import NestedKey
 from torchrl.objectives import LossModule
 
-from dlam.keys import FORWARD_PAIRS, loc_key, log_var_key
-from dlam.objectives.common import get_checked
+from dlam.keys import FORWARD_PAIRS
+from dlam.objectives.common import TripletPosteriorKeys, get_checked
 
 __all__ = ["PriorLoss", "gaussian_kl"]
 
@@ -39,20 +39,8 @@ class PriorLoss(LossModule):
     """
 
     @dataclass
-    class _AcceptedKeys:
-        """Configurable keys (posteriors ``[B, K, d]`` of the forward pairs).
-
-        Attributes:
-            loc_ab, log_var_ab, loc_bc, log_var_bc, loc_ac, log_var_ac (NestedKey): default to
-                ``("latent", <pair>, "loc" | "log_var")``.
-        """
-
-        loc_ab: NestedKey = loc_key("ab")
-        log_var_ab: NestedKey = log_var_key("ab")
-        loc_bc: NestedKey = loc_key("bc")
-        log_var_bc: NestedKey = log_var_key("bc")
-        loc_ac: NestedKey = loc_key("ac")
-        log_var_ac: NestedKey = log_var_key("ac")
+    class _AcceptedKeys(TripletPosteriorKeys):
+        """Configurable keys: the posteriors of the forward pairs."""
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
