@@ -220,20 +220,34 @@ class TestDistributed:
             "-m",
             "dlam.recipes.pretrain",
             *TINY,
-            f"output_dir={tmp_path / 'ddp'}",
             *common,
         ]
         env = {**os.environ, "OMP_NUM_THREADS": "1"}
-        result = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=240)
+        # gloo's teardown was seen to hang once in ~13 runs (a destructor waiting on a worker
+        # thread): one retry in a fresh directory keeps that known flake from failing CI, while a
+        # run that fails or hangs twice still fails the test.
+        for attempt in range(2):
+            ddp_dir = tmp_path / f"ddp{attempt}"
+            try:
+                result = subprocess.run(
+                    [*cmd, f"output_dir={ddp_dir}"],
+                    capture_output=True,
+                    text=True,
+                    env=env,
+                    timeout=240,
+                )
+                break
+            except subprocess.TimeoutExpired:
+                if attempt:
+                    raise
         assert result.returncode == 0, result.stderr[-3000:]
-        single, ddp = train_curves(tmp_path / "single"), train_curves(tmp_path / "ddp")
+        single, ddp = train_curves(tmp_path / "single"), train_curves(ddp_dir)
         assert single.keys() == ddp.keys()
         for name in ("train/loss", "train/loss_rec", "train/loss_comp", "train/rho"):
             for step, value in single[name].items():
                 assert ddp[name][step] == pytest.approx(value, rel=1e-4, abs=1e-6), (name, step)
-        config = load_pretrained(tmp_path / "ddp").config
+        config = load_pretrained(ddp_dir).config
         assert config["trainer"]["batch_size"] == 8
-
 
 
 def test_relation_warmup_resumes_exactly(tmp_path):
