@@ -31,6 +31,10 @@ class SourceConditionedDecoder(nn.Module):
             (drawn per example from the global torch RNG), so that copying the source cannot
             explain the target and the means have to carry the change. Evaluation always sees
             the whole source.
+        latent_broadcast (bool): a departure from the paper, off by default: besides the K mean
+            tokens, a linear map of all K·d means is added to every source token, a direct
+            conditioning path that does not depend on attention learning to read the latent
+            tokens first.
 
     Shape:
         - source: float ``[B, C, H, W]`` in [0, 1]; loc: ``[B, K, d]``.
@@ -52,6 +56,7 @@ class SourceConditionedDecoder(nn.Module):
         stem: StemKind = "patch",
         attn_impl: AttentionImpl = "math",
         source_mask_ratio: float = 0.0,
+        latent_broadcast: bool = False,
     ) -> None:
         super().__init__()
         if not 0 <= source_mask_ratio < 1:
@@ -63,6 +68,9 @@ class SourceConditionedDecoder(nn.Module):
         self.patch_size = patch_size
         self.tokenizer = PatchTokenizer(image_size, patch_size, width, channels=channels, stem=stem)
         self.latent_proj = nn.Linear(latent_dim, width)
+        self.broadcast_proj = (
+            nn.Linear(num_latents * latent_dim, width) if latent_broadcast else None
+        )
         self.slot_embed = nn.Parameter(torch.randn(num_latents, width) * 0.02)
         self.transformer = Transformer(
             width, depth, num_heads, mlp_ratio=mlp_ratio, attn_impl=attn_impl
@@ -81,6 +89,9 @@ class SourceConditionedDecoder(nn.Module):
         if self.training and self.mask_token is not None:
             masked = torch.rand(tokens.shape[:2], device=tokens.device) < self.source_mask_ratio
             tokens = torch.where(masked[..., None], self.mask_token.to(tokens.dtype), tokens)
-        latents = self.latent_proj(loc.to(tokens.dtype)) + self.slot_embed
+        loc = loc.to(tokens.dtype)
+        if self.broadcast_proj is not None:
+            tokens = tokens + self.broadcast_proj(loc.flatten(1))[:, None]
+        latents = self.latent_proj(loc) + self.slot_embed
         x = self.transformer(torch.cat([latents, tokens], dim=1))[:, self.num_latents :]
         return unpatchify(self.to_pixels(x), self.patch_size, self.tokenizer.grid)

@@ -168,3 +168,19 @@ class TestBadInput:
         _, decoder = build_model(tiny_config, "dlam")
         with pytest.raises(ValueError, match="expects"):
             decoder(torch.rand(2, 3, 16, 16), torch.rand(2, 3, 4))
+
+
+def test_decoder_latent_broadcast_reaches_every_source_token(tiny_config):
+    tiny_config.decoder_latent_broadcast = True
+    _, decoder = build_model(tiny_config, "dlam")
+    source = torch.rand(2, 3, 16, 16)
+    loc = torch.zeros(2, 2, 4, requires_grad=True)
+    tokens = []
+    decoder.transformer.register_forward_pre_hook(lambda _, args: tokens.append(args[0]))
+    decoder(source, loc)
+    # every source token (after the K latent tokens) depends on the means
+    grads = torch.autograd.grad(tokens[0][:, 2:].sum(), loc)[0]
+    assert grads.abs().sum() > 0
+    tiny_config.decoder_latent_broadcast = False
+    _, plain = build_model(tiny_config, "dlam")
+    assert plain.broadcast_proj is None
