@@ -40,7 +40,8 @@ if [ -n "${SMOKE:-}" ]; then
   CKPT_EVERY=${CKPT_EVERY:-3}; PRETRAIN_TIMEOUT=${PRETRAIN_TIMEOUT:-300}; PRECISION=${PRECISION:-fp32}
   EVAL_EXTRA=(gap=2 eval.relation_spans=2 eval.reconstruction_spans=2 eval.batch_size=4
               eval.num_examples=2 synthetic_data.num_episodes=4 synthetic_data.sprite_size=6)
-  TRAIN_EXTRA=(data.num_episodes=8 data.episode_length=16 trainer.log_every=1 trainer.num_threads=2)
+  TRAIN_EXTRA=(trainer.log_every=1 trainer.num_threads=2)
+  SYNTHETIC_EXTRA=(data.num_episodes=8 data.episode_length=16)
 else
   # H100 defaults: the cpu preset (64 px, width 192, 4+4 blocks, ~4 M params) at batch 128.
   DEVICE=${DEVICE:-cuda}; STEPS=${STEPS:-2000}; BATCH=${BATCH:-128}; IMAGE=${IMAGE:-64}
@@ -48,8 +49,22 @@ else
   CKPT_EVERY=${CKPT_EVERY:-250}; PRETRAIN_TIMEOUT=${PRETRAIN_TIMEOUT:-100}; PRECISION=${PRECISION:-bf16}
   EVAL_EXTRA=()
   TRAIN_EXTRA=(trainer.log_every=50 trainer.nan_check_every=50)
+  SYNTHETIC_EXTRA=()
 fi
 ATTN=${ATTN:-$([ "$DEVICE" = cpu ] && echo math || echo sdpa)}
+# DATA=<dataset made by dlam.recipes.collect, carried in an ignored folder>: pretrain and evaluate on
+# it (camera CAMERA, gap 10) instead of the synthetic video. TRAIN_OVERRIDES: extra hydra overrides
+# of every pretraining run (e.g. the issue-7 departures "model_size.fusion=early").
+if [ -n "${DATA:-}" ]; then
+  IMAGE=$($PY -c "import json, sys; print(json.load(open(sys.argv[1]))['resolution'][0])" \
+    "$DATA/metadata.json")  # the model's frame size is the dataset's
+  TRAIN_DATA=(data=metaworld "data.path=$DATA" sampler.gaps=10)
+  EVAL_DATA=("data_path=$DATA" "camera=${CAMERA:-corner2}")
+else
+  TRAIN_DATA=(data=synthetic data.video=translation "${SYNTHETIC_EXTRA[@]}")
+  EVAL_DATA=(synthetic=true)
+fi
+read -r -a TRAIN_OVERRIDES_ARR <<< "${TRAIN_OVERRIDES:-}"
 EVAL_BF16=$([ "$DEVICE" = cpu ] && echo false || echo true)
 
 # --- environment ----------------------------------------------------------------------------------
@@ -95,7 +110,7 @@ for v in $VARIANTS; do
   # timeout: a run past its budget is killed; evaluate then loads its latest periodic checkpoint.
   stage "pretrain_$v" timeout --signal=INT --kill-after=10 "$PRETRAIN_TIMEOUT" \
     $PY -m dlam.recipes.pretrain model=$v model_size=cpu "${MODEL_SIZE[@]}" \
-      data=synthetic data.video=translation \
+      "${TRAIN_DATA[@]}" "${TRAIN_OVERRIDES_ARR[@]}" \
       trainer.device=$DEVICE trainer.precision=$PRECISION trainer.batch_size=$BATCH \
       trainer.steps=$STEPS trainer.checkpoint_every=$CKPT_EVERY trainer.progress=false \
       "${TRAIN_EXTRA[@]}" output_dir="$WORK/runs/$v" logger=csv
@@ -105,13 +120,13 @@ for v in $VARIANTS; do
   elif [ $rc != 0 ]; then FAILED=1; fi
   # Evaluation windows: the evaluate recipe renders synthetic windows as sprites only (no
   # translation option), so the translation-trained models are evaluated on held-out sprite video.
-  stage "evaluate_$v" $PY -m dlam.recipes.evaluate checkpoint="$WORK/runs/$v" synthetic=true \
+  stage "evaluate_$v" $PY -m dlam.recipes.evaluate checkpoint="$WORK/runs/$v" "${EVAL_DATA[@]}" \
       out_dir="$WORK/eval/$v" device=$DEVICE autocast_bf16=$EVAL_BF16 plots=true \
       num_windows=$EVAL_WINDOWS "${EVAL_EXTRA[@]}" || FAILED=1
   CKPTS+=("'$WORK/runs/$v'"); NAMES+=("$v")
 done
 ck=$(IFS=,; echo "${CKPTS[*]}"); nm=$(IFS=,; echo "${NAMES[*]}")
-stage compare $PY -m dlam.recipes.compare "checkpoints=[$ck]" "names=[$nm]" synthetic=true \
+stage compare $PY -m dlam.recipes.compare "checkpoints=[$ck]" "names=[$nm]" "${EVAL_DATA[@]}" \
     out_dir="$WORK/compare" device=$DEVICE autocast_bf16=$EVAL_BF16 plots=true \
     per_model_reports=false num_windows=$EVAL_WINDOWS "${EVAL_EXTRA[@]}" || FAILED=1
 
