@@ -6,7 +6,6 @@ import logging
 import os
 from dataclasses import dataclass
 
-import av
 import numpy as np
 import torch
 import torch.nn.functional as F
@@ -117,6 +116,8 @@ def read_video(
     """
     if crop not in CROPS:
         raise ValueError(f"Unknown crop {crop!r}; valid crops: {list(CROPS)}.")
+    import av  # imported here: datasets and samplers load without PyAV
+
     chunks: list[torch.Tensor] = []
     pending: list[np.ndarray] = []
     try:

@@ -9,7 +9,6 @@ PKGS=(
   torchrl==0.14.1 tensordict==0.14.3 hydra-core==1.3.8 omegaconf==2.3.1
   cloudpickle==3.1.3 hoptorch==0.1.4 pyvers==0.2.3 importlib_metadata==10.2.0
   lazy-importer==0.1.0 zipp==4.1.2 orjson==3.13.0 packaging==26.4
-  av==18.1.1  # PyAV: dlam.data imports it eagerly (dlam.data.video), so evaluate needs it
 )
 for p in "${PKGS[@]}"; do
   python3 -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
