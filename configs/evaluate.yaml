@@ -21,6 +21,7 @@ gap: 10                  # k, frames per segment (paper: 10)
 num_windows: 256
 seed: 0                  # window sampling, shuffled-z references and the probe split
 synthetic_data:          # used when synthetic
+  video: sprites         # sprites | translation (a panning camera)
   num_episodes: 32
   sprite_size: 12
   num_distractors: 0

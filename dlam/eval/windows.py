@@ -9,7 +9,7 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict
 
-from dlam.data.synthetic import make_sprite_video
+from dlam.data.synthetic import make_sprite_video, make_translation_video
 from dlam.keys import EPISODE_KEY, INDEX_KEY, PIXELS_KEY
 
 __all__ = ["sprite_eval_windows"]
@@ -26,8 +26,9 @@ def sprite_eval_windows(
     episode_length: int | None = None,
     num_distractors: int = 0,
     seed: int = 1,
+    video: str = "sprites",
 ) -> TensorDict:
-    """Windows of ``num_segments`` k-gap segments from fresh sprite episodes.
+    """Windows of ``num_segments`` k-gap segments from fresh synthetic episodes.
 
     Args:
         num_windows: W.
@@ -39,6 +40,9 @@ def sprite_eval_windows(
         num_episodes: episodes rendered (windows are drawn from them at random).
         episode_length: frames per episode; defaults to ``n k + 1 + k``.
         seed: video and sampling seed; use one that pretraining did not see (default 1).
+        video: ``"sprites"`` (:func:`make_sprite_video`) or ``"translation"``
+            (:func:`make_translation_video`, a panning camera; ``sprite_size`` and
+            ``num_distractors`` do not apply).
 
     Returns:
         TensorDict ``[W]``: ``pixels`` uint8 ``[W, n + 1, 3, H, W]``, ``episode`` and ``index``
@@ -49,22 +53,27 @@ def sprite_eval_windows(
     length = episode_length if episode_length is not None else span + 1 + gap
     if length < span + 1:
         raise ValueError(f"episodes of {length} frames are too short for {num_segments} x {gap}")
-    video = make_sprite_video(
-        num_episodes,
-        length,
-        image_size=image_size,
-        sprite_size=sprite_size,
-        num_distractors=num_distractors,
-        seed=seed,
-    )
+    if video == "sprites":
+        frames = make_sprite_video(
+            num_episodes,
+            length,
+            image_size=image_size,
+            sprite_size=sprite_size,
+            num_distractors=num_distractors,
+            seed=seed,
+        )
+    elif video == "translation":
+        frames = make_translation_video(num_episodes, length, image_size=image_size, seed=seed)
+    else:
+        raise ValueError(f"video={video!r}; expected 'sprites' or 'translation'")
     gen = torch.Generator().manual_seed(seed)
     episode = torch.randint(num_episodes, (num_windows,), generator=gen)
     index = torch.randint(length - span, (num_windows,), generator=gen)
     steps = index[:, None] + gap * torch.arange(num_segments + 1)
-    agent = video.positions[episode[:, None], steps, 0]
+    agent = frames.positions[episode[:, None], steps, 0]
     return TensorDict(
         {
-            PIXELS_KEY: video.frames[episode[:, None], steps],
+            PIXELS_KEY: frames.frames[episode[:, None], steps],
             EPISODE_KEY: episode,
             INDEX_KEY: index,
             "displacement": agent[:, 1:] - agent[:, :-1],

@@ -124,8 +124,10 @@ def load_windows(
             num_episodes=int(s.num_episodes),
             num_distractors=int(s.num_distractors),
             seed=int(s.seed),
+            video=str(s.get("video", "sprites")),
         )
-        return windows, {**info, "source": "synthetic sprites", "video_seed": int(s.seed)}
+        source = f"synthetic {s.get('video', 'sprites')}"
+        return windows, {**info, "source": source, "video_seed": int(s.seed)}
     if cfg.data_path is None:
         raise ValueError("set data_path=<dataset folder> or synthetic=true")
     import dlam.data as data

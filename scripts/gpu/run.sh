@@ -62,7 +62,7 @@ if [ -n "${DATA:-}" ]; then
   EVAL_DATA=("data_path=$DATA" "camera=${CAMERA:-corner2}")
 else
   TRAIN_DATA=(data=synthetic data.video=translation "${SYNTHETIC_EXTRA[@]}")
-  EVAL_DATA=(synthetic=true)
+  EVAL_DATA=(synthetic=true synthetic_data.video=translation)
 fi
 read -r -a TRAIN_OVERRIDES_ARR <<< "${TRAIN_OVERRIDES:-}"
 EVAL_BF16=$([ "$DEVICE" = cpu ] && echo false || echo true)
@@ -118,8 +118,6 @@ for v in $VARIANTS; do
   if [ $rc = 124 ] || [ $rc = 130 ] || [ $rc = 137 ]; then
     echo "pretrain_$v: cut at PRETRAIN_TIMEOUT=${PRETRAIN_TIMEOUT}s; latest checkpoint: $(cat "$WORK/runs/$v/checkpoints/latest" 2>/dev/null)" | tee -a "$OUT/timing.txt"
   elif [ $rc != 0 ]; then FAILED=1; fi
-  # Evaluation windows: the evaluate recipe renders synthetic windows as sprites only (no
-  # translation option), so the translation-trained models are evaluated on held-out sprite video.
   stage "evaluate_$v" $PY -m dlam.recipes.evaluate checkpoint="$WORK/runs/$v" "${EVAL_DATA[@]}" \
       out_dir="$WORK/eval/$v" device=$DEVICE autocast_bf16=$EVAL_BF16 plots=true \
       num_windows=$EVAL_WINDOWS "${EVAL_EXTRA[@]}" || FAILED=1

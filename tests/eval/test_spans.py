@@ -151,3 +151,16 @@ class TestReconstructionSweep:
                 {"direct": torch.zeros(2, 3, 4, 4)},
                 [1, 2, 3, 4, 5],
             )
+
+
+def test_translation_windows_carry_the_pan():
+    from dlam.eval import sprite_eval_windows
+
+    windows = sprite_eval_windows(3, gap=2, num_segments=2, image_size=16, video="translation")
+    assert windows["pixels"].shape == (3, 3, 3, 16, 16)
+    shift = windows["displacement"][0, 0].long()  # (row, col) motion of the crop over a segment
+    a, b = windows["pixels"][0, 0].float(), windows["pixels"][0, 1].float()
+    dy, dx = shift.tolist()
+    ys, yt = slice(max(dy, 0), 16 + min(dy, 0)), slice(max(-dy, 0), 16 + min(-dy, 0))
+    xs, xt = slice(max(dx, 0), 16 + min(dx, 0)), slice(max(-dx, 0), 16 + min(-dx, 0))
+    torch.testing.assert_close(a[:, ys, xs], b[:, yt, xt])  # the target is the shifted source
