@@ -13,7 +13,15 @@ from dlam.data.format import (
 from dlam.data.importing import ImportReport
 from dlam.data.lerobot import import_lerobot
 from dlam.data.rollouts import episode_from_rollout
-from dlam.data.samplers import VIEW_KEY, TripletSampler, benchmark_sampling, sample_eval_windows
+from dlam.data.samplers import (
+    VIEW_KEY,
+    EqualGapSampler,
+    TripletFrames,
+    TripletSampler,
+    benchmark_sampling,
+    make_triplet_buffer,
+    sample_eval_windows,
+)
 from dlam.data.splits import assign_splits
 from dlam.data.video import VideoDecodeError, read_video, resize_frames
 from dlam.data.video_folder import import_video_folder
@@ -21,6 +29,9 @@ from dlam.data.writer import EpisodeDatasetWriter
 
 __all__ = [
     "VIEW_KEY",
+    "EqualGapSampler",
+    "TripletFrames",
+    "make_triplet_buffer",
     "DatasetFormatError",
     "EpisodeDataset",
     "EpisodeDatasetWriter",

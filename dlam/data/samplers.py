@@ -13,16 +13,24 @@ import os
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import torch
-from tensordict import TensorDict
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import ReplayBuffer
+from torchrl.data.replay_buffers.samplers import Sampler
+from torchrl.envs import Transform
 
 from dlam.data.dataset import EpisodeDataset, load_dataset
-from dlam.keys import EPISODE_KEY, GAP_KEY, INDEX_KEY, PIXELS_KEY
+from dlam.keys import EPISODE_KEY, GAP_KEY, INDEX_KEY, PIXELS_KEY, image_key
 
 __all__ = [
     "VIEW_KEY",
+    "EqualGapSampler",
+    "TripletFrames",
     "TripletSampler",
+    "make_triplet_buffer",
     "benchmark_sampling",
     "sample_eval_windows",
 ]
@@ -59,7 +67,10 @@ class _Starts:
         if skipped:
             logger.info(
                 "%s: skipping %d of %d episodes shorter than %d frames.",
-                what, skipped, len(episodes), span + 1,
+                what,
+                skipped,
+                len(episodes),
+                span + 1,
             )
         if not keep.any():
             raise ValueError(
@@ -103,6 +114,144 @@ def _split_episodes(dataset: EpisodeDataset, split: str | None) -> torch.Tensor:
 def _frames(dataset: EpisodeDataset, camera: str) -> torch.Tensor:
     # A plain-tensor view of the memmap skips the subclass dispatch on every gather.
     return dataset.frames(camera).as_subclass(torch.Tensor)
+
+
+class EqualGapSampler(Sampler):
+    """A TorchRL sampler of equal-gap triplets ``(a, a + k, a + 2k)`` inside single episodes.
+
+    It samples rows of the dataset's storage (:meth:`EpisodeDataset.as_storage`): each sample is
+    an index ``[B, 3]`` of three global frame numbers of one episode, so that a
+    :class:`~torchrl.data.ReplayBuffer` over that storage returns ``[B, 3]`` frame rows;
+    :class:`TripletFrames` turns them into the pretraining batch (see
+    :func:`make_triplet_buffer`). The start is uniform over every valid start of the eligible
+    episodes for the gap, and the gap uniform over ``gaps``.
+
+    Args:
+        dataset (EpisodeDataset): the dataset whose storage is sampled.
+
+    Keyword Args:
+        gaps (int or sequence of int): the frame gap k, or the set it is drawn from. Defaults to 10.
+        split (str, optional): ``"train"`` (default), ``"heldout"`` or ``None`` for all episodes.
+        seed (int): seed of the sampler's own generator. Defaults to 0.
+    """
+
+    def __init__(
+        self,
+        dataset: EpisodeDataset,
+        *,
+        gaps: int | Sequence[int] = 10,
+        split: str | None = "train",
+        seed: int = 0,
+    ) -> None:
+        super().__init__()
+        gaps = [gaps] if isinstance(gaps, int) else [int(g) for g in gaps]
+        if not gaps or min(gaps) < 1:
+            raise ValueError(f"gaps must be positive integers, got {gaps}.")
+        self.gaps = torch.tensor(gaps, dtype=torch.int64)
+        episodes = _split_episodes(dataset, split)
+        self._starts = [
+            _Starts.build(dataset, episodes, 2 * k, f"triplets with gap {k} ({split} split)")
+            for k in gaps
+        ]
+        self.generator = torch.Generator().manual_seed(int(seed))
+
+    def draw(
+        self, size: int, generator: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """``size`` triplets: episode ids, start index inside the episode, gap ``[B]`` each, and the
+        global frame numbers ``[B, 3]``."""
+        generator = self.generator if generator is None else generator
+        which = torch.randint(len(self._starts), (size,), generator=generator)
+        episode = torch.empty(size, dtype=torch.int64)
+        index = torch.empty(size, dtype=torch.int64)
+        first = torch.empty(size, dtype=torch.int64)
+        for position, starts in enumerate(self._starts):
+            mask = which == position
+            count = int(mask.sum())
+            if count:
+                episode[mask], index[mask], first[mask] = starts.locate(
+                    starts.draw(count, generator)
+                )
+        gap = self.gaps[which]
+        frames = torch.stack((first, first + gap, first + 2 * gap), dim=1)
+        return episode, index, gap, frames
+
+    def sample(self, storage: Any, batch_size: int) -> tuple[torch.Tensor, dict]:
+        return self.draw(int(batch_size))[3], {}
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """The generator state, to resume the exact stream of samples."""
+        return {"generator": self.generator.get_state()}
+
+    def load_state_dict(self, state_dict: dict[str, torch.Tensor]) -> None:
+        self.generator.set_state(state_dict["generator"])
+
+    def _empty(self) -> None:
+        pass
+
+    def dumps(self, path: str | os.PathLike) -> None:
+        torch.save(self.state_dict(), Path(path) / "equal_gap_sampler.pt")
+
+    def loads(self, path: str | os.PathLike) -> None:
+        self.load_state_dict(torch.load(Path(path) / "equal_gap_sampler.pt", weights_only=True))
+
+
+class TripletFrames(Transform):
+    """Replay-buffer transform: ``[B, 3]`` frame rows of one camera → the pretraining batch.
+
+    Keys:
+        - in: ``("observation", "image", camera)`` uint8 ``[B, 3, 3, H, W]``, ``episode`` and
+          ``step`` int64 ``[B, 3]`` (the storage's per-frame entries).
+        - out (a new TensorDict ``[B]``): ``pixels`` ``[B, 3, 3, H, W]``, ``episode``, ``index``
+          (step of frame a), ``gap`` (k).
+    """
+
+    def __init__(self, camera: str) -> None:
+        super().__init__()
+        self.camera = camera
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        step = tensordict.get("step")
+        if step.ndim != 2 or step.shape[1] != 3:
+            raise ValueError(f"TripletFrames expects [B, 3] frame rows; got {tuple(step.shape)}")
+        return TensorDict(
+            {
+                PIXELS_KEY: tensordict.get(image_key(self.camera)),
+                EPISODE_KEY: tensordict.get(EPISODE_KEY)[:, 0],
+                INDEX_KEY: step[:, 0],
+                GAP_KEY: step[:, 1] - step[:, 0],
+            },
+            batch_size=step.shape[:1],
+        )
+
+
+def make_triplet_buffer(
+    dataset: EpisodeDataset | str | os.PathLike,
+    *,
+    camera: str | None = None,
+    batch_size: int = 32,
+    gaps: int | Sequence[int] = 10,
+    split: str | None = "train",
+    seed: int = 0,
+) -> ReplayBuffer:
+    """A TorchRL :class:`~torchrl.data.ReplayBuffer` over the dataset's (TensorDict) storage that
+    samples equal-gap triplets of one camera (:class:`EqualGapSampler` + :class:`TripletFrames`).
+
+    ``buffer.sample()`` returns the same layout as :meth:`TripletSampler.sample`; the buffer only
+    reads (nothing is ever written to it). It is a plain ``ReplayBuffer``: a
+    ``TensorDictReplayBuffer`` would write the sampled storage index under ``"index"``, which is
+    the triplet's frame index in dlam's keys. :class:`TripletSampler` is the faster path for the
+    training loop (one gather of the camera's frames, several cameras at once).
+    """
+    if not isinstance(dataset, EpisodeDataset):
+        dataset = load_dataset(dataset)
+    camera = _resolve_cameras(dataset, camera)[0]
+    return ReplayBuffer(
+        storage=dataset.as_storage(),
+        sampler=EqualGapSampler(dataset, gaps=gaps, split=split, seed=seed),
+        batch_size=batch_size,
+        transform=TripletFrames(camera),
+    )
 
 
 class TripletSampler:
@@ -153,22 +302,15 @@ class TripletSampler:
         if not isinstance(dataset, EpisodeDataset):
             dataset = load_dataset(dataset)
         self.dataset = dataset
-        gaps = [gaps] if isinstance(gaps, int) else [int(g) for g in gaps]
-        if not gaps or min(gaps) < 1:
-            raise ValueError(f"gaps must be positive integers, got {gaps}.")
         if batch_size < 1:
             raise ValueError(f"batch_size must be positive, got {batch_size}.")
         self.batch_size = int(batch_size)
-        self.gaps = torch.tensor(gaps, dtype=torch.int64)
         self.cameras = _resolve_cameras(dataset, cameras)
         self.split = split
-        episodes = _split_episodes(dataset, split)
-        self._starts = [
-            _Starts.build(dataset, episodes, 2 * k, f"triplets with gap {k} ({split} split)")
-            for k in gaps
-        ]
+        self.indices = EqualGapSampler(dataset, gaps=gaps, split=split, seed=seed)
+        self.gaps = self.indices.gaps
         self._frames = [_frames(dataset, c) for c in self.cameras]
-        self.generator = torch.Generator().manual_seed(int(seed))
+        self.generator = self.indices.generator
 
     def state_dict(self) -> dict[str, torch.Tensor]:
         """The generator state, to resume the exact stream of batches."""
@@ -182,19 +324,7 @@ class TripletSampler:
         """Draws one batch (see the class docstring for its keys)."""
         size = self.batch_size if batch_size is None else int(batch_size)
         generator = self.generator
-        which = torch.randint(len(self._starts), (size,), generator=generator)
-        episode = torch.empty(size, dtype=torch.int64)
-        index = torch.empty(size, dtype=torch.int64)
-        first = torch.empty(size, dtype=torch.int64)
-        for position, starts in enumerate(self._starts):
-            mask = which == position
-            count = int(mask.sum())
-            if count:
-                episode[mask], index[mask], first[mask] = starts.locate(
-                    starts.draw(count, generator)
-                )
-        gap = self.gaps[which]
-        frames = torch.stack((first, first + gap, first + 2 * gap), dim=1)  # [B, 3]
+        episode, index, gap, frames = self.indices.draw(size, generator)
         out = {EPISODE_KEY: episode, INDEX_KEY: index, GAP_KEY: gap}
         if len(self._frames) == 1:
             pixels = self._frames[0][frames.reshape(-1)]
@@ -261,14 +391,20 @@ def sample_eval_windows(
         )
     span = gap * num_segments
     starts = _Starts.build(
-        dataset, dataset.split(split), span,
+        dataset,
+        dataset.split(split),
+        span,
         f"evaluation windows of {num_segments} x {gap} frames ({split} split)",
     )
     if starts.total < num_windows:
         logger.warning(
             "Only %d evaluation windows of %d frames exist in the %s split of %s; "
             "returning all of them instead of %d.",
-            starts.total, span + 1, split, dataset.path, num_windows,
+            starts.total,
+            span + 1,
+            split,
+            dataset.path,
+            num_windows,
         )
     generator = torch.Generator().manual_seed(int(seed))
     flat = torch.randperm(starts.total, generator=generator)[:num_windows]
@@ -313,9 +449,7 @@ def benchmark_sampling(
     Returns:
         Triplets per second.
     """
-    sampler = TripletSampler(
-        dataset, batch_size=batch_size, gaps=gaps, cameras=cameras, seed=seed
-    )
+    sampler = TripletSampler(dataset, batch_size=batch_size, gaps=gaps, cameras=cameras, seed=seed)
     for _ in range(5):
         sampler.sample()
     start = time.perf_counter()

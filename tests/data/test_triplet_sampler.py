@@ -85,3 +85,30 @@ class TestTripletSampler:
         dataset = make_dataset(LENGTHS)
         assert TripletSampler(dataset.path, gaps=2).sample().batch_size == (32,)
         assert benchmark_sampling(dataset, 32, gaps=2, num_batches=5) > 0
+
+
+class TestTorchRLTripletBuffer:
+    def test_replay_buffer_yields_the_triplet_batch(self, make_dataset):
+        from dlam.data import make_triplet_buffer
+
+        dataset = make_dataset(LENGTHS)
+        buffer = make_triplet_buffer(dataset, camera="corner2", batch_size=32, gaps=(2, 5), seed=3)
+        for _ in range(10):
+            batch = buffer.sample()
+            assert batch.batch_size == (32,)
+            assert batch["pixels"].shape == (32, 3, 3, 8, 8)
+            assert set(batch["gap"].tolist()) <= {2, 5}
+            _check_batch(dataset, batch)  # inside train episodes, frames exactly k apart
+
+    def test_same_seed_same_stream_and_matches_triplet_sampler(self, make_dataset):
+        from dlam.data import make_triplet_buffer
+
+        dataset = make_dataset(LENGTHS)
+        a = make_triplet_buffer(dataset, camera="corner2", batch_size=16, seed=4)
+        b = make_triplet_buffer(dataset, camera="corner2", batch_size=16, seed=4)
+        sampler = TripletSampler(dataset, batch_size=16, gaps=10, cameras="corner2", seed=4)
+        for _ in range(3):
+            x, y, z = a.sample(), b.sample(), sampler.sample()
+            assert torch.equal(x["pixels"], y["pixels"])
+            for key in ("pixels", "episode", "index", "gap"):
+                assert torch.equal(x[key], z[key]), key
