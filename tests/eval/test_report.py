@@ -39,19 +39,17 @@ TOP_KEYS = {
     "variance",
     "seconds",
 }
-TINY = [
-    f"untrained.model.{key}={value}"
-    for key, value in dict(
-        image_size=16,
-        patch_size=8,
-        width=32,
-        encoder_depth=1,
-        decoder_depth=1,
-        num_heads=2,
-        num_latents=2,
-        latent_dim=4,
-    ).items()
-]
+TINY_SIZES = dict(
+    image_size=16,
+    patch_size=8,
+    width=32,
+    encoder_depth=1,
+    decoder_depth=1,
+    num_heads=2,
+    num_latents=2,
+    latent_dim=4,
+)
+TINY = [f"untrained.model.{key}={value}" for key, value in TINY_SIZES.items()]
 RECIPE_OVERRIDES = [
     *TINY,
     "synthetic=true",
@@ -74,17 +72,7 @@ def windows():
 def dlam_result(windows):
     from dlam.modules import ModelConfig
 
-    config = ModelConfig(
-        image_size=16,
-        patch_size=8,
-        width=32,
-        encoder_depth=1,
-        decoder_depth=1,
-        num_heads=2,
-        num_latents=2,
-        latent_dim=4,
-    )
-    encoder, decoder = build_model(config, "dlam")
+    encoder, decoder = build_model(ModelConfig(**TINY_SIZES), "dlam")
     model = EvalModel(encoder.eval(), decoder.eval(), get_variant("dlam"), 0.2, name="tiny-dlam")
     return evaluate(model, windows, SETTINGS, data_info={"gap": 1, "source": "test"})
 
