@@ -179,7 +179,9 @@ def collapse_verdict(
             f"the latent mean has collapsed: RMS per element {rms:.2e} < {thresholds.min_rms:g}"
         )
     if not active_fraction > 0:
-        reasons.append("no latent dimension is active")
+        # The activity thresholds are absolute (variance or KL per dimension), so a small but
+        # informative latent can pass none of them: the decode gaps decide collapse, this warns.
+        warnings.append("no latent dimension passes the absolute activity threshold")
     if not shuffled_gap_db >= thresholds.min_shuffled_gap_db:
         warnings.append(
             f"z taken from another window decodes within {shuffled_gap_db:.2f} dB of the true z: "

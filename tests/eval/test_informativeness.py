@@ -108,3 +108,27 @@ class TestVerdict:
 
     def test_nan_gap_collapses(self):
         assert self._verdict(zero_gap_db=float("nan"))["collapsed"]
+
+
+def test_small_informative_latent_is_not_called_collapsed():
+    from dlam.eval import CollapseThresholds, collapse_verdict
+
+    verdict = collapse_verdict(
+        zero_gap_db=3.9,
+        shuffled_gap_db=3.8,
+        rms=0.05,
+        active_fraction=0.0,  # no dimension's variance reaches the absolute 0.01
+        direct_gain_db=3.6,
+        thresholds=CollapseThresholds(),
+    )
+    assert not verdict["collapsed"]
+    assert any("activity threshold" in w for w in verdict["warnings"])
+    collapsed = collapse_verdict(
+        zero_gap_db=0.0,
+        shuffled_gap_db=0.0,
+        rms=0.05,
+        active_fraction=0.0,
+        direct_gain_db=1.0,
+        thresholds=CollapseThresholds(),
+    )
+    assert collapsed["collapsed"]
