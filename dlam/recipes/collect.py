@@ -32,10 +32,10 @@ from dlam.data import (
     import_video_folder,
 )
 from dlam.data.format import read_metadata
+from dlam.recipes import CONFIG_PATH
 
 __all__ = ["SOURCES", "collect_metaworld", "episode_seed", "main", "run"]
 
-CONFIG_PATH = str(Path(__file__).resolve().parents[2] / "configs")
 
 logger = logging.getLogger(__name__)
 
@@ -50,8 +50,9 @@ def _finished(path: Path, overwrite: bool) -> bool:
     if overwrite or not path.exists():
         return False
     read_metadata(path)
-    logger.info("%s already holds a finished dataset; nothing to do (overwrite=true redoes it).",
-                path)
+    logger.info(
+        "%s already holds a finished dataset; nothing to do (overwrite=true redoes it).", path
+    )
     return True
 
 

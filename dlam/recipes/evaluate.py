@@ -31,11 +31,11 @@ from dlam.eval import (
     write_outputs,
 )
 from dlam.modules import ModelConfig, build_model
+from dlam.recipes import CONFIG_PATH
 from dlam.variants import get_variant
 
 __all__ = ["CONFIG_PATH", "UNTRAINED_PREFIX", "load_model", "load_windows", "main", "run"]
 
-CONFIG_PATH = str(Path(__file__).resolve().parents[2] / "configs")
 #: ``checkpoint=untrained:<variant>`` builds a randomly initialised model (smoke runs only).
 UNTRAINED_PREFIX = "untrained:"
 #: Folder names inside a run directory that do not name the model.

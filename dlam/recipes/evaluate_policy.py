@@ -116,8 +116,12 @@ def evaluate_policy(
     max_steps = max_episode_steps or env_preset["max_episode_steps"]
     replan = replan_every or spec.replan_every or loaded.replan_every
     if replan > cfg.horizon:
-        logger.warning("replan_every=%d exceeds the policy's horizon %d; re-planning every %d",
-                       replan, cfg.horizon, cfg.horizon)
+        logger.warning(
+            "replan_every=%d exceeds the policy's horizon %d; re-planning every %d",
+            replan,
+            cfg.horizon,
+            cfg.horizon,
+        )
         replan = cfg.horizon
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -131,8 +135,9 @@ def evaluate_policy(
             f"(it knows {len(cfg.instructions)}: {list(cfg.instructions)[:5]}...); evaluate "
             "tasks its dataset covers"
         )
-    bar = tqdm(total=len(task_list) * episodes, disable=not progress, desc="evaluate",
-               unit="episode")
+    bar = tqdm(
+        total=len(task_list) * episodes, disable=not progress, desc="evaluate", unit="episode"
+    )
     for task in task_list:
         result = TaskResult(task)
         for episode in range(episodes):
@@ -141,8 +146,12 @@ def evaluate_policy(
             env = None
             try:
                 env = make_metaworld_env_from_preset(
-                    spec.env_preset, task, cameras=list(cfg.views), resolution=cfg.image_size,
-                    max_episode_steps=max_steps, seed=seed,
+                    spec.env_preset,
+                    task,
+                    cameras=list(cfg.views),
+                    resolution=cfg.image_size,
+                    max_episode_steps=max_steps,
+                    seed=seed,
                 )
                 env.append_transform(InitTracker())
                 with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
@@ -159,8 +168,9 @@ def evaluate_policy(
             result.successes.append(success)
             if frames is not None and len(videos) < num_videos:
                 try:
-                    videos.append(str(write_video(out / "videos" / f"{task}_ep{episode}.mp4",
-                                                  frames)))
+                    videos.append(
+                        str(write_video(out / "videos" / f"{task}_ep{episode}.mp4", frames))
+                    )
                 except Exception as err:  # videos are a nicety: never lose the results
                     logger.warning("could not write the video of %s/%d: %s", task, episode, err)
             bar.update()

@@ -28,11 +28,10 @@ from tqdm.auto import tqdm
 from dlam.data import EpisodeDataset
 from dlam.data.policy_dataset import LatentLabels, default_labels_path
 from dlam.modules.tokenizer import frames_to_float
+from dlam.recipes import CONFIG_PATH
 from dlam.training import load_pretrained
 
 __all__ = ["CONFIG_PATH", "label_dataset", "main"]
-
-CONFIG_PATH = str(Path(__file__).resolve().parents[2] / "configs")
 
 
 @torch.no_grad()
@@ -86,7 +85,7 @@ def label_dataset(
     n = dataset.num_frames
     valid = torch.zeros(n, dtype=torch.bool)
     for record in dataset.episodes:
-        valid[record.start: record.stop - 1] = True
+        valid[record.start : record.stop - 1] = True
     rows = valid.nonzero().squeeze(-1)
     k, d = pretrained.model_config.num_latents, pretrained.model_config.latent_dim
     latents = {}
@@ -95,7 +94,7 @@ def label_dataset(
         frames = dataset.frames(view)
         z = torch.zeros(n, k, d)
         for start in range(0, rows.numel(), batch_size):
-            t = rows[start: start + batch_size]
+            t = rows[start : start + batch_size]
             source = frames_to_float(frames[t]).to(device)
             target = frames_to_float(frames[t + 1]).to(device)
             z[t] = pretrained.encoder(source, target)[0].float().cpu()

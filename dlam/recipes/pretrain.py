@@ -27,6 +27,7 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from dlam.recipes import CONFIG_PATH
 from dlam.training import (
     CheckpointManager,
     DistributedContext,
@@ -45,8 +46,6 @@ from dlam.training import (
 )
 
 __all__ = ["CONFIG_PATH", "main", "run"]
-
-CONFIG_PATH = str(Path(__file__).resolve().parents[2] / "configs")
 
 
 def run(cfg: DictConfig) -> TrainSummary:

@@ -38,6 +38,7 @@ from dlam.envs.latent_target import LatentTargetTransform
 from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor
 from dlam.objectives import check_finite_losses
 from dlam.objectives.flow_matching import FlowMatchingLoss
+from dlam.recipes import CONFIG_PATH
 from dlam.training import (
     CheckpointError,
     CheckpointManager,
@@ -54,7 +55,6 @@ from dlam.training.checkpoint import capture_rng_state, restore_rng_state
 
 __all__ = ["CONFIG_PATH", "POLICY_KIND", "LoadedPolicy", "load_policy", "main", "run"]
 
-CONFIG_PATH = str(Path(__file__).resolve().parents[2] / "configs")
 #: ``config.json["kind"]`` of a policy checkpoint.
 POLICY_KIND = "dlam-policy"
 LATENT_SOURCES = ("labels", "encoder")
@@ -125,14 +125,15 @@ def _latent_source(
         raise ValueError("latent_source=encoder needs encoder_checkpoint=<pretraining checkpoint>")
     pretrained = load_pretrained(config["encoder_checkpoint"])
     transform = LatentTargetTransform(pretrained.encoder, views, config["policy"]["horizon"])
-    encoder = {"path": str(pretrained.path), "variant": pretrained.variant,
-               "step": pretrained.step}
+    encoder = {"path": str(pretrained.path), "variant": pretrained.variant, "step": pretrained.step}
     shape = (pretrained.model_config.num_latents, pretrained.model_config.latent_dim)
     return None, transform, encoder, shape
 
 
 def _actor_config(
-    policy: dict[str, Any], sampler: PolicyChunkSampler, latent_shape: tuple[int, int] | None,
+    policy: dict[str, Any],
+    sampler: PolicyChunkSampler,
+    latent_shape: tuple[int, int] | None,
     image_size: int,
 ) -> FlowActorConfig:
     joint = latent_shape is not None
@@ -242,14 +243,20 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         )
 
     autocast = (
-        torch.autocast("cpu", dtype=torch.bfloat16) if trainer["autocast"] == "bf16"
+        torch.autocast("cpu", dtype=torch.bfloat16)
+        if trainer["autocast"] == "bf16"
         else nullcontext()
     )
     actor.train()
     metrics: dict[str, float] = {}
     path = latest
-    bar = tqdm(total=trainer["steps"], initial=start, disable=not trainer["progress"],
-               desc="train_policy", unit="step")
+    bar = tqdm(
+        total=trainer["steps"],
+        initial=start,
+        disable=not trainer["progress"],
+        desc="train_policy",
+        unit="step",
+    )
     tick = time.perf_counter()
     for step in range(start + 1, trainer["steps"] + 1):
         batch = sampler.sample(trainer["batch_size"])
