@@ -1,0 +1,216 @@
+"""Regenerate ``docs/RESULTS.md`` from metrics files.
+
+Two steps, both run by default::
+
+    python -m dlam.recipes.results                 # gather runs/results into docs/results, render
+    python -m dlam.recipes.results --no-gather     # render from the committed store only
+
+*Gather* reads the experiment folders that ``scripts/results/*.sh`` write
+(``runs/results/<bench>/``: ``run_info.json``, ``seed<s>/<variant>/`` pretraining runs,
+``seed<s>/compare/comparison.json``; policies: ``seed<s>/<policy>/eval/results.json``) and writes
+the compact store that is committed (``docs/results/<bench>/``: ``run_info.json``,
+``seed<s>.json``, the first seed's figures). *Render* builds the document from the store alone,
+so the committed doc can be regenerated without rerunning anything. No number in the document is
+typed: the prose of ``docs/results/notes.md`` is included verbatim and carries none.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+from omegaconf import OmegaConf
+
+from dlam.eval.results_doc import load_benchmark, policy_tables, render_benchmark
+
+__all__ = ["BENCHMARKS", "gather_benchmark", "gather_policies", "main", "render_document"]
+
+#: ``{folder: (title, description, show the paper-style comparison)}``, in document order.
+BENCHMARKS: dict[str, tuple[str, str, bool]] = {
+    "synthetic": (
+        "Synthetic benchmark: panning video with a known displacement",
+        "A camera pans over a random texture with a per-episode velocity "
+        "(`dlam.data.make_translation_video`), so every transition has a ground-truth "
+        "displacement that composes additively and reverses by negation. Made by "
+        "`scripts/results/synthetic.sh`; held-out windows come from a video of another seed.",
+        True,
+    ),
+    "protocol": (
+        "Protocol ablation: why the encoder fuses the two frames early",
+        "The same synthetic runs (seed 0) against the same variants with the paper-style late "
+        "fusion (each frame tokenized and encoded, queries attend over both), same budget. Made by "
+        "`scripts/results/protocol.sh`.",
+        False,
+    ),
+    "metaworld": (
+        "MetaWorld MT50 scripted-expert video",
+        "All 50 MT50 tasks, scripted experts, corner2 camera, 64 px, frame gap k = 10; held-out "
+        "windows come from held-out episodes. Made by `scripts/results/metaworld.sh`.",
+        True,
+    ),
+}
+
+_FIGURES = {
+    "relations_vs_span.png": "relations_vs_span.png",
+    "psnr_vs_span.png": "psnr_vs_span.png",
+    "dlam/reconstruction_strip.png": "dlam_reconstruction_strip.png",
+    "dlam/latent_pca.png": "dlam_latent_pca.png",
+}
+
+
+def _read_curve(path: Path) -> list[list[float]]:
+    if not path.is_file():
+        return []
+    with path.open() as f:
+        return [[float(step), float(value)] for step, value in csv.reader(f)]
+
+
+def _run_facts(run_dir: Path) -> dict[str, Any]:
+    """Steps, batch, wall time and the |μ| curve of one pretraining folder."""
+    facts: dict[str, Any] = {}
+    config = run_dir / ".hydra" / "config.yaml"
+    if config.is_file():
+        cfg = OmegaConf.load(config)
+        facts["steps"] = int(cfg.trainer.steps)
+        facts["batch_size"] = int(cfg.trainer.batch_size)
+    if (run_dir / "wall_s").is_file():
+        facts["wall_s"] = float((run_dir / "wall_s").read_text())
+    facts["loc_abs_mean"] = _read_curve(run_dir / "logs" / "scalars" / "train" / "loc_abs_mean.csv")
+    return facts
+
+
+def gather_benchmark(source: Path, store: Path) -> int:
+    """Copy one experiment folder's results into the store; returns the number of seeds found."""
+    info = json.loads((source / "run_info.json").read_text())
+    extra = {p.parent.name: float(p.read_text()) for p in source.glob("*/wall_s")}
+    evaluation = [float(p.read_text()) for p in source.glob("seed*/compare/wall_s")]
+    if evaluation:
+        extra["evaluation"] = sum(evaluation)
+    if extra:
+        info["extra_wall_s"] = extra
+    seeds = sorted(source.glob("seed*/compare/comparison.json"), key=lambda p: p.parts[-3])
+    if not seeds:
+        return 0
+    if store.exists():
+        shutil.rmtree(store)
+    store.mkdir(parents=True)
+    (store / "run_info.json").write_text(json.dumps(info, indent=2) + "\n")
+    for comparison in seeds:
+        seed_dir = comparison.parent.parent
+        metrics = json.loads(comparison.read_text())
+        overrides = OmegaConf.load(comparison.parent / ".hydra" / "config.yaml")
+        runs = {
+            name: _run_facts(Path(str(checkpoint)))
+            for name, checkpoint in zip(overrides.names, overrides.checkpoints, strict=True)
+        }
+        payload = {"metrics": metrics, "runs": runs}
+        (store / f"{seed_dir.name}.json").write_text(json.dumps(payload, indent=1) + "\n")
+    first = seeds[0].parent
+    for src, dst in _FIGURES.items():
+        if (first / src).is_file():
+            shutil.copyfile(first / src, store / dst)
+    return len(seeds)
+
+
+def gather_policies(source: Path, store: Path) -> int:
+    """Copy the policy evaluations (``seed<s>/<policy>/eval/results.json``) into the store."""
+    results = sorted(source.glob("seed*/*/eval/results.json"))
+    if not results:
+        return 0
+    if store.exists():
+        shutil.rmtree(store)
+    store.mkdir(parents=True)
+    shutil.copyfile(source / "run_info.json", store / "run_info.json")
+    by_seed: dict[str, dict[str, dict[str, Any]]] = {}
+    for path in results:
+        run_dir = path.parent.parent
+        seed = by_seed.setdefault(run_dir.parent.name, {"results": {}, "runs": {}})
+        seed["results"][run_dir.name] = json.loads(path.read_text())
+        facts = _run_facts(run_dir)
+        facts.pop("loc_abs_mean")
+        if (path.parent / "wall_s").is_file():
+            facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())
+        seed["runs"][run_dir.name] = facts
+    for name, payload in by_seed.items():
+        (store / f"{name}.json").write_text(json.dumps(payload, indent=1) + "\n")
+    return len(by_seed)
+
+
+def _policy_section(folder: Path, encoders: dict[str, str]) -> str:
+    info = json.loads((folder / "run_info.json").read_text())
+    seeds = {int(p.stem[4:]): json.loads(p.read_text()) for p in sorted(folder.glob("seed*.json"))}
+    settings = "\n".join(f"- {k}: `{v}`" for k, v in info.get("settings", {}).items())
+    return "\n\n".join(
+        [
+            "## Policy transfer on MetaWorld",
+            "Flow-matching policies trained on the expert episodes of the MetaWorld benchmark "
+            "above (same data, steps and seed), the joint ones with the latent means of that "
+            "benchmark's frozen encoders as extra targets; only actions are executed. Made by "
+            "`scripts/results/policy.sh`.",
+            f"- hardware: {info.get('hardware')}; commit `{info.get('commit')}`; started "
+            f"{info.get('started')}\n{settings}",
+            policy_tables(seeds, collapsed=encoders),
+        ]
+    )
+
+
+def render_document(store: Path, doc: Path) -> str:
+    """The whole document from the store (benchmarks without a folder are left out)."""
+    notes = store / "notes.md"
+    parts = [
+        "# Results",
+        "Generated by `python -m dlam.recipes.results` from the metrics files under "
+        f"`{store.as_posix()}/` (one `seed<s>.json` per seed with every variant's `metrics.json`, "
+        "and `run_info.json` with the commit, hardware and exact overrides). Rerun the "
+        "experiments with `scripts/results/{synthetic,protocol,metaworld}.sh`. Across seeds a cell "
+        "is mean ± sample standard deviation.",
+    ]
+    if notes.is_file():
+        parts.append(notes.read_text().strip())
+    encoders: dict[str, str] = {}
+    for name, (title, description, comparison) in BENCHMARKS.items():
+        folder = store / name
+        if not (folder / "run_info.json").is_file():
+            continue
+        bench = load_benchmark(folder, figures_relative_to=doc.parent)
+        parts.append(
+            render_benchmark(bench, title=title, description=description, comparison=comparison)
+        )
+        if name == "metaworld":
+            encoders = {
+                v: f"collapsed in {c}/{len(bench.seeds)} seeds"
+                for v, c in ((v, bench.collapsed_count(v)) for v in bench.variants)
+            }
+    if (store / "policy" / "run_info.json").is_file():
+        parts.append(_policy_section(store / "policy", encoders))
+    return "\n\n".join(parts) + "\n"
+
+
+def main(argv: list[str] | None = None) -> None:
+    """The ``dlam-results`` entry point."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=Path, default=Path("runs/results"))
+    parser.add_argument("--store", type=Path, default=Path("docs/results"))
+    parser.add_argument("--out", type=Path, default=Path("docs/RESULTS.md"))
+    parser.add_argument("--no-gather", action="store_true", help="render from the store only")
+    args = parser.parse_args(argv)
+    if not args.no_gather:
+        for name in BENCHMARKS:
+            source = args.runs / name
+            if (source / "run_info.json").is_file():
+                found = gather_benchmark(source, args.store / name)
+                print(f"[dlam-results] {name}: {found} seed(s) from {source}")
+        if (args.runs / "policy" / "run_info.json").is_file():
+            found = gather_policies(args.runs / "policy", args.store / "policy")
+            print(f"[dlam-results] policy: {found} seed(s)")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(render_document(args.store, args.out))
+    print(f"[dlam-results] wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,45 @@
+# Shared by the docs/RESULTS.md experiment scripts (sourced, not run).
+#   run_info OUT KEY=VALUE...  writes OUT/run_info.json: commit, CPU, threads, torch, the settings
+#   timed DIR CMD...           runs CMD unless DIR/done exists; DIR/wall_s gets its wall time
+VARIANTS=${VARIANTS:-"lam alam dlam_no_relations dlam_mean_only dlam_rho0 dlam"}
+py=${PYTHON:-.venv/bin/python}
+export OMP_NUM_THREADS=1 PYTHONUNBUFFERED=1
+
+run_info() {
+  local out=$1
+  shift
+  mkdir -p "$out"
+  "$py" - "$out/run_info.json" "$@" <<'PY'
+import json, os, platform, subprocess, sys, time
+import torch
+def sh(cmd):
+    try:
+        return subprocess.run(cmd, shell=True, capture_output=True, text=True).stdout.strip()
+    except OSError:
+        return None
+cpu = sh("lscpu | sed -n 's/^Model name: *//p'") or platform.processor()
+info = {
+    "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    "commit": sh("git rev-parse --short HEAD"),
+    "dirty": bool(sh("git status --porcelain --untracked-files=no")),
+    "hardware": f"{cpu}, {os.cpu_count()} cores, no GPU" if not torch.cuda.is_available()
+    else f"{torch.cuda.get_device_name()}, {cpu}",
+    "threads": int(os.environ.get("OMP_NUM_THREADS", 0)) or torch.get_num_threads(),
+    "torch": torch.__version__,
+    "settings": dict(a.split("=", 1) for a in sys.argv[2:]),
+}
+json.dump(info, open(sys.argv[1], "w"), indent=2)
+PY
+}
+
+timed() {
+  local dir=$1
+  shift
+  [ -e "$dir/done" ] && return 0
+  mkdir -p "$dir"
+  local start
+  start=$(date +%s)
+  "$@"
+  echo $(($(date +%s) - start)) >"$dir/wall_s"
+  touch "$dir/done"
+}

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The MetaWorld rows of docs/RESULTS.md: collect scripted-expert video of all 50 MT50 tasks
+# (EPISODES per task, corner2, 64 px), pretrain the six variants for STEPS steps each on the same
+# data with one seed, and compare them on the same held-out windows (held-out episodes).
+# Resumable: rerunning skips what is finished. TASKS=[reach,door-open] narrows the task set.
+#
+#   scripts/results/metaworld.sh                  # ~80 min on one core
+#
+# Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+source scripts/results/common.sh
+export MUJOCO_GL=${MUJOCO_GL:-osmesa}
+out=${OUT:-runs/results/metaworld}
+data=${DATA:-$out/data}
+steps=${STEPS:-1500}
+episodes=${EPISODES:-2}
+seed=${SEED:-0}
+collect=(data.path="$data" data.episodes_per_task="$episodes" data.max_episode_steps=150
+  "data.cameras=[corner2]" data.heldout_fraction=0.1 ${TASKS:+data.tasks=$TASKS})
+train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
+  trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
+evaluation=(data_path="$data" camera=corner2 gap=10 num_windows=128 autocast_bf16=true)
+run_info "$out" steps="$steps" seed="$seed" variants="$VARIANTS" collect="${collect[*]}" \
+  pretrain="${train[*]}" evaluate="${evaluation[*]}"
+timed "$out/collect" "$py" -m dlam.recipes.collect "${collect[@]}" progress=false
+ckpts=()
+for variant in $VARIANTS; do
+  dir=$out/seed$seed/$variant
+  timed "$dir" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
+    trainer.seed="$seed" trainer.num_threads=1 trainer.checkpoint_every=250 \
+    trainer.log_every=50 trainer.progress=false output_dir="$dir" resume=true
+  ckpts+=("$dir")
+done
+list=$(IFS=,; echo "${ckpts[*]}")
+timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare checkpoints="[$list]" \
+  names="[$(echo "$VARIANTS" | tr ' ' ',')]" "${evaluation[@]}" plots=true \
+  out_dir="$out/seed$seed/compare"

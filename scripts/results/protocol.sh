@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The protocol ablation of docs/RESULTS.md: dlam_no_relations and dlam with the paper-style late
+# fusion, trained exactly like seed 0 of scripts/results/synthetic.sh (which must have run; its
+# early-fusion runs are reused), then all four compared on the same held-out windows.
+#
+#   scripts/results/protocol.sh                   # ~12 min on one core
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+source scripts/results/common.sh
+out=${OUT:-runs/results/protocol}
+early=${EARLY:-runs/results/synthetic}/seed0
+steps=${STEPS:-600}
+train=(data=synthetic data.video=translation data.gap=4 model_size.fusion=late
+  trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
+evaluation=(synthetic=true synthetic_data.video=translation gap=4 num_windows=128
+  autocast_bf16=true)
+for variant in dlam_no_relations dlam; do
+  [ -e "$early/$variant/done" ] || { echo "run scripts/results/synthetic.sh first ($early/$variant)"; exit 1; }
+done
+run_info "$out" steps="$steps" pretrain="${train[*]}" evaluate="${evaluation[*]}" \
+  early_fusion_runs="$early"
+for variant in dlam_no_relations dlam; do
+  timed "$out/seed0/${variant}_late" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
+    trainer.seed=0 trainer.num_threads=1 trainer.checkpoint_every=200 trainer.log_every=50 \
+    trainer.progress=false output_dir="$out/seed0/${variant}_late" resume=true
+done
+timed "$out/seed0/compare" "$py" -m dlam.recipes.compare \
+  checkpoints="[$early/dlam_no_relations,$out/seed0/dlam_no_relations_late,$early/dlam,$out/seed0/dlam_late]" \
+  names="[dlam_no_relations_early,dlam_no_relations_late,dlam_early,dlam_late]" \
+  "${evaluation[@]}" plots=false per_model_reports=false out_dir="$out/seed0/compare"

@@ -1,0 +1,231 @@
+"""docs/RESULTS.md generation: seed aggregation, claim verdicts, gating, gather round trip."""
+
+from __future__ import annotations
+
+import json
+import statistics
+
+import pytest
+
+from dlam.eval.results_doc import (
+    Benchmark,
+    SeedRun,
+    acceptance,
+    claim_checks,
+    load_benchmark,
+    render_benchmark,
+    seed_cell,
+)
+from dlam.recipes.results import gather_benchmark, render_document
+
+SPANS = [1, 2, 3, 4]
+BANDS = {"1k-2k": [1, 2], "3k-5k": [3, 4]}
+
+
+def fake_metrics(
+    *, r_comp: list[float], r_rev: list[float], psnr: list[float], gap: float, collapsed: bool
+) -> dict:
+    """The fields of a ``metrics.json`` that the results document reads, with band means of the
+    given per-span curves (band 1k–2k = spans 1–2, band 3k–5k = spans 3–4)."""
+
+    def band_mean(curve: list[float], band: str) -> float:
+        lo, hi = BANDS[band]
+        return statistics.fmean(v for v, h in zip(curve, SPANS, strict=True) if lo <= h <= hi)
+
+    bands = {
+        b: {
+            "r_comp": band_mean(r_comp, b),
+            "r_rev": band_mean(r_rev, b),
+            "direct_psnr": band_mean(psnr, b) + 1.0,
+            "cumulative_psnr": band_mean(psnr, b),
+            "direct_ssim": 0.5,
+            "cumulative_ssim": 0.4,
+            "copy_source_psnr": 20.0,
+            "direct_gain_psnr": band_mean(psnr, b) + 1.0 - 20.0,
+        }
+        for b in BANDS
+    }
+    return {
+        "settings": {"bands": BANDS},
+        "bands": bands,
+        "relations": {"r_comp": {"mean": r_comp}, "r_rev": {"mean": r_rev}},
+        "reconstruction": {
+            "direct": {"psnr": {"mean": [p + 1.0 for p in psnr]}},
+            "cumulative": {"psnr": {"mean": psnr}},
+        },
+        "informativeness": {
+            "collapsed": collapsed,
+            "gap_zero_db_mean": gap,
+            "gap_shuffled_db_mean": gap / 2,
+            "mean_norm": 1.0,
+            "active_fraction": 0.5,
+            "change_psnr": {"true_z": {"mean": [25.0, 27.0]}, "copy_source": {"mean": [20.0]}},
+            "residual_references": {
+                "spans": SPANS,
+                "constant_latent": {"r_rev": [2.0, 2.0, 2.0, 2.0]},
+            },
+        },
+        "action_probe": {"status": "ok", "r2_mean": 0.75},
+    }
+
+
+def two_seed_benchmark(*, collapsed: bool = False) -> Benchmark:
+    """dlam vs alam: dlam's R_comp is lower at every span in seed 0, at 3 of 4 in seed 1."""
+    seeds = []
+    for seed, dlam_comp in ((0, [0.1, 0.2, 0.3, 0.4]), (1, [0.1, 0.2, 0.3, 0.9])):
+        metrics = {
+            "alam": fake_metrics(
+                r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[20.0] * 4, gap=4.0, collapsed=collapsed
+            ),
+            "dlam": fake_metrics(
+                r_comp=dlam_comp,
+                r_rev=[0.5] * 4,
+                psnr=[21.0 + seed] * 4,
+                gap=3.5 - seed,
+                collapsed=collapsed,
+            ),
+        }
+        seeds.append(SeedRun(seed, metrics))
+    return Benchmark("fake", {"hardware": "test"}, seeds)
+
+
+def test_seed_cell_is_mean_and_sample_std() -> None:
+    assert seed_cell([1.0, 2.0, 3.0]) == "2.000 ± 1.000"
+    assert seed_cell([0.5], 2, signed=True) == "+0.50"
+    assert seed_cell([]) == "n/a"
+
+
+def test_span_claims_count_spans_on_the_mean_and_seeds() -> None:
+    verdicts = dict(claim_checks(two_seed_benchmark()))
+    # seed-mean dlam R_comp = [0.1, 0.2, 0.3, 0.65] < 0.5 at spans 1-3 only
+    assert verdicts["DLAM's R_comp is below ALAM's at every span"] == (
+        "partly: at 3/4 spans on the seed mean; at every span in 1/2 seeds"
+    )
+    assert verdicts["DLAM's R_rev is below ALAM's at every span"] == (
+        "holds: at 4/4 spans on the seed mean; at every span in 2/2 seeds"
+    )
+    assert verdicts["DLAM's direct PSNR is above ALAM's at every span"].startswith("holds")
+
+
+def test_acceptance_needs_every_seed() -> None:
+    status = dict(acceptance(two_seed_benchmark()))
+    assert status["alam: z-vs-z=0 gap ≥ 3 dB in every seed"] == "met"
+    assert status["dlam: z-vs-z=0 gap ≥ 3 dB in every seed"] == "not met"  # 2.5 dB in seed 1
+    assert status["dlam: R_rev (1k–2k) below 1 in every seed"] == "met"
+
+
+def test_collapsed_benchmark_shows_no_paper_comparison() -> None:
+    informative = render_benchmark(two_seed_benchmark(), title="t", description="d")
+    collapsed = render_benchmark(two_seed_benchmark(collapsed=True), title="t", description="d")
+    assert "### The paper's claims, checked" in informative
+    assert "### Relation residuals" not in collapsed
+    assert "Every variant collapsed" in collapsed
+    # informativeness row of dlam: gaps 3.5 and 2.5 dB over two seeds
+    assert "| dlam | 0/2 | +3.00 ± 0.71 |" in informative
+
+
+def test_ablation_claim_reports_paired_difference() -> None:
+    seeds = []
+    for seed, full_psnr in ((0, 21.0), (1, 23.0)):
+        metrics = {
+            v: fake_metrics(
+                r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[20.0] * 4, gap=4.0, collapsed=False
+            )
+            for v in ("dlam_no_relations", "dlam_mean_only", "dlam_rho0")
+        }
+        metrics["dlam"] = fake_metrics(
+            r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[full_psnr] * 4, gap=4.0, collapsed=False
+        )
+        seeds.append(SeedRun(seed, metrics))
+    verdicts = dict(claim_checks(Benchmark("abl", {}, seeds)))
+    # Δ cumulative PSNR over 3k-5k = +1 and +3 dB: mean 2, sample std √2
+    assert verdicts["Ablation (3k–5k): full DLAM beats dlam_rho0 on cumulative PSNR"] == (
+        "holds: Δ = +2.000 ± 1.414; better in 2/2 seeds"
+    )
+    assert verdicts["Ablation (3k–5k): full DLAM beats dlam_rho0 on R_comp"].startswith("fails")
+
+
+def test_gather_and_render_round_trip(tmp_path) -> None:
+    source = tmp_path / "runs" / "synthetic"
+    metrics = {
+        "lam": fake_metrics(
+            r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[20.0] * 4, gap=4.0, collapsed=False
+        )
+    }
+    compare = source / "seed0" / "compare"
+    (compare / ".hydra").mkdir(parents=True)
+    (compare / "comparison.json").write_text(json.dumps(metrics))
+    (compare / "wall_s").write_text("30")
+    run = source / "seed0" / "lam"
+    (compare / ".hydra" / "config.yaml").write_text(f"names: [lam]\ncheckpoints: ['{run}']\n")
+    (run / ".hydra").mkdir(parents=True)
+    (run / ".hydra" / "config.yaml").write_text("trainer:\n  steps: 100\n  batch_size: 8\n")
+    (run / "wall_s").write_text("200")
+    curve = run / "logs" / "scalars" / "train" / "loc_abs_mean.csv"
+    curve.parent.mkdir(parents=True)
+    curve.write_text("50,0.5\n100,0.25\n")
+    (source / "run_info.json").write_text(json.dumps({"settings": {"steps": "100"}}))
+
+    store = tmp_path / "docs" / "results"
+    assert gather_benchmark(source, store / "synthetic") == 1
+    bench = load_benchmark(store / "synthetic")
+    assert bench.seeds[0].runs["lam"]["wall_s"] == 200.0
+    assert bench.extra_wall_s == {"evaluation": 30.0}
+    doc = render_document(store, tmp_path / "docs" / "RESULTS.md")
+    assert "| lam | 0/1 |" in doc
+    assert "0.500 → 0.250" in doc  # first and last logged mean abs(μ)
+    assert "| lam | 100 | 8 | 3.3 | 4.0 |" in doc  # 200 s; 100 · 8 / 200 triplets/s
+    assert "wall time: 3.8 min in all (of which evaluation 0.5 min)" in doc
+
+
+def test_load_benchmark_refuses_a_foreign_folder(tmp_path) -> None:
+    with pytest.raises(FileNotFoundError, match="run_info.json"):
+        load_benchmark(tmp_path)
+
+
+def fake_policy_results(success: dict[str, tuple[int, int]]) -> dict:
+    from dlam.eval.policy_protocol import wilson_interval
+
+    tasks = {
+        t: {
+            "episodes": n,
+            "successes": k,
+            "success_rate": k / n,
+            "wilson95": list(wilson_interval(k, n)),
+            "errors": [],
+        }
+        for t, (k, n) in success.items()
+    }
+    easy = [tasks[t]["success_rate"] for t in ("reach", "door-open")]
+    return {
+        "protocol": "alam",
+        "env_preset": "alam",
+        "episodes_per_task": 4,
+        "max_episode_steps": 200,
+        "replan_every": 5,
+        "tasks": tasks,
+        "tiers": {
+            "easy": {"mean": statistics.fmean(easy)},
+            "medium": {"mean": tasks["basketball"]["success_rate"]},
+            "hard": {"mean": None},
+            "very_hard": {"mean": None},
+        },
+        "average": statistics.fmean([statistics.fmean(easy), tasks["basketball"]["success_rate"]]),
+        "task_mean": statistics.fmean(t["success_rate"] for t in tasks.values()),
+    }
+
+
+def test_policy_tables_tiers_and_intervals() -> None:
+    from dlam.eval.results_doc import policy_tables
+
+    results = {
+        "action_only": fake_policy_results(
+            {"reach": (4, 4), "door-open": (2, 4), "basketball": (0, 4)}
+        ),
+        "dlam": fake_policy_results({"reach": (3, 4), "door-open": (3, 4), "basketball": (1, 4)}),
+    }
+    text = policy_tables({0: {"results": results, "runs": {}}}, collapsed={"dlam": "informative"})
+    # action_only: easy (100 + 50) / 2 = 75, medium 0, tiers avg 37.5, task mean 50
+    assert "| action_only | none | 75.0 | 0.0 | n/a | n/a | 37.5 | 50.0 |" in text
+    assert "| dlam | informative | 75.0 | 25.0 | n/a | n/a | 50.0 | 58.3 |" in text
+    assert "| reach | 100 [51, 100] (4/4) | 75 [30, 95] (3/4) |" in text
