@@ -205,6 +205,9 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--heads", type=int, default=None, help="override the preset's heads")
     parser.add_argument("--depth", type=int, default=None, help="override both depths")
     parser.add_argument(
+        "--fusion", choices=("late", "early"), default=None, help="encoder fusion (preset's)"
+    )
+    parser.add_argument(
         "--peak-size", type=int, default=2048, help="side of the peak-measuring matmuls"
     )
     return parser.parse_args(argv)
@@ -222,6 +225,8 @@ def _config(args: argparse.Namespace) -> ModelConfig:
         overrides["num_heads"] = args.heads
     if args.depth is not None:
         overrides["encoder_depth"] = overrides["decoder_depth"] = args.depth
+    if args.fusion is not None:
+        overrides["fusion"] = args.fusion
     return replace(MODEL_PRESETS[args.model_size], **overrides)
 
 
@@ -234,7 +239,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         f"torch={torch.__version__} threads={threads} model_size={args.model_size} "
         f"variant={args.variant} attn={config.attn_impl} batch_size={args.batch_size} "
         f"image_size={config.image_size} width={config.width} "
-        f"depth={config.encoder_depth}+{config.decoder_depth} compile={args.compile}"
+        f"depth={config.encoder_depth}+{config.decoder_depth} fusion={config.fusion} "
+        f"compile={args.compile}"
     )
     start = time.perf_counter()
     result = run(

@@ -45,3 +45,15 @@ def test_attention_prints_ratio_last(capsys: pytest.CaptureFixture[str]) -> None
     lines = _lines(capsys)
     assert re.fullmatch(r"ratio=\d+\.\d{3}", lines[-1])
     assert any(line.startswith("encoder:") for line in lines)
+
+
+def test_pretrain_step_fusion_flag(capsys: pytest.CaptureFixture[str]) -> None:
+    """Early fusion stacks the two frames channel-wise (N + K encoder tokens per pair instead of
+    2N + K): the counted FLOPs of one step must shrink."""
+    flops = {}
+    for fusion in ("late", "early"):
+        bench_main(["pretrain-step", *TINY, "--steps", "1", "--warmup", "0", "--fusion", fusion])
+        lines = _lines(capsys)
+        assert f"fusion={fusion}" in lines[0]
+        flops[fusion] = _value(lines, "flops_per_step_gflop")
+    assert flops["early"] < flops["late"]
