@@ -7,6 +7,8 @@ episodes_per_task: null   # null: the protocol's (10)
 max_episode_steps: null   # null: the env preset's
 replan_every: null        # null: the protocol's, else the policy's own
 num_videos: 3
+num_workers: 1           # episodes in parallel worker processes (1: in this process)
+episode_timeout_s: 600   # a worker episode running longer is killed and counted a failure
 num_threads: null
 progress: true
 output_dir: runs/evaluate_policy/${protocol}-${suite}

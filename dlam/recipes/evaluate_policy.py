@@ -30,10 +30,9 @@ from typing import Any
 import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
-from torchrl.envs import InitTracker
 from tqdm.auto import tqdm
 
-from dlam.envs import METAWORLD_PRESETS, make_metaworld_env_from_preset, metaworld_instruction
+from dlam.envs import METAWORLD_PRESETS, metaworld_instruction
 from dlam.eval.policy_protocol import (
     SUITES,
     TaskResult,
@@ -41,11 +40,11 @@ from dlam.eval.policy_protocol import (
     render_policy_table,
     summarize_policy_results,
 )
-from dlam.keys import SUCCESS_KEY, image_key
-from dlam.modules.flow_actor import chunk_executor
+from dlam.eval.policy_rollout import EpisodeJob, EpisodeOutcome, PolicyWorker, run_episode
+from dlam.eval.worker_pool import JobFailure, run_jobs
 from dlam.recipes.train_policy import CONFIG_PATH, load_policy
 
-__all__ = ["evaluate_policy", "main", "write_video"]
+__all__ = ["evaluate_policy", "init_policy_worker", "main", "write_video"]
 
 logger = logging.getLogger(__name__)
 
@@ -67,6 +66,13 @@ def write_video(path: str | os.PathLike, frames: torch.Tensor, *, fps: int = 20)
     return path
 
 
+def init_policy_worker(checkpoint: str, replan_every: int, num_threads: int) -> PolicyWorker:
+    """A worker process's state: the policy of ``checkpoint`` on ``num_threads`` threads."""
+    torch.set_num_threads(num_threads)
+    loaded = load_policy(checkpoint)
+    return PolicyWorker(loaded.actor, loaded.config, replan_every)
+
+
 def _tasks(suite: str | None, tasks: Sequence[str] | None) -> list[str]:
     if tasks:
         return list(tasks)
@@ -86,6 +92,8 @@ def evaluate_policy(
     max_episode_steps: int | None = None,
     replan_every: int | None = None,
     num_videos: int = 3,
+    num_workers: int = 1,
+    episode_timeout_s: float | None = 600.0,
     progress: bool = True,
 ) -> dict[str, Any]:
     """Roll the policy on every task and write ``results.json``, ``results.md`` and videos.
@@ -100,6 +108,10 @@ def evaluate_policy(
         tasks: explicit task names.
         episodes_per_task, max_episode_steps, replan_every: override the protocol's values.
         num_videos: episodes recorded as mp4 (the first ones, over all tasks).
+        num_workers: episodes run in this many worker processes (one thread each); ``1``: in
+            this process. A worker that crashes or exceeds ``episode_timeout_s`` costs exactly
+            its episode, recorded as a failure with the reason; the worker is replaced.
+        episode_timeout_s: wall-clock limit of one episode in a worker (``None``: none).
         progress: show a tqdm bar.
 
     Returns:
@@ -125,8 +137,6 @@ def evaluate_policy(
         replan = cfg.horizon
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
-    policy = chunk_executor(loaded.actor, horizon=cfg.horizon, replan_every=replan)
-    results, videos = [], []
     task_list = _tasks(suite, tasks)
     unknown = [t for t in task_list if metaworld_instruction(t) not in cfg.instructions]
     if unknown:
@@ -135,47 +145,58 @@ def evaluate_policy(
             f"(it knows {len(cfg.instructions)}: {list(cfg.instructions)[:5]}...); evaluate "
             "tasks its dataset covers"
         )
-    bar = tqdm(
-        total=len(task_list) * episodes, disable=not progress, desc="evaluate", unit="episode"
-    )
-    for task in task_list:
-        result = TaskResult(task)
-        for episode in range(episodes):
-            seed = env_preset["seed"] + spec.seed_stride * episode
-            success, frames = False, None
-            env = None
+    jobs = [
+        EpisodeJob(
+            task=task,
+            episode=episode,
+            seed=env_preset["seed"] + spec.seed_stride * episode,
+            env_preset=spec.env_preset,
+            max_steps=max_steps,
+            record=t * episodes + episode < num_videos,
+        )
+        for t, task in enumerate(task_list)
+        for episode in range(episodes)
+    ]
+    if num_workers > 1:
+        outcomes = run_jobs(
+            jobs,
+            init=init_policy_worker,
+            init_args=(str(loaded.path), replan, 1),
+            run=run_episode,
+            num_workers=num_workers,
+            timeout_s=episode_timeout_s,
+        )
+    else:
+        state = PolicyWorker(loaded.actor, cfg, replan)
+        outcomes = ((i, run_episode(state, job)) for i, job in enumerate(jobs))
+    successes: dict[int, bool] = {}
+    errors: dict[int, str] = {}
+    videos = []
+    bar = tqdm(total=len(jobs), disable=not progress, desc="evaluate", unit="episode")
+    for index, outcome in outcomes:
+        job = jobs[index]
+        if isinstance(outcome, JobFailure):  # the worker crashed or hung
+            outcome = EpisodeOutcome(False, outcome.reason, None)
+        successes[index] = outcome.success
+        if outcome.error is not None:
+            errors[index] = f"episode {job.episode}: {outcome.error}"
+            logger.warning("%s %s", job.task, errors[index])
+        if outcome.frames is not None:
             try:
-                env = make_metaworld_env_from_preset(
-                    spec.env_preset,
-                    task,
-                    cameras=list(cfg.views),
-                    resolution=cfg.image_size,
-                    max_episode_steps=max_steps,
-                    seed=seed,
-                )
-                env.append_transform(InitTracker())
-                with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
-                    rollout = env.rollout(max_steps, policy, break_when_any_done=True)
-                success = bool(rollout["next", SUCCESS_KEY].any())
-                frames = rollout.get(image_key(cfg.views[0]))
-            except Exception as err:  # a crashed episode is a failure with its reason
-                reason = f"episode {episode}: {type(err).__name__}: {err}"
-                logger.warning("%s %s", task, reason)
-                result.errors.append(reason)
-            finally:
-                if env is not None:
-                    env.close()
-            result.successes.append(success)
-            if frames is not None and len(videos) < num_videos:
-                try:
-                    videos.append(
-                        str(write_video(out / "videos" / f"{task}_ep{episode}.mp4", frames))
-                    )
-                except Exception as err:  # videos are a nicety: never lose the results
-                    logger.warning("could not write the video of %s/%d: %s", task, episode, err)
-            bar.update()
-        results.append(result)
-        bar.set_postfix(task=task, rate=f"{result.rate:.2f}")
+                path = out / "videos" / f"{job.task}_ep{job.episode}.mp4"
+                videos.append(str(write_video(path, outcome.frames)))
+            except Exception as err:  # videos are a nicety: never lose the results
+                logger.warning("could not write the video of %s/%d: %s", job.task, job.episode, err)
+        bar.update()
+        bar.set_postfix(task=job.task)
+    results = []
+    for t, task in enumerate(task_list):
+        indices = range(t * episodes, (t + 1) * episodes)
+        results.append(
+            TaskResult(
+                task, [successes[i] for i in indices], [errors[i] for i in indices if i in errors]
+            )
+        )
     bar.close()
     summary = summarize_policy_results(results)
     report = {
@@ -187,7 +208,7 @@ def evaluate_policy(
         "checkpoint": str(loaded.path),
         "step": loaded.step,
         "encoder": loaded.encoder,
-        "videos": videos,
+        "videos": sorted(videos),
         **summary,
     }
     (out / "results.json").write_text(json.dumps(report, indent=2, allow_nan=True) + "\n")
@@ -215,6 +236,8 @@ def main(cfg: DictConfig) -> None:
         max_episode_steps=config["max_episode_steps"],
         replan_every=config["replan_every"],
         num_videos=config["num_videos"],
+        num_workers=config["num_workers"],
+        episode_timeout_s=config["episode_timeout_s"],
         progress=config["progress"],
     )
     print(f"average success: {report['average']:.4f} ({config['output_dir']}/results.md)")

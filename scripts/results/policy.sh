@@ -37,5 +37,5 @@ for policy in $policies; do
     trainer.seed="$seed" trainer.num_threads=1 trainer.checkpoint_every=500 \
     trainer.progress=false output_dir="$dir" resume=true
   timed "$dir/eval" "$py" -m dlam.recipes.evaluate_policy checkpoint="$dir" "${evaluation[@]}" \
-    num_threads=1 progress=false num_videos=1 output_dir="$dir/eval"
+    num_workers="${WORKERS:-2}" num_threads=1 progress=false num_videos=1 output_dir="$dir/eval"
 done

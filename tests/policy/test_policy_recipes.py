@@ -106,10 +106,17 @@ def test_train_then_evaluate_on_reach(tmp_path):
     assert written["tiers"]["easy"]["tasks"] == ["reach"]
     assert (tmp_path / "eval" / "results.md").read_text().startswith("| Method |")
     assert report["videos"] and Path(report["videos"][0]).stat().st_size > 0
+    # the same evaluation with episodes in two worker processes
+    parallel = evaluate_policy(tmp_path / "policy", tmp_path / "eval2", tasks=["reach"],
+                               episodes_per_task=2, max_episode_steps=20, num_videos=1,
+                               num_workers=2, progress=False)
+    assert parallel["tasks"]["reach"]["episodes"] == 2
+    assert parallel["tasks"]["reach"]["errors"] == []
+    assert [Path(v).name for v in parallel["videos"]] == ["reach_ep0.mp4"]
 
 
 def test_crashing_episode_is_a_recorded_failure(tmp_path, monkeypatch, tiny_dataset):
-    import dlam.recipes.evaluate_policy as module
+    import dlam.eval.policy_rollout as module
 
     run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only",
                       "trainer.steps=1"))

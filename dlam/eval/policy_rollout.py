@@ -1,0 +1,83 @@
+"""One MetaWorld evaluation episode of a flow-matching policy, runnable in a worker process.
+
+:func:`run_episode` is what :func:`dlam.eval.worker_pool.run_jobs` calls per job: it builds the
+task's env from a protocol preset, rolls the policy (only actions are executed, through the chunk
+queue) and returns whether it succeeded. A simulation that raises (MuJoCo instability, NaN state,
+...) is a failure with its reason, never an exception.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import torch
+from tensordict.nn import TensorDictModuleBase
+from torchrl.envs import InitTracker
+
+from dlam.envs import make_metaworld_env_from_preset
+from dlam.keys import SUCCESS_KEY, image_key
+from dlam.modules.flow_actor import FlowActorConfig, chunk_executor
+
+__all__ = ["EpisodeJob", "EpisodeOutcome", "PolicyWorker", "run_episode"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class EpisodeJob:
+    """One episode: the task, its index and env seed, the env preset, the step limit, and
+    whether to return its frames (for a video)."""
+
+    task: str
+    episode: int
+    seed: int
+    env_preset: str
+    max_steps: int
+    record: bool = False
+
+
+@dataclass(frozen=True)
+class EpisodeOutcome:
+    """``success``; ``error``: why the episode crashed (``None`` if it did not); ``frames``: uint8
+    ``[T, 3, H, W]`` of the first view when the job asked for them."""
+
+    success: bool
+    error: str | None
+    frames: torch.Tensor | None
+
+
+class PolicyWorker:
+    """A loaded actor wrapped as a chunk executor, with the views and frame size it expects."""
+
+    def __init__(
+        self, actor: TensorDictModuleBase, config: FlowActorConfig, replan_every: int
+    ) -> None:
+        self.config = config
+        self.policy = chunk_executor(actor, horizon=config.horizon, replan_every=replan_every)
+
+
+def run_episode(worker: PolicyWorker, job: EpisodeJob) -> EpisodeOutcome:
+    """Roll ``worker``'s policy for one episode of ``job``."""
+    cfg = worker.config
+    env = None
+    try:
+        env = make_metaworld_env_from_preset(
+            job.env_preset,
+            job.task,
+            cameras=list(cfg.views),
+            resolution=cfg.image_size,
+            max_episode_steps=job.max_steps,
+            seed=job.seed,
+        )
+        env.append_transform(InitTracker())
+        with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
+            rollout = env.rollout(job.max_steps, worker.policy, break_when_any_done=True)
+        success = bool(rollout["next", SUCCESS_KEY].any())
+        frames = rollout.get(image_key(cfg.views[0])) if job.record else None
+        return EpisodeOutcome(success, None, frames)
+    except Exception as err:  # a crashed episode is a failure with its reason
+        return EpisodeOutcome(False, f"{type(err).__name__}: {err}", None)
+    finally:
+        if env is not None:
+            env.close()
