@@ -291,22 +291,29 @@ def _per_span(get: Callable[[Metrics], list[Any]]) -> Callable[[Metrics], list[f
 
 
 def _span_claim(
-    bench: Benchmark, a: str, b: str, curve: Callable[[Metrics], list[float]], lower: bool
+    bench: Benchmark,
+    a: str,
+    b: str,
+    curve: Callable[[Metrics], list[float]],
+    lower: bool,
+    *,
+    skip: int = 0,
 ) -> str:
-    """Whether ``a`` beats ``b`` at every span, per seed and on the seed mean."""
-    per_seed, means_a, means_b = [], [], []
-    for s in bench.seeds:
-        ca, cb = curve(s.metrics[a]), curve(s.metrics[b])
-        wins = [(x < y) if lower else (x > y) for x, y in zip(ca, cb, strict=True)]
-        per_seed.append(all(wins))
-        means_a.append(ca)
-        means_b.append(cb)
-    avg_a = [statistics.fmean(c) for c in zip(*means_a, strict=True)]
-    avg_b = [statistics.fmean(c) for c in zip(*means_b, strict=True)]
-    wins = [(x < y) if lower else (x > y) for x, y in zip(avg_a, avg_b, strict=True)]
-    verdict = "holds" if all(wins) else ("fails" if not any(wins) else "partly")
+    """Whether ``a`` beats ``b`` at every span (after the first ``skip``), per seed and on the
+    seed mean."""
+
+    def wins(ca: list[float], cb: list[float]) -> list[bool]:
+        pairs = list(zip(ca, cb, strict=True))[skip:]
+        return [(x < y) if lower else (x > y) for x, y in pairs]
+
+    curves = [(curve(s.metrics[a]), curve(s.metrics[b])) for s in bench.seeds]
+    per_seed = [all(wins(ca, cb)) for ca, cb in curves]
+    mean_a = [statistics.fmean(c) for c in zip(*(ca for ca, _ in curves), strict=True)]
+    mean_b = [statistics.fmean(c) for c in zip(*(cb for _, cb in curves), strict=True)]
+    on_mean = wins(mean_a, mean_b)
+    verdict = "holds" if all(on_mean) else ("fails" if not any(on_mean) else "partly")
     return (
-        f"{verdict}: at {sum(wins)}/{len(wins)} spans on the seed mean; at every span in "
+        f"{verdict}: at {sum(on_mean)}/{len(on_mean)} spans on the seed mean; at every span in "
         f"{sum(per_seed)}/{len(per_seed)} seeds"
     )
 
@@ -343,11 +350,13 @@ def claim_checks(bench: Benchmark) -> list[tuple[str, str]]:
     rel = {k: _per_span(lambda m, k=k: m["relations"][k]["mean"]) for k in ("r_comp", "r_rev")}
     for other in ("alam", "lam"):
         if {"dlam", other} <= have:
-            for key, label in (("r_comp", "R_comp"), ("r_rev", "R_rev")):
+            # one segment composes to itself: R_comp is 0 for every model at span 1k
+            for key, label, skip in (("r_comp", "R_comp", 1), ("r_rev", "R_rev", 0)):
                 out.append(
                     (
-                        f"DLAM's {label} is below {other.upper()}'s at every span",
-                        _span_claim(bench, "dlam", other, rel[key], lower=True),
+                        f"DLAM's {label} is below {other.upper()}'s at every span"
+                        + (" from 2k" if skip else ""),
+                        _span_claim(bench, "dlam", other, rel[key], lower=True, skip=skip),
                     )
                 )
     if {"dlam", "alam"} <= have:

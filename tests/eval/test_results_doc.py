@@ -70,12 +70,17 @@ def fake_metrics(
 
 
 def two_seed_benchmark(*, collapsed: bool = False) -> Benchmark:
-    """dlam vs alam: dlam's R_comp is lower at every span in seed 0, at 3 of 4 in seed 1."""
+    """dlam vs alam: dlam's R_comp (0 at span 1 for both) is lower at every later span in seed 0,
+    at 2 of 3 in seed 1."""
     seeds = []
-    for seed, dlam_comp in ((0, [0.1, 0.2, 0.3, 0.4]), (1, [0.1, 0.2, 0.3, 0.9])):
+    for seed, dlam_comp in ((0, [0.0, 0.2, 0.3, 0.4]), (1, [0.0, 0.2, 0.3, 0.9])):
         metrics = {
             "alam": fake_metrics(
-                r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[20.0] * 4, gap=4.0, collapsed=collapsed
+                r_comp=[0.0, 0.5, 0.5, 0.5],
+                r_rev=[1.0] * 4,
+                psnr=[20.0] * 4,
+                gap=4.0,
+                collapsed=collapsed,
             ),
             "dlam": fake_metrics(
                 r_comp=dlam_comp,
@@ -97,9 +102,9 @@ def test_seed_cell_is_mean_and_sample_std() -> None:
 
 def test_span_claims_count_spans_on_the_mean_and_seeds() -> None:
     verdicts = dict(claim_checks(two_seed_benchmark()))
-    # seed-mean dlam R_comp = [0.1, 0.2, 0.3, 0.65] < 0.5 at spans 1-3 only
-    assert verdicts["DLAM's R_comp is below ALAM's at every span"] == (
-        "partly: at 3/4 spans on the seed mean; at every span in 1/2 seeds"
+    # seed-mean dlam R_comp from span 2 = [0.2, 0.3, 0.65] < 0.5 at spans 2-3 only
+    assert verdicts["DLAM's R_comp is below ALAM's at every span from 2k"] == (
+        "partly: at 2/3 spans on the seed mean; at every span in 1/2 seeds"
     )
     assert verdicts["DLAM's R_rev is below ALAM's at every span"] == (
         "holds: at 4/4 spans on the seed mean; at every span in 2/2 seeds"
