@@ -98,10 +98,15 @@ def run_jobs(
     slots = [start() for _ in range(min(num_workers, len(jobs)))]
     try:
         while todo or any(s.job_index is not None for s in slots):
-            for slot in slots:
+            for i, slot in enumerate(slots):
                 if slot.ready and slot.job_index is None and todo:
+                    try:
+                        slot.conn.send(jobs[todo[-1]])
+                    except (BrokenPipeError, OSError):  # died while idle: replace it
+                        stop(slot, kill=True)
+                        slots[i] = start()
+                        continue
                     slot.job_index, slot.started = todo.pop(), time.monotonic()
-                    slot.conn.send(jobs[slot.job_index])
             waiting = [s for s in slots if s.job_index is not None or not s.ready]
             ready = wait(
                 [s.conn for s in waiting] + [s.process.sentinel for s in waiting], timeout=1.0
