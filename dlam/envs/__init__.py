@@ -1,8 +1,22 @@
-"""dlam.envs: env factories and transforms (MetaWorld), scripted experts, rendering fixes."""
+"""dlam.envs: env factories and transforms (MetaWorld, LIBERO, robosuite), scripted experts,
+rendering fixes.
+
+LIBERO and robosuite need the ``libero`` extra, imported only when one of their envs is built.
+"""
 
 from dlam.envs.experts import MetaWorldExpertPolicy
 from dlam.envs.instructions import METAWORLD_INSTRUCTIONS, metaworld_instruction
 from dlam.envs.latent_target import LatentTargetTransform, encode_latent_targets
+from dlam.envs.libero import (
+    LIBERO_CAMERAS,
+    LIBERO_PRESETS,
+    LIBERO_SUITES,
+    LiberoTaskEnv,
+    libero_suite_tasks,
+    make_libero_env,
+    make_libero_env_from_preset,
+)
+from dlam.envs.libero_setup import LiberoSetupError, setup_libero
 from dlam.envs.metaworld import (
     FULL_STATE_KEY,
     METAWORLD_PRESETS,
@@ -18,6 +32,13 @@ from dlam.envs.metaworld_tasks import (
     MT50_TASKS,
     canonical_task,
     validate_cameras,
+)
+from dlam.envs.robosuite import (
+    OBJECT_STATE_KEY,
+    ROBOSUITE_CAMERAS,
+    ROBOSUITE_INSTRUCTIONS,
+    RobosuiteTaskEnv,
+    make_robosuite_env,
 )
 from dlam.envs.transforms import LanguageInstruction, RenderCameras
 
@@ -41,4 +62,18 @@ __all__ = [
     "validate_cameras",
     "LatentTargetTransform",
     "encode_latent_targets",
+    "LIBERO_CAMERAS",
+    "LIBERO_PRESETS",
+    "LIBERO_SUITES",
+    "LiberoSetupError",
+    "LiberoTaskEnv",
+    "libero_suite_tasks",
+    "make_libero_env",
+    "make_libero_env_from_preset",
+    "setup_libero",
+    "OBJECT_STATE_KEY",
+    "ROBOSUITE_CAMERAS",
+    "ROBOSUITE_INSTRUCTIONS",
+    "RobosuiteTaskEnv",
+    "make_robosuite_env",
 ]

@@ -53,7 +53,7 @@ class LiberoSetupError(RuntimeError):
 
 
 def libero_config_dir() -> Path:
-    """Folder of LIBERO's ``config.yaml``: ``$LIBERO_CONFIG_PATH`` if set, else ``<venv>/libero``."""
+    """Folder of LIBERO's ``config.yaml``: ``$LIBERO_CONFIG_PATH``, else ``<venv>/libero``."""
     configured = os.environ.get(CONFIG_ENV)
     return Path(configured) if configured else Path(sys.prefix) / "libero"
 

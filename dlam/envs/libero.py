@@ -1,0 +1,464 @@
+"""LIBERO suites as TorchRL envs: two cameras, 8-dim state, instruction, success, init states.
+
+:class:`LiberoTaskEnv` subclasses TorchRL's own :class:`torchrl.envs.LiberoEnv` (which works
+with the ``libero`` extra's stack: robosuite 1.4.0, rlinf-libero 0.1.3, mujoco 3.3.0): it
+keeps TorchRL's suite / task lookup, init-state loading and selection, action spec, success,
+termination and truncation, and changes what differs in dlam:
+
+- keys: every camera under ``("observation", "image", <camera>)`` (TorchRL writes
+  ``("observation", "image")`` and ``("observation", "wrist_image")``), the 8-dim state of
+  the openpi / LeRobot convention (TorchRL concatenates the raw quaternion: 9 dims);
+- images rotated by 180 degrees (LIBERO renders upside down; the 180-degree rotation is the
+  convention of the openpi / OpenVLA / LeRobot training data) and resized from the render
+  size to ``resolution``;
+- render-speed switches (shadows, reflections, soft resets) applied after every reset;
+- the dummy-action wait of the protocols (``num_steps_wait`` steps of ``[0] * 6 + [-1]``
+  after the init state is set; they do not count towards ``max_episode_steps``, as in the
+  openpi and OpenVLA evaluation loops, whose limit is ``max_steps + num_steps_wait``);
+- clear errors (with the install / set-up command) when the extra or its set-up is missing.
+
+Protocol presets (:data:`LIBERO_PRESETS`, mirrored by ``configs/env/libero_*.yaml``) fix step
+limits per suite, render and output sizes, the wait and the seed.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
+from torchrl.envs import LiberoEnv
+
+from dlam.envs._robosuite_common import apply_render_flags, proprio_state, read_camera
+from dlam.envs.libero_setup import (
+    CONFIG_ENV,
+    INSTALL_HINT,
+    LiberoSetupError,
+    check_libero_setup,
+    libero_config_dir,
+)
+from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
+
+__all__ = [
+    "LIBERO_CAMERAS",
+    "LIBERO_PRESETS",
+    "LIBERO_SUITES",
+    "LiberoTaskEnv",
+    "libero_suite_tasks",
+    "make_libero_env",
+    "make_libero_env_from_preset",
+]
+
+#: The five LIBERO suites and their task counts.
+LIBERO_SUITES: dict[str, int] = {
+    "libero_spatial": 10,
+    "libero_object": 10,
+    "libero_goal": 10,
+    "libero_10": 10,
+    "libero_90": 90,
+}
+#: Cameras of every LIBERO scene: third-person agent view and the wrist camera.
+LIBERO_CAMERAS: tuple[str, str] = ("agentview", "robot0_eye_in_hand")
+#: The protocols' dummy action: zero end-effector delta, gripper open.
+DUMMY_ACTION: tuple[float, ...] = (0.0,) * 6 + (-1.0,)
+
+#: Protocol presets (keyword arguments of :func:`make_libero_env`; ``max_episode_steps`` is
+#: per suite). ``configs/env/libero_*.yaml`` hold the same values; tests check that they agree.
+#: The evaluation protocols keep robosuite's rendering (shadows, reflections) so that frames
+#: look like the demonstrations the policies were trained on; only ``default`` (data
+#: collection) uses the fast settings.
+LIBERO_PRESETS: dict[str, dict[str, Any]] = {
+    # data collection: both cameras at 128 px, fast rendering
+    "default": {
+        "cameras": list(LIBERO_CAMERAS),
+        "render_size": 128,
+        "resolution": 128,
+        "max_episode_steps": {
+            "libero_spatial": 220, "libero_object": 280, "libero_goal": 300,
+            "libero_10": 520, "libero_90": 400,
+        },
+        "num_steps_wait": 10,
+        "seed": 7,
+        "shadows": False,
+        "reflections": False,
+        "hard_reset": False,
+    },
+    # openpi / OpenVLA: render 256, rotate 180, resize 224; 50 trials per task (one per init
+    # state), replan every 5 steps (evaluation settings); seed 7
+    "openpi": {
+        "cameras": list(LIBERO_CAMERAS),
+        "render_size": 256,
+        "resolution": 224,
+        "max_episode_steps": {
+            "libero_spatial": 220, "libero_object": 280, "libero_goal": 300,
+            "libero_10": 520, "libero_90": 400,
+        },
+        "num_steps_wait": 10,
+        "seed": 7,
+        "shadows": True,
+        "reflections": True,
+        "hard_reset": True,
+    },
+    # UniVLA: longer step limits (its release gives none for libero_90)
+    "univla": {
+        "cameras": list(LIBERO_CAMERAS),
+        "render_size": 256,
+        "resolution": 224,
+        "max_episode_steps": {
+            "libero_spatial": 240, "libero_object": 300, "libero_goal": 320, "libero_10": 550,
+        },
+        "num_steps_wait": 10,
+        "seed": 7,
+        "shadows": True,
+        "reflections": True,
+        "hard_reset": True,
+    },
+    # LeRobot: 280 steps for spatial, 10 episodes per task (evaluation setting)
+    "lerobot": {
+        "cameras": list(LIBERO_CAMERAS),
+        "render_size": 256,
+        "resolution": 256,
+        "max_episode_steps": {
+            "libero_spatial": 280, "libero_object": 280, "libero_goal": 300,
+            "libero_10": 520, "libero_90": 400,
+        },
+        "num_steps_wait": 10,
+        "seed": 7,
+        "shadows": True,
+        "reflections": True,
+        "hard_reset": True,
+    },
+}
+
+
+def _require_libero() -> None:
+    """Points LIBERO at our config folder and checks that the extra is installed and set up.
+
+    Raises:
+        ImportError: if the ``libero`` extra is not installed (with the install hint).
+        LiberoSetupError: if the set-up step has not been run (with the command to run).
+    """
+    missing = [
+        name for name in ("robosuite", "libero", "bddl") if importlib.util.find_spec(name) is None
+    ]
+    if missing:
+        raise ImportError(f"LIBERO envs need {missing}: {INSTALL_HINT}.")
+    # LIBERO reads its config folder from this variable when it is first imported
+    os.environ.setdefault(CONFIG_ENV, str(libero_config_dir()))
+    problems = check_libero_setup()
+    if problems:
+        raise LiberoSetupError(
+            "LIBERO is installed but not set up (" + "; ".join(problems) + f"): {INSTALL_HINT}."
+        )
+
+
+def _check_suite_task(suite: str, task_id: int) -> None:
+    if suite not in LIBERO_SUITES:
+        raise ValueError(f"Unknown LIBERO suite {suite!r}; valid suites: {list(LIBERO_SUITES)}.")
+    if not isinstance(task_id, int | np.integer) or not 0 <= task_id < LIBERO_SUITES[suite]:
+        raise ValueError(
+            f"task_id must be an int in [0, {LIBERO_SUITES[suite]}) for {suite!r}, got {task_id!r}."
+        )
+
+
+def libero_suite_tasks(suite: str) -> list[str]:
+    """The language instructions of a suite's tasks, in task-id order.
+
+    Raises:
+        ValueError: on an unknown suite. ImportError / LiberoSetupError: see
+            :func:`make_libero_env`.
+    """
+    _check_suite_task(suite, 0)
+    _require_libero()
+    from libero.libero import benchmark
+
+    tasks = benchmark.get_benchmark_dict()[suite]()
+    return [str(tasks.get_task(i).language) for i in range(tasks.n_tasks)]
+
+
+class LiberoTaskEnv(LiberoEnv):
+    """One LIBERO task as a TorchRL env (a :class:`torchrl.envs.LiberoEnv` with dlam keys).
+
+    Keys written at reset and at every step (unbatched; ``H = W = resolution``)::
+
+        ("observation", "image", <camera>)   uint8   [3, H, W]   one per camera, rotated 180°
+        ("observation", "state")             float32 [8]         eef pos, eef axis-angle,
+                                                                 gripper finger positions
+        language_instruction                 str                 the task's instruction
+        success                              bool    [1]         the task's BDDL goal holds
+        init_state_id                        int64   []          init state of the episode
+
+    plus ``reward`` (``float32 [1]``, 1 on success) and ``done`` / ``terminated`` (success) /
+    ``truncated`` (step limit) ``bool [1]``. ``action`` is ``float32 [7]`` in ``[-1, 1]``
+    (OSC end-effector delta pose, gripper: -1 open, +1 close).
+
+    Reset: robosuite reset (soft unless ``hard_reset``), render flags, init state number
+    ``init_state_id`` (mode ``"fixed"``) or the next one in order (``"cycle"``: 50 resets
+    walk the 50 fixed init states, the protocols' trials) or a random one (``"random"``),
+    then ``num_steps_wait`` dummy steps. The step limit counts policy steps only.
+
+    Args:
+        suite: one of :data:`LIBERO_SUITES`.
+        task_id: task index in the suite.
+
+    Keyword Args:
+        cameras: cameras to render, from :data:`LIBERO_CAMERAS`. Defaults to both.
+        resolution: output frame size. Defaults to ``128``.
+        render_size: rendered frame size (resized to ``resolution``). Defaults to
+            ``resolution``.
+        init_state_mode: ``"fixed"``, ``"cycle"`` or ``"random"``. Defaults to ``"fixed"``.
+        init_state_id: the init state of ``"fixed"`` mode. Defaults to ``0``.
+        num_steps_wait: dummy-action steps after each reset. Defaults to ``10``.
+        max_episode_steps: policy steps before truncation. Defaults to ``220``.
+        shadows: render shadows. Defaults to ``False`` (about 1.7x faster per step).
+        reflections: render reflections. Defaults to ``False``.
+        hard_reset: rebuild the simulator at every reset (robosuite's default; 3-5 s instead
+            of 0.2-0.3 s). Defaults to ``False``.
+        device: device of the output tensordicts. Defaults to ``"cpu"``.
+
+    Raises:
+        ImportError: without the ``libero`` extra. LiberoSetupError: if its set-up step has
+            not been run. ValueError: on an unknown suite, task id, camera or init state.
+    """
+
+    def __init__(
+        self,
+        suite: str,
+        task_id: int,
+        *,
+        cameras: Sequence[str] = LIBERO_CAMERAS,
+        resolution: int = 128,
+        render_size: int | None = None,
+        init_state_mode: Literal["fixed", "cycle", "random"] = "fixed",
+        init_state_id: int = 0,
+        num_steps_wait: int = 10,
+        max_episode_steps: int = 220,
+        shadows: bool = False,
+        reflections: bool = False,
+        hard_reset: bool = False,
+        device: str | torch.device = "cpu",
+    ) -> None:
+        _check_suite_task(suite, task_id)
+        cameras = tuple(cameras)
+        unknown = [camera for camera in cameras if camera not in LIBERO_CAMERAS]
+        if not cameras or unknown or len(set(cameras)) != len(cameras):
+            raise ValueError(
+                f"cameras must be distinct names from {list(LIBERO_CAMERAS)}, got {list(cameras)}."
+            )
+        render_size = resolution if render_size is None else render_size
+        for name, value in (
+            ("resolution", resolution), ("render_size", render_size),
+            ("max_episode_steps", max_episode_steps),
+        ):
+            if value <= 0:
+                raise ValueError(f"{name} must be positive, got {value}.")
+        if num_steps_wait < 0:
+            raise ValueError(f"num_steps_wait must be >= 0, got {num_steps_wait}.")
+        _require_libero()
+        self.cameras = cameras
+        self.resolution = int(resolution)
+        self.render_size = int(render_size)
+        self.shadows = bool(shadows)
+        self.reflections = bool(reflections)
+        self.hard_reset = bool(hard_reset)
+        super().__init__(
+            suite,
+            task_id,
+            camera_height=self.render_size,
+            camera_width=self.render_size,
+            env_kwargs={
+                "camera_names": list(cameras),
+                "hard_reset": self.hard_reset,
+                # robosuite's own horizon must not end an episode before ours does
+                "horizon": max_episode_steps + num_steps_wait + 1,
+            },
+            init_state_mode=init_state_mode,
+            init_state_id=init_state_id,
+            camera=cameras[0],
+            max_episode_steps=max_episode_steps,
+            settle_steps=num_steps_wait,
+            device=device,
+        )
+        if not 0 <= self.init_state_id < len(self.init_states):
+            raise ValueError(
+                f"init_state_id must be in [0, {len(self.init_states)}) for {suite!r} task "
+                f"{task_id}, got {self.init_state_id}."
+            )
+
+    @property
+    def num_steps_wait(self) -> int:
+        """Dummy-action steps after each reset."""
+        return self.settle_steps
+
+    @property
+    def num_init_states(self) -> int:
+        """Number of fixed init states of the task (50 in the standard suites)."""
+        return len(self.init_states)
+
+    @property
+    def robosuite_env(self) -> Any:
+        """The underlying robosuite env (``OffScreenRenderEnv.env``)."""
+        return self._env.env
+
+    def set_init_state_id(self, index: int) -> None:
+        """Makes the following resets use init state ``index`` (switches to ``"fixed"`` mode).
+
+        Raises:
+            ValueError: if ``index`` is out of range.
+        """
+        if not 0 <= index < len(self.init_states):
+            raise ValueError(
+                f"init state index must be in [0, {len(self.init_states)}), got {index}."
+            )
+        self.init_state_mode = "fixed"
+        self.init_state_id = int(index)
+
+    def _make_specs(self, env: Any) -> None:
+        low, high = env.env.action_spec
+        self._action_dim = len(low)
+        pixels = Bounded(
+            low=0, high=255, shape=(3, self.resolution, self.resolution), dtype=torch.uint8,
+            device=self.device,
+        )
+        self.observation_spec = Composite(
+            observation=Composite(
+                image=Composite({camera: pixels.clone() for camera in self.cameras}, shape=()),
+                state=Unbounded(shape=(8,), dtype=torch.float32, device=self.device),
+                shape=(),
+            ),
+            **{
+                INSTRUCTION_KEY: NonTensor(
+                    shape=(), example_data=self.instruction or "", device=self.device
+                ),
+                SUCCESS_KEY: Categorical(2, dtype=torch.bool, shape=(1,), device=self.device),
+                "init_state_id": Unbounded(shape=(), dtype=torch.int64, device=self.device),
+            },
+            shape=(),
+            device=self.device,
+        )
+        self.action_spec = Bounded(
+            low=torch.as_tensor(low, dtype=torch.float32),
+            high=torch.as_tensor(high, dtype=torch.float32),
+            shape=(self._action_dim,), dtype=torch.float32, device=self.device,
+        )
+        self.reward_spec = Bounded(low=0.0, high=1.0, shape=(1,), device=self.device)
+        self.done_spec = Composite(
+            {
+                key: Categorical(2, dtype=torch.bool, shape=(1,), device=self.device)
+                for key in ("done", "terminated", "truncated")
+            },
+            shape=(),
+            device=self.device,
+        )
+
+    def _read_obs(self, obs: dict, *, success: bool) -> TensorDict:
+        out = TensorDict(
+            {
+                STATE_KEY: proprio_state(obs),
+                INSTRUCTION_KEY: self.instruction,
+                SUCCESS_KEY: torch.tensor([success], dtype=torch.bool),
+                "init_state_id": torch.tensor(
+                    -1 if self._current_init_state_index is None
+                    else self._current_init_state_index
+                ),
+            },
+            batch_size=[],
+        )
+        for camera in self.cameras:
+            out.set(
+                image_key(camera),
+                read_camera(
+                    obs[f"{camera}_image"], orientation="rotate180", resolution=self.resolution
+                ),
+            )
+        return out.to(self.device) if self.device is not None else out
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        self._env.reset()
+        apply_render_flags(self._env.sim, shadows=self.shadows, reflections=self.reflections)
+        obs = self._env.set_init_state(self._select_init_state())
+        dummy = np.asarray(DUMMY_ACTION[: self._action_dim], dtype=np.float64)
+        for _ in range(self.settle_steps):
+            obs, _, _, _ = self._env.step(dummy)
+        self._elapsed = 0
+        self._episode_count += 1
+        out = self._read_obs(obs, success=bool(self._env.check_success()))
+        out.update(self.full_done_spec.zero())
+        return out
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(suite={self.task_suite!r}, task_id={self.task_id}, "
+            f"cameras={list(self.cameras)}, resolution={self.resolution})"
+        )
+
+
+def make_libero_env(
+    suite: str,
+    task_id: int = 0,
+    *,
+    max_episode_steps: int | Mapping[str, int] = 220,
+    seed: int | None = 7,
+    **kwargs: Any,
+) -> LiberoTaskEnv:
+    """Builds :class:`LiberoTaskEnv` for one task and seeds it.
+
+    Args:
+        suite: one of :data:`LIBERO_SUITES`.
+        task_id: task index in the suite. Defaults to ``0``.
+
+    Keyword Args:
+        max_episode_steps: the step limit, or ``{suite: limit}`` (as the presets give it).
+            Defaults to ``220``.
+        seed: passed to ``env.set_seed`` (LIBERO seeds numpy's global generator with it);
+            ``None`` skips seeding. Defaults to ``7`` (the openpi protocol).
+        **kwargs: keyword arguments of :class:`LiberoTaskEnv`.
+
+    Raises:
+        ValueError: on an unknown suite / task id, or a step-limit mapping without ``suite``.
+        ImportError, LiberoSetupError: see :class:`LiberoTaskEnv`.
+
+    Examples:
+        >>> env = make_libero_env("libero_spatial", 0, resolution=128)
+        >>> env.reset()["observation", "image", "agentview"].shape
+        torch.Size([3, 128, 128])
+    """
+    _check_suite_task(suite, task_id)
+    if isinstance(max_episode_steps, Mapping):
+        if suite not in max_episode_steps:
+            raise ValueError(
+                f"The step limits {dict(max_episode_steps)} have none for {suite!r}."
+            )
+        max_episode_steps = max_episode_steps[suite]
+    env = LiberoTaskEnv(suite, task_id, max_episode_steps=int(max_episode_steps), **kwargs)
+    if seed is not None:
+        env.set_seed(seed)
+    return env
+
+
+def make_libero_env_from_preset(
+    preset: str, suite: str, task_id: int = 0, **overrides: Any
+) -> LiberoTaskEnv:
+    """Builds :func:`make_libero_env` with a protocol preset of :data:`LIBERO_PRESETS`.
+
+    Args:
+        preset: ``"default"``, ``"openpi"``, ``"univla"`` or ``"lerobot"``.
+        suite: the LIBERO suite.
+        task_id: task index in the suite. Defaults to ``0``.
+
+    Keyword Args:
+        **overrides: keyword arguments of :func:`make_libero_env` replacing the preset's.
+
+    Raises:
+        ValueError: on an unknown preset (the message lists the valid ones).
+    """
+    if preset not in LIBERO_PRESETS:
+        raise ValueError(
+            f"Unknown LIBERO preset {preset!r}; valid presets: {list(LIBERO_PRESETS)}."
+        )
+    return make_libero_env(suite, task_id, **{**LIBERO_PRESETS[preset], **overrides})
