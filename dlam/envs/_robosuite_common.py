@@ -24,6 +24,7 @@ __all__ = [
     "proprio_state",
     "quat_to_axis_angle",
     "read_camera",
+    "reset_gripper_actions",
 ]
 
 #: How a raw robosuite frame (OpenGL convention: bottom row first) is turned the right way
@@ -51,6 +52,21 @@ def apply_render_flags(sim: Any, *, shadows: bool, reflections: bool) -> bool:
     context.scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
     context.scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = int(reflections)
     return True
+
+
+def reset_gripper_actions(robosuite_env: Any) -> None:
+    """Zeroes the grippers' integrated actions, which robosuite 1.4 keeps across soft resets.
+
+    A robosuite gripper integrates its commands into ``gripper.current_action``; a hard reset
+    rebuilds the gripper (zeros), a soft reset (``hard_reset=False``) keeps the previous
+    episode's value, so the same init state and actions gave a different episode (LIBERO
+    spatial task 0, 10 dummy steps: sim state off by 2e-3). Call after every soft reset.
+    """
+    for robot in robosuite_env.robots:
+        grippers = robot.gripper.values() if isinstance(robot.gripper, dict) else [robot.gripper]
+        for gripper in grippers:
+            if getattr(gripper, "current_action", None) is not None:
+                gripper.current_action = np.zeros_like(gripper.current_action)
 
 
 def quat_to_axis_angle(quat: np.ndarray) -> np.ndarray:

@@ -34,7 +34,12 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import LiberoEnv
 
-from dlam.envs._robosuite_common import apply_render_flags, proprio_state, read_camera
+from dlam.envs._robosuite_common import (
+    apply_render_flags,
+    proprio_state,
+    read_camera,
+    reset_gripper_actions,
+)
 from dlam.envs.libero_setup import (
     CONFIG_ENV,
     INSTALL_HINT,
@@ -84,6 +89,7 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
         },
         "num_steps_wait": 10,
         "seed": 7,
+        "init_state_mode": "fixed",
         "shadows": False,
         "reflections": False,
         "hard_reset": False,
@@ -100,6 +106,7 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
         },
         "num_steps_wait": 10,
         "seed": 7,
+        "init_state_mode": "cycle",
         "shadows": True,
         "reflections": True,
         "hard_reset": True,
@@ -114,6 +121,7 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
         },
         "num_steps_wait": 10,
         "seed": 7,
+        "init_state_mode": "cycle",
         "shadows": True,
         "reflections": True,
         "hard_reset": True,
@@ -129,6 +137,7 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
         },
         "num_steps_wait": 10,
         "seed": 7,
+        "init_state_mode": "cycle",
         "shadows": True,
         "reflections": True,
         "hard_reset": True,
@@ -380,6 +389,7 @@ class LiberoTaskEnv(LiberoEnv):
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         self._env.reset()
+        reset_gripper_actions(self.robosuite_env)
         apply_render_flags(self._env.sim, shadows=self.shadows, reflections=self.reflections)
         obs = self._env.set_init_state(self._select_init_state())
         dummy = np.asarray(DUMMY_ACTION[: self._action_dim], dtype=np.float64)

@@ -23,7 +23,12 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import EnvBase
 
-from dlam.envs._robosuite_common import apply_render_flags, proprio_state, read_camera
+from dlam.envs._robosuite_common import (
+    apply_render_flags,
+    proprio_state,
+    read_camera,
+    reset_gripper_actions,
+)
 from dlam.envs.libero_setup import INSTALL_HINT
 from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
 
@@ -223,6 +228,7 @@ class RobosuiteTaskEnv(EnvBase):
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         obs = self._env.reset()
+        reset_gripper_actions(self._env)
         if self.cameras and apply_render_flags(
             self._env.sim, shadows=self.shadows, reflections=self.reflections
         ):

@@ -1,0 +1,237 @@
+"""The LIBERO TorchRL env: keys, init states, dummy-action wait, step limit, frames, errors.
+
+Tests that build an env need the ``libero`` extra and its set-up step; without them they skip
+(the default suite runs in an env without the extra). One env is shared per module: a LIBERO
+env takes ~10 s to build on 2 busy cores, a soft reset with the 10-step wait ~2 s.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Iterator
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+import yaml
+from tensordict import TensorDictBase
+from torchrl.envs.utils import check_env_specs
+
+from dlam.envs import LIBERO_CAMERAS, LIBERO_PRESETS, make_libero_env, make_libero_env_from_preset
+from dlam.envs import libero as libero_module
+from dlam.envs.libero_setup import INSTALL_HINT, LiberoSetupError, check_libero_setup
+from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
+
+pytestmark = pytest.mark.mujoco
+
+SUITE, TASK = "libero_spatial", 0
+RES = 128
+WAIT = 10
+MAX_STEPS = 3
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "env"
+PRESET_CONFIGS = {
+    "default": "libero.yaml",
+    "openpi": "libero_openpi.yaml",
+    "univla": "libero_univla.yaml",
+    "lerobot": "libero_lerobot.yaml",
+}
+
+
+def _require_extra() -> None:
+    pytest.importorskip("robosuite")
+    pytest.importorskip("bddl")
+    if importlib.util.find_spec("libero") is None:
+        pytest.skip("the libero extra is not installed")
+    problems = check_libero_setup()
+    if problems:
+        pytest.skip(f"LIBERO not set up ({'; '.join(problems)}); run python -m dlam.envs.libero_setup")
+
+
+@pytest.fixture(scope="module")
+def env() -> Iterator[libero_module.LiberoTaskEnv]:
+    _require_extra()
+    env = make_libero_env(
+        SUITE, TASK, resolution=RES, num_steps_wait=WAIT, max_episode_steps=MAX_STEPS
+    )
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def reset_td(env: libero_module.LiberoTaskEnv) -> TensorDictBase:
+    env.set_init_state_id(0)
+    return env.reset()
+
+
+def warm_fraction(frame: torch.Tensor) -> torch.Tensor:
+    """Per-pixel 'table wood' mask of a ``uint8 [3, H, W]`` frame (beige: R > B by 20+)."""
+    r, _, b = frame.int()
+    return ((r - b > 20) & (r > 80)).float()
+
+
+class TestPresets:
+    """Presets and their hydra configs (no extra needed)."""
+
+    @pytest.mark.parametrize("preset", sorted(PRESET_CONFIGS))
+    def test_config_matches_preset(self, preset: str) -> None:
+        config = yaml.safe_load((CONFIG_DIR / PRESET_CONFIGS[preset]).read_text())
+        assert config.pop("_target_") == "dlam.envs.make_libero_env"
+        for key in ("suite", "task_id", "init_state_id"):
+            config.pop(key)
+        assert config == LIBERO_PRESETS[preset]
+
+    def test_protocol_step_limits(self) -> None:
+        openpi = LIBERO_PRESETS["openpi"]["max_episode_steps"]
+        assert [openpi[s] for s in ("libero_spatial", "libero_object", "libero_goal",
+                                    "libero_10", "libero_90")] == [220, 280, 300, 520, 400]
+        univla = LIBERO_PRESETS["univla"]["max_episode_steps"]
+        assert list(univla.values()) == [240, 300, 320, 550]
+        assert LIBERO_PRESETS["lerobot"]["max_episode_steps"]["libero_spatial"] == 280
+        for preset in LIBERO_PRESETS.values():
+            assert preset["num_steps_wait"] == 10
+        assert (LIBERO_PRESETS["openpi"]["render_size"], LIBERO_PRESETS["openpi"]["resolution"]) == (
+            256, 224
+        )
+
+
+class TestErrors:
+    """Errors raised before any simulator is built (no extra needed)."""
+
+    @pytest.mark.parametrize(
+        ("suite", "task_id", "match"),
+        [
+            ("libero_foo", 0, "valid suites"),
+            ("libero_spatial", 10, r"\[0, 10\)"),
+            ("libero_90", -1, r"\[0, 90\)"),
+            ("libero_goal", "3", "must be an int"),
+        ],
+    )
+    def test_bad_suite_or_task(self, suite: str, task_id: int, match: str) -> None:
+        with pytest.raises(ValueError, match=match):
+            make_libero_env(suite, task_id)
+
+    def test_bad_camera(self) -> None:
+        with pytest.raises(ValueError, match="agentview"):
+            make_libero_env(SUITE, TASK, cameras=["frontview"])
+
+    def test_unknown_preset(self) -> None:
+        with pytest.raises(ValueError, match="valid presets"):
+            make_libero_env_from_preset("openvla-oft", SUITE)
+
+    def test_preset_without_suite_limit(self) -> None:
+        with pytest.raises(ValueError, match="none for 'libero_90'"):
+            make_libero_env_from_preset("univla", "libero_90", 0)
+
+    def test_missing_extra_says_how_to_install(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        find_spec = importlib.util.find_spec
+
+        def without_libero(name: str, *args, **kwargs):
+            return None if name in ("libero", "robosuite", "bddl") else find_spec(name, *args, **kwargs)
+
+        monkeypatch.setattr(importlib.util, "find_spec", without_libero)
+        with pytest.raises(ImportError, match=r'pip install -e "\.\[libero\]"') as error:
+            make_libero_env(SUITE, TASK)
+        assert "python -m dlam.envs.libero_setup" in str(error.value)
+
+    def test_missing_setup_says_what_to_run(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        if importlib.util.find_spec("libero") is None:
+            pytest.skip("the libero extra is not installed")
+        monkeypatch.setattr(
+            libero_module, "check_libero_setup", lambda: ["assets link missing"]
+        )
+        with pytest.raises(LiberoSetupError, match="assets link missing") as error:
+            make_libero_env(SUITE, TASK)
+        assert INSTALL_HINT in str(error.value)
+
+
+class TestSetup:
+    def test_setup_is_complete_and_idempotent(self) -> None:
+        _require_extra()
+        from dlam.envs.libero_setup import setup_libero
+
+        paths = setup_libero(verbose=False)
+        again = setup_libero(verbose=False)
+        assert paths == again
+        assert paths["assets"].is_symlink()
+        assert paths["assets"].resolve() == paths["asset_source"].resolve()
+        assert check_libero_setup() == []
+
+
+class TestLiberoEnv:
+    def test_check_env_specs(self, env: libero_module.LiberoTaskEnv) -> None:
+        check_env_specs(env)
+
+    def test_keys_shapes_dtypes(self, env, reset_td: TensorDictBase) -> None:
+        for camera in LIBERO_CAMERAS:
+            frame = reset_td[image_key(camera)]
+            assert frame.dtype == torch.uint8 and frame.shape == (3, RES, RES)
+        state = reset_td[STATE_KEY]
+        assert state.dtype == torch.float32 and state.shape == (8,)
+        assert reset_td[SUCCESS_KEY].dtype == torch.bool
+        assert reset_td[SUCCESS_KEY].shape == (1,) and not reset_td[SUCCESS_KEY].item()
+        assert reset_td[INSTRUCTION_KEY] == (
+            "pick up the black bowl between the plate and the ramekin and place it on the plate"
+        )
+        assert env.action_spec.shape == (7,)
+        assert int(reset_td["init_state_id"]) == 0
+
+    def test_dummy_action_wait(self, env, reset_td: TensorDictBase) -> None:
+        # the wait steps ran inside reset; the episode's step counter starts at 0
+        env.reset()
+        assert env.robosuite_env.timestep == WAIT
+        assert env._elapsed == 0
+
+    def test_step_limit(self, env) -> None:
+        rollout = env.rollout(MAX_STEPS + 5, break_when_any_done=True)
+        assert rollout.batch_size == (MAX_STEPS,)
+        truncated = rollout["next", "truncated"].squeeze(-1)
+        assert truncated.tolist() == [False] * (MAX_STEPS - 1) + [True]
+        assert env.robosuite_env.timestep == WAIT + MAX_STEPS
+        assert rollout["next", SUCCESS_KEY].dtype == torch.bool
+
+    def test_fixed_init_states(self, env) -> None:
+        env.set_init_state_id(0)
+        first = env.reset()
+        first_sim = env._env.get_sim_state()
+        again = env.reset()
+        torch.testing.assert_close(first[STATE_KEY], again[STATE_KEY])
+        # soft resets repeat exactly (robosuite's gripper state is reset too)
+        np.testing.assert_array_equal(env._env.get_sim_state(), first_sim)
+        env.set_init_state_id(1)
+        other = env.reset()
+        assert int(other["init_state_id"]) == 1
+        assert np.abs(env._env.get_sim_state() - first_sim).max() > 1e-3
+        with pytest.raises(ValueError, match=r"\[0, 50\)"):
+            env.set_init_state_id(50)
+        env.set_init_state_id(0)
+
+    def test_frames_not_blank_and_right_way_up(self, env, reset_td: TensorDictBase) -> None:
+        for camera in LIBERO_CAMERAS:
+            assert reset_td[image_key(camera)].float().std() > 10
+        frame = reset_td[image_key("agentview")]
+        wood = warm_fraction(frame)
+        third = RES // 3
+        # the table fills the bottom of the agent view, the wall and the robot its top
+        assert wood[-third:].mean() > wood[:third].mean() + 0.3
+        # an upside-down frame (what LIBERO renders) fails the same check
+        flipped = warm_fraction(frame.flip(1))
+        assert flipped[-third:].mean() < flipped[:third].mean()
+
+    def test_frames_are_raw_rotated_180(self, env) -> None:
+        td = env.reset()
+        raw = env._env.env._get_observations(force_update=True)["agentview_image"]
+        expected = torch.from_numpy(np.ascontiguousarray(raw[::-1, ::-1])).permute(2, 0, 1)
+        # robosuite samples the step's frame at a sub-step slightly before the final state,
+        # so a re-render differs by a few grey levels at a handful of pixels
+        difference = (td[image_key("agentview")].int() - expected.int()).abs()
+        assert difference.float().mean() < 0.05
+        wrong_way = (td[image_key("agentview")].int() - expected.flip(1).int()).abs()
+        assert wrong_way.float().mean() > 10
+
+    def test_fast_render_flags_after_reset(self, env) -> None:
+        env.reset()
+        flags = env._env.sim._render_context_offscreen.scn.flags
+        assert flags[mujoco.mjtRndFlag.mjRND_SHADOW] == 0
+        assert flags[mujoco.mjtRndFlag.mjRND_REFLECTION] == 0
