@@ -46,7 +46,7 @@ def _require_extra() -> None:
         pytest.skip("the libero extra is not installed")
     problems = check_libero_setup()
     if problems:
-        pytest.skip(f"LIBERO not set up ({'; '.join(problems)}); run python -m dlam.envs.libero_setup")
+        pytest.skip(f"LIBERO not set up ({'; '.join(problems)}); run dlam.envs.libero_setup")
 
 
 @pytest.fixture(scope="module")
@@ -91,9 +91,8 @@ class TestPresets:
         assert LIBERO_PRESETS["lerobot"]["max_episode_steps"]["libero_spatial"] == 280
         for preset in LIBERO_PRESETS.values():
             assert preset["num_steps_wait"] == 10
-        assert (LIBERO_PRESETS["openpi"]["render_size"], LIBERO_PRESETS["openpi"]["resolution"]) == (
-            256, 224
-        )
+        openpi = LIBERO_PRESETS["openpi"]
+        assert (openpi["render_size"], openpi["resolution"]) == (256, 224)
 
 
 class TestErrors:
@@ -128,7 +127,9 @@ class TestErrors:
         find_spec = importlib.util.find_spec
 
         def without_libero(name: str, *args, **kwargs):
-            return None if name in ("libero", "robosuite", "bddl") else find_spec(name, *args, **kwargs)
+            if name in ("libero", "robosuite", "bddl"):
+                return None
+            return find_spec(name, *args, **kwargs)
 
         monkeypatch.setattr(importlib.util, "find_spec", without_libero)
         with pytest.raises(ImportError, match=r'pip install -e "\.\[libero\]"') as error:
