@@ -29,7 +29,6 @@ from dlam.envs._robosuite_common import (
     read_camera,
     reset_gripper_actions,
 )
-from dlam.envs.libero_setup import INSTALL_HINT
 from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
 
 __all__ = [
@@ -40,6 +39,8 @@ __all__ = [
     "make_robosuite_env",
 ]
 
+#: What to run when robosuite is missing (it comes with the ``libero`` extra).
+INSTALL_HINT = 'install the extra with `pip install -e ".[libero]"` (or `make libero`)'
 #: Privileged object state ``float32 [D]`` (robosuite's ``object-state``; Lift: cube position
 #: [3], cube quaternion xyzw [4], gripper-to-cube vector [3]).
 OBJECT_STATE_KEY: tuple[str, str] = ("observation", "object_state")
