@@ -21,6 +21,7 @@ import torch.nn.functional as F
 __all__ = [
     "Orientation",
     "apply_render_flags",
+    "make_render_context_current",
     "proprio_state",
     "quat_to_axis_angle",
     "read_camera",
@@ -52,6 +53,18 @@ def apply_render_flags(sim: Any, *, shadows: bool, reflections: bool) -> bool:
     context.scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
     context.scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = int(reflections)
     return True
+
+
+def make_render_context_current(sim: Any) -> None:
+    """Makes a robosuite sim's offscreen GL context the current one before it renders.
+
+    robosuite 1.4 makes a context current only when it is created, so with two envs in one
+    process the older one rendered through the newer one's context (Lift next to Door:
+    frames off by 0.4 grey levels on average). Call before every step and reset.
+    """
+    context = getattr(sim, "_render_context_offscreen", None)
+    if context is not None:
+        context.gl_ctx.make_current()
 
 
 def reset_gripper_actions(robosuite_env: Any) -> None:

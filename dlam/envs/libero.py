@@ -36,6 +36,7 @@ from torchrl.envs import LiberoEnv
 
 from dlam.envs._robosuite_common import (
     apply_render_flags,
+    make_render_context_current,
     proprio_state,
     read_camera,
     reset_gripper_actions,
@@ -388,7 +389,10 @@ class LiberoTaskEnv(LiberoEnv):
         return out.to(self.device) if self.device is not None else out
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        if not self.hard_reset:
+            make_render_context_current(self._env.sim)
         self._env.reset()
+        make_render_context_current(self._env.sim)  # a hard reset built a new one
         reset_gripper_actions(self.robosuite_env)
         apply_render_flags(self._env.sim, shadows=self.shadows, reflections=self.reflections)
         obs = self._env.set_init_state(self._select_init_state())
@@ -400,6 +404,10 @@ class LiberoTaskEnv(LiberoEnv):
         out = self._read_obs(obs, success=bool(self._env.check_success()))
         out.update(self.full_done_spec.zero())
         return out
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        make_render_context_current(self._env.sim)
+        return super()._step(tensordict)
 
     def __repr__(self) -> str:
         return (

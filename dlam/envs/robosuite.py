@@ -25,6 +25,7 @@ from torchrl.envs import EnvBase
 
 from dlam.envs._robosuite_common import (
     apply_render_flags,
+    make_render_context_current,
     proprio_state,
     read_camera,
     reset_gripper_actions,
@@ -228,7 +229,9 @@ class RobosuiteTaskEnv(EnvBase):
         return out.to(self.device)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        make_render_context_current(self._env.sim)
         obs = self._env.reset()
+        make_render_context_current(self._env.sim)  # a hard reset built a new one
         reset_gripper_actions(self._env)
         if self.cameras and apply_render_flags(
             self._env.sim, shadows=self.shadows, reflections=self.reflections
@@ -242,6 +245,7 @@ class RobosuiteTaskEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action").detach().cpu().numpy().astype(np.float64)
+        make_render_context_current(self._env.sim)
         obs, reward, _, _ = self._env.step(action)
         self._elapsed += 1
         out = self._read_obs(obs)

@@ -16,6 +16,7 @@ import torch
 from torchrl.envs.utils import check_env_specs
 
 from dlam.envs import OBJECT_STATE_KEY, ROBOSUITE_INSTRUCTIONS, make_robosuite_env
+from dlam.envs._robosuite_common import make_render_context_current
 from dlam.envs.robosuite import RobosuiteTaskEnv
 from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
 
@@ -122,6 +123,21 @@ class TestRobosuiteEnv:
         flags = env.robosuite_env.sim._render_context_offscreen.scn.flags
         assert flags[mujoco.mjtRndFlag.mjRND_SHADOW] == 0
         assert flags[mujoco.mjtRndFlag.mjRND_REFLECTION] == 0
+
+
+def test_two_envs_in_one_process_render_their_own_scene(env: RobosuiteTaskEnv) -> None:
+    td = env.reset().set("action", torch.zeros(7))
+    other = make_robosuite_env("Door", cameras=["agentview"], resolution=RES)
+    try:
+        other.reset()  # the newest GL context is the current one now
+        frame = env.step(td)["next", image_key("agentview")]
+        make_render_context_current(env.robosuite_env.sim)
+        raw = env.robosuite_env._get_observations(force_update=True)["agentview_image"]
+        expected = torch.from_numpy(np.ascontiguousarray(raw[::-1])).permute(2, 0, 1)
+        # through the wrong context the frame was off by 0.4 grey levels on average
+        assert (frame.int() - expected.int()).abs().float().mean() < 0.1
+    finally:
+        other.close()
 
 
 @pytest.mark.parametrize("task", ["Stack", "PickPlaceCan", "Door"])
