@@ -3,6 +3,7 @@
 Subcommands (each module is imported only when chosen)::
 
     env             MetaWorld step + render throughput, ours vs raw   (dlam.bench.env)
+    libero-env      LIBERO step + render, ours vs raw, fast vs default (dlam.bench.libero_env)
     pretrain-step   one pretraining step's throughput                 (dlam.bench.pretrain_step)
     attention       math vs sdpa attention, fwd+bwd in bf16           (dlam.bench.attention)
     policy          flow-policy chunk latency at batch 1              (dlam.bench.policy)
@@ -20,6 +21,7 @@ from collections.abc import Sequence
 #: subcommand -> module whose ``main(argv)`` runs it
 SUBCOMMANDS: dict[str, str] = {
     "env": "dlam.bench.env",
+    "libero-env": "dlam.bench.libero_env",
     "pretrain-step": "dlam.bench.pretrain_step",
     "attention": "dlam.bench.attention",
     "policy": "dlam.bench.policy",
