@@ -40,6 +40,7 @@ from dlam.envs.robosuite import (
     RobosuiteTaskEnv,
     make_robosuite_env,
 )
+from dlam.envs.robosuite_experts import LiftExpertPolicy
 from dlam.envs.transforms import LanguageInstruction, RenderCameras
 
 __all__ = [
@@ -76,4 +77,5 @@ __all__ = [
     "ROBOSUITE_INSTRUCTIONS",
     "RobosuiteTaskEnv",
     "make_robosuite_env",
+    "LiftExpertPolicy",
 ]

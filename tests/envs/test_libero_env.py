@@ -178,6 +178,11 @@ class TestLiberoEnv:
         assert env.action_spec.shape == (7,)
         assert int(reset_td["init_state_id"]) == 0
 
+    def test_suite_tasks(self, env, reset_td: TensorDictBase) -> None:
+        tasks = libero_module.libero_suite_tasks(SUITE)
+        assert len(tasks) == 10 and tasks[TASK] == reset_td[INSTRUCTION_KEY]
+        assert len(libero_module.libero_suite_tasks("libero_90")) == 90
+
     def test_dummy_action_wait(self, env, reset_td: TensorDictBase) -> None:
         # the wait steps ran inside reset; the episode's step counter starts at 0
         env.reset()
