@@ -16,7 +16,7 @@ from dlam.envs.libero import (
     make_libero_env,
     make_libero_env_from_preset,
 )
-from dlam.envs.libero_setup import LiberoSetupError, setup_libero
+from dlam.envs.libero_config import LiberoSetupError, setup_libero
 from dlam.envs.metaworld import (
     FULL_STATE_KEY,
     METAWORLD_PRESETS,

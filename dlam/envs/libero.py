@@ -41,7 +41,7 @@ from dlam.envs._robosuite_common import (
     read_camera,
     reset_gripper_actions,
 )
-from dlam.envs.libero_setup import (
+from dlam.envs.libero_config import (
     CONFIG_ENV,
     INSTALL_HINT,
     LiberoSetupError,

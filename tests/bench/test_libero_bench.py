@@ -19,7 +19,7 @@ def test_registered() -> None:
 def test_libero_env_bench_prints_ratios(capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("robosuite")
     pytest.importorskip("libero")
-    from dlam.envs.libero_setup import check_libero_setup
+    from dlam.envs.libero_config import check_libero_setup
 
     if check_libero_setup():
         pytest.skip("LIBERO not set up; run python -m dlam.envs.libero_setup")

@@ -21,7 +21,7 @@ from torchrl.envs.utils import check_env_specs
 
 from dlam.envs import LIBERO_CAMERAS, LIBERO_PRESETS, make_libero_env, make_libero_env_from_preset
 from dlam.envs import libero as libero_module
-from dlam.envs.libero_setup import INSTALL_HINT, LiberoSetupError, check_libero_setup
+from dlam.envs.libero_config import INSTALL_HINT, LiberoSetupError, check_libero_setup
 from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
 
 pytestmark = pytest.mark.mujoco
@@ -148,13 +148,27 @@ class TestErrors:
 
 
 class TestSetup:
-    def test_setup_is_complete_and_idempotent(self) -> None:
-        _require_extra()
-        from dlam.envs.libero_setup import setup_libero
+    def test_check_command(self, capsys: pytest.CaptureFixture[str]) -> None:
+        from dlam.envs.libero_setup import main
 
+        status = main(["--check"])
+        assert status == (1 if check_libero_setup() else 0)
+        if status:
+            assert 'pip install -e ".[libero]"' in capsys.readouterr().out
+
+    def test_setup_writes_config_idempotently(
+        self, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    ) -> None:
+        _require_extra()
+        from dlam.envs.libero_config import setup_libero
+
+        monkeypatch.setenv("LIBERO_CONFIG_PATH", str(tmp_path / "cfg"))
+        assert any("config" in problem for problem in check_libero_setup())
         paths = setup_libero(verbose=False)
-        again = setup_libero(verbose=False)
-        assert paths == again
+        text = (tmp_path / "cfg" / "config.yaml").read_text()
+        assert paths == setup_libero(verbose=False)
+        assert (tmp_path / "cfg" / "config.yaml").read_text() == text
+        assert yaml.safe_load(text)["assets"] == str(paths["assets"])
         assert paths["assets"].is_symlink()
         assert paths["assets"].resolve() == paths["asset_source"].resolve()
         assert check_libero_setup() == []
