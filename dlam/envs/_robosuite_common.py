@@ -45,14 +45,20 @@ def apply_render_flags(sim: Any, *, shadows: bool, reflections: bool) -> bool:
         reflections: render reflections (robosuite's default; slower).
 
     Returns:
-        ``True`` if the sim has an offscreen context (the flags were set), else ``False``.
+        ``True`` if a flag changed (frames rendered before look different), else ``False``
+        (also when the sim has no offscreen context).
     """
     context = getattr(sim, "_render_context_offscreen", None)
     if context is None:
         return False
-    context.scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
-    context.scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = int(reflections)
-    return True
+    changed = False
+    for flag, value in (
+        (mujoco.mjtRndFlag.mjRND_SHADOW, int(shadows)),
+        (mujoco.mjtRndFlag.mjRND_REFLECTION, int(reflections)),
+    ):
+        changed |= int(context.scn.flags[flag]) != value
+        context.scn.flags[flag] = value
+    return changed
 
 
 def make_render_context_current(sim: Any) -> None:

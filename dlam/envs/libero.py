@@ -33,6 +33,7 @@ import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import LiberoEnv
+from torchrl.envs.libs.libero import _LiberoEnvMeta
 
 from dlam.envs._robosuite_common import (
     apply_render_flags,
@@ -191,7 +192,20 @@ def libero_suite_tasks(suite: str) -> list[str]:
     return [str(tasks.get_task(i).language) for i in range(tasks.n_tasks)]
 
 
-class LiberoTaskEnv(LiberoEnv):
+class _SingleEnvMeta(_LiberoEnvMeta):
+    """Rejects ``num_workers`` / ``num_envs`` (TorchRL's metaclass drops them for subclasses)."""
+
+    def __call__(cls, *args: Any, **kwargs: Any):
+        for name in ("num_workers", "num_envs"):
+            if kwargs.get(name) not in (None, 1):
+                raise TypeError(
+                    f"{cls.__name__} is one env; got {name}={kwargs[name]}. For several, use "
+                    "ParallelEnv(n, functools.partial(make_libero_env, suite, task_id, ...))."
+                )
+        return super().__call__(*args, **kwargs)
+
+
+class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
     """One LIBERO task as a TorchRL env (a :class:`torchrl.envs.LiberoEnv` with dlam keys).
 
     Keys written at reset and at every step (unbatched; ``H = W = resolution``)::
@@ -211,6 +225,10 @@ class LiberoTaskEnv(LiberoEnv):
     ``init_state_id`` (mode ``"fixed"``) or the next one in order (``"cycle"``: 50 resets
     walk the 50 fixed init states, the protocols' trials) or a random one (``"random"``),
     then ``num_steps_wait`` dummy steps. The step limit counts policy steps only.
+
+    LIBERO reads its config folder from ``$LIBERO_CONFIG_PATH`` when first imported; unless it
+    is set, building an env sets it to the folder :mod:`dlam.envs.libero_setup` writes
+    (``<venv>/libero``).
 
     Args:
         suite: one of :data:`LIBERO_SUITES`.

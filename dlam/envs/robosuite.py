@@ -236,7 +236,8 @@ class RobosuiteTaskEnv(EnvBase):
         if self.cameras and apply_render_flags(
             self._env.sim, shadows=self.shadows, reflections=self.reflections
         ):
-            # the reset observation was rendered before the flags were set
+            # the reset observation was rendered before the flags were set (first reset, or
+            # every hard reset: it builds a new render context)
             obs = self._env._get_observations(force_update=True)
         self._elapsed = 0
         out = self._read_obs(obs)
