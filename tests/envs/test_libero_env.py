@@ -12,11 +12,13 @@ import importlib.util
 from collections.abc import Iterator
 from pathlib import Path
 
+import hydra
 import mujoco
 import numpy as np
 import pytest
 import torch
 import yaml
+from omegaconf import OmegaConf
 from tensordict import TensorDictBase
 from torchrl.envs.utils import check_env_specs
 
@@ -82,6 +84,14 @@ class TestPresets:
         for key in ("suite", "task_id", "init_state_id"):
             config.pop(key)
         assert config == LIBERO_PRESETS[preset]
+
+    def test_config_instantiates(self) -> None:
+        config = OmegaConf.load(CONFIG_DIR / "libero_univla.yaml")
+        factory = hydra.utils.instantiate(config, _partial_=True)
+        assert factory.func is make_libero_env
+        # the per-suite limits arrive as a DictConfig; a suite without one fails before any sim
+        with pytest.raises(ValueError, match="none for 'libero_90'"):
+            factory(suite="libero_90")
 
     def test_protocol_step_limits(self) -> None:
         openpi = LIBERO_PRESETS["openpi"]["max_episode_steps"]
