@@ -59,6 +59,15 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "windows come from held-out episodes. Made by `scripts/results/metaworld.sh`.",
         True,
     ),
+    "metaworld_gripper": (
+        "MetaWorld with the wrist camera (gripperPOV): a protocol probe",
+        "The same tasks, episode count, gap and budget as the MetaWorld benchmark, filmed by the "
+        "camera on the gripper, so that the arm's motion moves the whole frame (as the pan does "
+        "in the synthetic benchmark); two variants only. Made by `CAMERA=gripperPOV "
+        'VARIANTS="dlam_no_relations dlam" OUT=runs/results/metaworld_gripper '
+        "scripts/results/metaworld.sh`.",
+        True,
+    ),
 }
 
 _FIGURES = {

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The MetaWorld rows of docs/RESULTS.md: collect scripted-expert video of all 50 MT50 tasks
-# (EPISODES per task, corner2, 64 px), pretrain the six variants for STEPS steps each on the same
+# (EPISODES per task, CAMERA (default corner2), 64 px), pretrain the six variants for STEPS steps each on the same
 # data with one seed, and compare them on the same held-out windows (held-out episodes).
 # Resumable: rerunning skips what is finished. TASKS=[reach,door-open] narrows the task set.
 #
-#   scripts/results/metaworld.sh                  # ~80 min on one core
+#   scripts/results/metaworld.sh                  # ~60 min on one core
+#   CAMERA=gripperPOV VARIANTS="dlam_no_relations dlam" OUT=runs/results/metaworld_gripper \
+#       scripts/results/metaworld.sh              # the wrist-camera probe
 #
 # Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md).
 set -euo pipefail
@@ -16,11 +18,12 @@ data=${DATA:-$out/data}
 steps=${STEPS:-1500}
 episodes=${EPISODES:-2}
 seed=${SEED:-0}
+camera=${CAMERA:-corner2}
 collect=(data.path="$data" data.episodes_per_task="$episodes" data.max_episode_steps=150
-  "data.cameras=[corner2]" data.heldout_fraction=0.1 ${TASKS:+data.tasks=$TASKS})
+  "data.cameras=[$camera]" data.heldout_fraction=0.1 ${TASKS:+data.tasks=$TASKS})
 train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
-evaluation=(data_path="$data" camera=corner2 gap=10 num_windows=128 autocast_bf16=true)
+evaluation=(data_path="$data" camera="$camera" gap=10 num_windows=128 autocast_bf16=true)
 run_info "$out" steps="$steps" seed="$seed" variants="$VARIANTS" collect="${collect[*]}" \
   pretrain="${train[*]}" evaluate="${evaluation[*]}"
 timed "$out/collect" "$py" -m dlam.recipes.collect "${collect[@]}" progress=false

@@ -234,3 +234,16 @@ def test_policy_tables_tiers_and_intervals() -> None:
     assert "| action_only | none | 75.0 | 0.0 | n/a | n/a | 37.5 | 50.0 |" in text
     assert "| dlam | informative | 75.0 | 25.0 | n/a | n/a | 50.0 | 58.3 |" in text
     assert "| reach | 100 [51, 100] (4/4) | 75 [30, 95] (3/4) |" in text
+
+
+def test_committed_results_doc_matches_its_metrics_files(monkeypatch) -> None:
+    """docs/RESULTS.md is exactly what `python -m dlam.recipes.results --no-gather` renders from
+    the committed docs/results store: no number in it was typed or left stale."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    if not (root / "docs" / "RESULTS.md").is_file():
+        pytest.skip("no docs/RESULTS.md in this checkout")
+    monkeypatch.chdir(root)
+    doc = Path("docs/RESULTS.md")
+    assert render_document(Path("docs/results"), doc) == doc.read_text()
