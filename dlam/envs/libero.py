@@ -79,6 +79,16 @@ DUMMY_ACTION: tuple[float, ...] = (0.0,) * 6 + (-1.0,)
 #: The evaluation protocols keep robosuite's rendering (shadows, reflections) so that frames
 #: look like the demonstrations the policies were trained on; only ``default`` (data
 #: collection) uses the fast settings.
+_EVALUATION: dict[str, Any] = {
+    "cameras": list(LIBERO_CAMERAS),
+    "render_size": 256,
+    "num_steps_wait": 10,
+    "seed": 7,
+    "init_state_mode": "cycle",
+    "shadows": True,
+    "reflections": True,
+    "hard_reset": True,
+}
 LIBERO_PRESETS: dict[str, dict[str, Any]] = {
     # data collection: both cameras at 128 px, fast rendering
     "default": {
@@ -99,50 +109,29 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
     # openpi / OpenVLA: render 256, rotate 180, resize 224; 50 trials per task (one per init
     # state), replan every 5 steps (evaluation settings); seed 7
     "openpi": {
-        "cameras": list(LIBERO_CAMERAS),
-        "render_size": 256,
+        **_EVALUATION,
         "resolution": 224,
         "max_episode_steps": {
             "libero_spatial": 220, "libero_object": 280, "libero_goal": 300,
             "libero_10": 520, "libero_90": 400,
         },
-        "num_steps_wait": 10,
-        "seed": 7,
-        "init_state_mode": "cycle",
-        "shadows": True,
-        "reflections": True,
-        "hard_reset": True,
     },
     # UniVLA: longer step limits (its release gives none for libero_90)
     "univla": {
-        "cameras": list(LIBERO_CAMERAS),
-        "render_size": 256,
+        **_EVALUATION,
         "resolution": 224,
         "max_episode_steps": {
             "libero_spatial": 240, "libero_object": 300, "libero_goal": 320, "libero_10": 550,
         },
-        "num_steps_wait": 10,
-        "seed": 7,
-        "init_state_mode": "cycle",
-        "shadows": True,
-        "reflections": True,
-        "hard_reset": True,
     },
     # LeRobot: 280 steps for spatial, 10 episodes per task (evaluation setting)
     "lerobot": {
-        "cameras": list(LIBERO_CAMERAS),
-        "render_size": 256,
+        **_EVALUATION,
         "resolution": 256,
         "max_episode_steps": {
             "libero_spatial": 280, "libero_object": 280, "libero_goal": 300,
             "libero_10": 520, "libero_90": 400,
         },
-        "num_steps_wait": 10,
-        "seed": 7,
-        "init_state_mode": "cycle",
-        "shadows": True,
-        "reflections": True,
-        "hard_reset": True,
     },
 }
 
