@@ -18,7 +18,9 @@ policies=${POLICIES:-"action_only dlam alam"}
 suite=${SUITE:-mt10}
 episodes=${EPISODES:-5}
 seed=${SEED:-0}
-train=(data_path="$data" trainer.steps="$steps" trainer.batch_size=32 optim.warmup_steps=100)
+# every episode (split=null): the held-out split serves the pretraining diagnostics, policies are
+# evaluated in the simulator, and it would leave some tasks without a demonstration
+train=(data_path="$data" split=null trainer.steps="$steps" trainer.batch_size=32 optim.warmup_steps=100)
 evaluation=(protocol=alam suite="$suite" episodes_per_task="$episodes" ${TASKS:+tasks=$TASKS})
 run_info "$out" steps="$steps" seed="$seed" policies="$policies" pretrained="$pre" \
   train_policy="${train[*]}" evaluate_policy="${evaluation[*]}"
