@@ -61,10 +61,11 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
     ),
     "metaworld_gripper": (
         "MetaWorld with the wrist camera (gripperPOV): a protocol probe",
-        "The same tasks, episode count, gap and budget as the MetaWorld benchmark, filmed by the "
+        "The same data recipe (tasks, episodes, gap) as the MetaWorld benchmark, filmed by the "
         "camera on the gripper, so that the arm's motion moves the whole frame (as the pan does "
-        "in the synthetic benchmark); two variants only. Made by `CAMERA=gripperPOV "
-        'VARIANTS="dlam_no_relations dlam" OUT=runs/results/metaworld_gripper '
+        "in the synthetic benchmark). It was trained for more steps than the corner2 runs (see "
+        "below), so camera and budget are confounded. Made by `CAMERA=gripperPOV "
+        "STEPS=1500 OUT=runs/results/metaworld_gripper "
         "scripts/results/metaworld.sh`.",
         True,
     ),

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # The MetaWorld rows of docs/RESULTS.md: collect scripted-expert video of all 50 MT50 tasks
-# (EPISODES per task, CAMERA (default corner2), 64 px), pretrain the six variants for STEPS steps each on the same
-# data with one seed, and compare them on the same held-out windows (held-out episodes).
+# (EPISODES per task, CAMERA (default corner2), 64 px), pretrain the six variants for STEPS steps
+# each on the same data with one seed, and compare them on the same held-out windows (held-out
+# episodes).
 # Resumable: rerunning skips what is finished. TASKS=[reach,door-open] narrows the task set.
 #
 #   scripts/results/metaworld.sh                  # ~60 min on one core
-#   CAMERA=gripperPOV VARIANTS="dlam_no_relations dlam" OUT=runs/results/metaworld_gripper \
+#   CAMERA=gripperPOV STEPS=1500 OUT=runs/results/metaworld_gripper \
 #       scripts/results/metaworld.sh              # the wrist-camera probe
 #
 # Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md).
@@ -15,7 +16,7 @@ source scripts/results/common.sh
 export MUJOCO_GL=${MUJOCO_GL:-osmesa}
 out=${OUT:-runs/results/metaworld}
 data=${DATA:-$out/data}
-steps=${STEPS:-1500}
+steps=${STEPS:-800}
 episodes=${EPISODES:-2}
 seed=${SEED:-0}
 camera=${CAMERA:-corner2}

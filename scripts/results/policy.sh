@@ -4,8 +4,8 @@
 # scripts/results/metaworld.sh (which must have run: its dataset and pretrained encoders are
 # reused), then evaluated on the SUITE tasks with the ALAM protocol and EPISODES per task.
 #
-#   scripts/results/policy.sh                     # ~40 min on one core
-#   POLICIES="action_only dlam" STEPS=2000 TASKS=[reach,door-open] scripts/results/policy.sh
+#   scripts/results/policy.sh                     # ~25 min on two cores
+#   POLICIES="action_only dlam alam" STEPS=2000 TASKS=[reach,door-open] scripts/results/policy.sh
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/results/common.sh
@@ -13,8 +13,8 @@ export MUJOCO_GL=${MUJOCO_GL:-osmesa}
 pre=${PRETRAINED:-runs/results/metaworld}
 data=${DATA:-$pre/data}
 out=${OUT:-runs/results/policy}
-steps=${STEPS:-2000}
-policies=${POLICIES:-"action_only dlam alam"}
+steps=${STEPS:-1500}
+policies=${POLICIES:-"action_only dlam"}
 suite=${SUITE:-mt10}
 episodes=${EPISODES:-5}
 seed=${SEED:-0}
