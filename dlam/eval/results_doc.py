@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dlam.eval.stats import band_mean
 from dlam.eval.tables import fmt, markdown_table
 
 __all__ = [
@@ -148,12 +149,7 @@ def _probe_r2(m: Metrics) -> float | None:
 def _constant_r_rev(m: Metrics, band: str) -> float:
     ref = m["informativeness"]["residual_references"]
     lo, hi = m["settings"]["bands"][band]
-    picked = [
-        v
-        for v, h in zip(ref["constant_latent"]["r_rev"], ref["spans"], strict=True)
-        if lo <= h <= hi
-    ]
-    return _mean_list(picked)
+    return band_mean(ref["constant_latent"]["r_rev"], ref["spans"], (lo, hi))
 
 
 def _train_norms(bench: Benchmark, variant: str) -> str:
@@ -322,11 +318,8 @@ def _band_claim(
     bench: Benchmark, a: str, b: str, get: Callable[[Metrics], Any], lower: bool, digits: int
 ) -> str:
     """Seed-paired difference ``a − b`` over a band and in how many seeds ``a`` is better."""
-    diffs = [
-        get(s.metrics[a]) - get(s.metrics[b])
-        for s in bench.seeds
-        if isinstance(get(s.metrics[a]), int | float) and isinstance(get(s.metrics[b]), int | float)
-    ]
+    pairs = [(get(s.metrics[a]), get(s.metrics[b])) for s in bench.seeds]
+    diffs = [x - y for x, y in pairs if isinstance(x, int | float) and isinstance(y, int | float)]
     if not diffs:
         return "n/a"
     better = sum((d < 0) if lower else (d > 0) for d in diffs)
