@@ -1,6 +1,8 @@
 # Shared by the docs/RESULTS.md experiment scripts (sourced, not run).
 #   run_info OUT KEY=VALUE...  writes OUT/run_info.json: commit, CPU, threads, torch, the settings
 #   timed DIR CMD...           runs CMD unless DIR/done exists; DIR/wall_s gets its wall time
+#   synthetic_protocol STEPS FUSION   sets the arrays synthetic_train and synthetic_evaluation:
+#                              the synthetic benchmark's pretraining and evaluation overrides
 VARIANTS=${VARIANTS:-"lam alam dlam_no_relations dlam_mean_only dlam_rho0 dlam"}
 py=${PYTHON:-.venv/bin/python}
 export OMP_NUM_THREADS=1 PYTHONUNBUFFERED=1
@@ -42,4 +44,11 @@ timed() {
   "$@"
   echo $(($(date +%s) - start)) >"$dir/wall_s"
   touch "$dir/done"
+}
+
+synthetic_protocol() {
+  synthetic_train=(data=synthetic data.video=translation data.gap=4 model_size.fusion="$2"
+    trainer.steps="$1" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
+  synthetic_evaluation=(synthetic=true synthetic_data.video=translation gap=4 num_windows=128
+    autocast_bf16=true)
 }

@@ -10,10 +10,9 @@ source scripts/results/common.sh
 out=${OUT:-runs/results/protocol}
 early=${EARLY:-runs/results/synthetic}/seed0
 steps=${STEPS:-600}
-train=(data=synthetic data.video=translation data.gap=4 model_size.fusion=late
-  trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
-evaluation=(synthetic=true synthetic_data.video=translation gap=4 num_windows=128
-  autocast_bf16=true)
+synthetic_protocol "$steps" late
+train=("${synthetic_train[@]}")
+evaluation=("${synthetic_evaluation[@]}")
 for variant in dlam_no_relations dlam; do
   [ -e "$early/$variant/done" ] || { echo "run scripts/results/synthetic.sh first ($early/$variant)"; exit 1; }
 done

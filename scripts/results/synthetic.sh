@@ -15,10 +15,9 @@ out=${OUT:-runs/results/synthetic}
 seeds=${SEEDS:-"0 1 2"}
 steps=${STEPS:-600}
 # The protocol: early fusion (issue 7: the late-fusion encoder never used its latent here).
-train=(data=synthetic data.video=translation data.gap=4 model_size.fusion=early
-  trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
-evaluation=(synthetic=true synthetic_data.video=translation gap=4 num_windows=128
-  autocast_bf16=true)
+synthetic_protocol "$steps" early
+train=("${synthetic_train[@]}")
+evaluation=("${synthetic_evaluation[@]}")
 run_info "$out" steps="$steps" seeds="$seeds" variants="$VARIANTS" \
   pretrain="${train[*]}" evaluate="${evaluation[*]}"
 for seed in $seeds; do
