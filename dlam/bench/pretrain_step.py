@@ -3,7 +3,7 @@
 Usage::
 
     python -m dlam.bench pretrain-step [--batch-size 32] [--steps 5] [--variant dlam]
-        [--model-size cpu|paper] [--attn math|sdpa] [--compile] [--threads N]
+        [--model-size cpu|paper] [--attn math|sdpa] [--compile] [--threads N] [--breakdown]
 
 One run measures (a) the bf16 matmul peak of this machine (``2048 x 2048`` matmuls, median) and
 (b) the full training step on procedural sprite triplets: one encoder pass over all pairs, one
@@ -12,6 +12,11 @@ decoder pass over the three forward pairs, the losses, backward and an AdamW ste
 with :class:`torch.utils.flop_counter.FlopCounterMode` on the eager model. A peak measurement is
 taken before every timed step so that both see the same load on a shared machine; the reported
 numbers are medians. The last line is ``mfu=<achieved GFLOP/s / peak GFLOP/s>``.
+
+``--breakdown`` profiles one more step with :mod:`torch.profiler` and splits its time into the
+matmul kernels (``mm``/``addmm``/``bmm``/convolutions) and everything else: it prints the share of
+the step spent outside matmuls and ``matmul_only_mfu``, the MFU the step would reach if everything
+else took no time (the ceiling that the matmul shapes alone impose).
 
 On a machine shared with other jobs use ``--threads 1`` (or set ``OMP_WAIT_POLICY=PASSIVE`` before
 starting Python): with more runnable processes than cores, libgomp's spin-waiting threads made
@@ -37,7 +42,27 @@ from dlam.modules import MODEL_PRESETS, ModelConfig, build_model
 from dlam.modules.transformer import Transformer
 from dlam.objectives.dlam_loss import DLAMLoss
 
-__all__ = ["StepResult", "build_step", "count_step_flops", "main", "run"]
+__all__ = [
+    "StepBreakdown",
+    "StepResult",
+    "build_step",
+    "count_step_flops",
+    "main",
+    "profile_step",
+    "run",
+]
+
+# Kernels whose FLOPs FlopCounterMode counts: the time spent in them is the "matmul" time.
+_MATMUL_OPS = frozenset(
+    {
+        "aten::mm",
+        "aten::addmm",
+        "aten::bmm",
+        "aten::baddbmm",
+        "aten::mkldnn_convolution",
+        "aten::convolution_backward",
+    }
+)
 
 
 @dataclass
@@ -50,6 +75,7 @@ class StepResult:
         flops_per_step: model FLOPs of one step (forward + backward).
         batch_size: triplets per step.
         compile_seconds: wall time of the first (compiling) step, or ``None`` without compile.
+        breakdown: the profiled split of one step, or ``None`` without ``breakdown``.
     """
 
     peak_gflops: float
@@ -57,6 +83,7 @@ class StepResult:
     flops_per_step: int
     batch_size: int
     compile_seconds: float | None = None
+    breakdown: StepBreakdown | None = None
 
     @property
     def triplets_per_second(self) -> float:
@@ -69,6 +96,13 @@ class StepResult:
     @property
     def mfu(self) -> float:
         return self.achieved_gflops / self.peak_gflops
+
+    @property
+    def matmul_only_mfu(self) -> float | None:
+        """MFU if only the matmul kernels took time (profiled split); ``None`` without it."""
+        if self.breakdown is None:
+            return None
+        return self.flops_per_step / self.breakdown.matmul_seconds / 1e9 / self.peak_gflops
 
 
 def build_step(
@@ -116,6 +150,34 @@ def build_step(
     return step, loss
 
 
+@dataclass
+class StepBreakdown:
+    """Where one profiled training step spends its CPU time.
+
+    Attributes:
+        matmul_seconds: self time of the matmul and convolution kernels.
+        total_seconds: self time of all operators.
+    """
+
+    matmul_seconds: float
+    total_seconds: float
+
+    @property
+    def other_share(self) -> float:
+        """Fraction of the step outside matmul kernels (element-wise ops, copies, reductions)."""
+        return 1.0 - self.matmul_seconds / self.total_seconds
+
+
+def profile_step(step: Callable[[], None]) -> StepBreakdown:
+    """Profile one ``step()`` and split its operator self time into matmul kernels and the rest."""
+    with torch.profiler.profile(activities=[torch.profiler.ProfilerActivity.CPU]) as prof:
+        step()
+    events = prof.key_averages()
+    total = sum(event.self_cpu_time_total for event in events)
+    matmul = sum(event.self_cpu_time_total for event in events if event.key in _MATMUL_OPS)
+    return StepBreakdown(matmul_seconds=matmul / 1e6, total_seconds=total / 1e6)
+
+
 def count_step_flops(step: Callable[[], None]) -> int:
     """Model FLOPs (matmuls, convolutions, attention; forward + backward) of one ``step()``."""
     counter = FlopCounterMode(display=False)
@@ -133,6 +195,7 @@ def run(
     warmup: int = 2,
     compile_model: bool = False,
     peak_size: int = 2048,
+    breakdown: bool = False,
 ) -> StepResult:
     """Measure the peak and the training step, interleaved; see the module docstring.
 
@@ -146,6 +209,7 @@ def run(
         warmup: untimed steps first (the first one compiles under ``compile_model``).
         compile_model: ``torch.compile`` the Transformer stacks.
         peak_size: side of the square matmuls that measure the peak.
+        breakdown: profile one more step (:func:`profile_step`) into ``result.breakdown``.
     """
     if steps < 1:
         raise ValueError(f"steps must be >= 1, got {steps}")
@@ -173,6 +237,7 @@ def run(
         flops_per_step=flops,
         batch_size=batch_size,
         compile_seconds=compile_seconds,
+        breakdown=profile_step(step) if breakdown else None,
     )
 
 
@@ -209,6 +274,11 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--peak-size", type=int, default=2048, help="side of the peak-measuring matmuls"
+    )
+    parser.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="profile one step: time outside matmuls and the matmul-only MFU ceiling",
     )
     return parser.parse_args(argv)
 
@@ -251,6 +321,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         warmup=args.warmup,
         compile_model=args.compile,
         peak_size=args.peak_size,
+        breakdown=args.breakdown,
     )
     if result.compile_seconds is not None:
         print(f"compile_step_s={result.compile_seconds:.1f}")
@@ -259,5 +330,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(f"step_s={result.step_seconds:.3f} (median of {args.steps})")
     print(f"triplets_per_s={result.triplets_per_second:.2f}")
     print(f"achieved_gflops={result.achieved_gflops:.1f}")
+    if result.breakdown is not None:
+        print(f"profiled_step_s={result.breakdown.total_seconds:.3f}")
+        print(f"time_outside_matmuls={result.breakdown.other_share:.2f}")
+        print(f"matmul_only_mfu={result.matmul_only_mfu:.3f}")
     print(f"bench_wall_s={time.perf_counter() - start:.1f}")
     print(f"mfu={result.mfu:.3f}")

@@ -193,9 +193,13 @@ def _bench_section(folder: Path) -> str:
     return "\n\n".join(
         [
             "## Training-step throughput and MFU",
-            "The printout of `scripts/results/bench.sh` (one run, one thread, the pretraining "
-            "configuration of the tables above); the wall-clock throughput of the actual runs is "
-            "in each benchmark's cost table.",
+            "The printout of `scripts/results/bench.sh` (one run per block on an idle machine): "
+            "the pretraining configuration of the tables above (early fusion, batch 16, one "
+            "thread) and issue 2's reference configuration (the CPU preset as shipped: late "
+            "fusion, batch 32) at one and two threads and compiled. `time_outside_matmuls` is "
+            "the share of a profiled step spent in element-wise ops, copies and reductions; "
+            "`matmul_only_mfu` is the MFU if those took no time. The wall-clock throughput of "
+            "the actual runs is in each benchmark's cost table.",
             *blocks,
         ]
     )

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The throughput section of docs/RESULTS.md: python -m dlam.bench pretrain-step on the pretraining
-# configuration the results use (CPU preset, early fusion, batch 16), at one thread, on an
-# otherwise idle machine. Output: runs/results/bench/<name>.txt (first line: the command).
+# configuration the results use (CPU preset, early fusion, batch 16) and on issue 2's reference
+# configuration (CPU preset as shipped: late fusion, batch 32; eager at 1 and 2 threads, and
+# torch.compile), each with the profiled split of a step, on an otherwise idle machine.
+# Output: runs/results/bench/<name>.txt (first line: the command).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/results/common.sh
@@ -14,5 +16,8 @@ bench() {
     >"$out/$name.txt"
   tail -1 "$out/$name.txt"
 }
-bench early_fusion_b16 --fusion early --batch-size 16 --threads 1 --steps 10
-bench late_fusion_b16 --fusion late --batch-size 16 --threads 1 --steps 10
+bench early_fusion_b16 --fusion early --batch-size 16 --threads 1 --steps 10 --breakdown
+bench late_fusion_b16 --fusion late --batch-size 16 --threads 1 --steps 10 --breakdown
+bench late_fusion_b32 --fusion late --batch-size 32 --threads 1 --steps 6 --breakdown
+bench late_fusion_b32_2threads --fusion late --batch-size 32 --threads 2 --steps 6 --breakdown
+bench late_fusion_b32_compile --fusion late --batch-size 32 --threads 1 --steps 6 --compile

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 
 import pytest
+import torch
 
 from dlam.bench.__main__ import main as bench_main
 
@@ -57,3 +58,26 @@ def test_pretrain_step_fusion_flag(capsys: pytest.CaptureFixture[str]) -> None:
         assert f"fusion={fusion}" in lines[0]
         flops[fusion] = _value(lines, "flops_per_step_gflop")
     assert flops["early"] < flops["late"]
+
+
+def test_profile_step_splits_matmul_from_other_time() -> None:
+    """A step of only matmuls spends (almost) nothing outside them; an element-wise step spends
+    nothing inside them."""
+    from dlam.bench.pretrain_step import profile_step
+
+    a = torch.randn(512, 512, dtype=torch.bfloat16)
+    matmuls = profile_step(lambda: [a @ a for _ in range(8)])
+    assert matmuls.matmul_seconds > 0
+    assert matmuls.other_share < 0.2
+    x = torch.randn(1 << 20)
+    elementwise = profile_step(lambda: [x.exp() for _ in range(8)])
+    assert elementwise.matmul_seconds == 0
+    assert elementwise.other_share == 1.0
+
+
+def test_pretrain_step_breakdown_ceiling_bounds_mfu(capsys: pytest.CaptureFixture[str]) -> None:
+    bench_main(["pretrain-step", *TINY, "--steps", "1", "--warmup", "1", "--breakdown"])
+    lines = _lines(capsys)
+    assert 0 < _value(lines, "time_outside_matmuls") < 1
+    # The ceiling divides the same FLOPs by only the matmul part of a (profiled) step.
+    assert _value(lines, "matmul_only_mfu") > 0
