@@ -111,6 +111,7 @@ def build_step(
     batch_size: int,
     *,
     compile_model: bool = False,
+    compile_mode: str | None = None,
     seed: int = 0,
 ) -> tuple[Callable[[], None], DLAMLoss]:
     """A closure that runs one full training step on a fixed synthetic triplet batch.
@@ -123,6 +124,8 @@ def build_step(
     Keyword Args:
         compile_model: ``torch.compile`` every Transformer stack (where the FLOPs are); the
             tokenizers, heads and losses stay eager.
+        compile_mode: the ``torch.compile`` mode (e.g. ``"max-autotune"``); ``None`` is the
+            default mode.
         seed: seed of the weights and the data.
 
     Returns:
@@ -133,7 +136,7 @@ def build_step(
     if compile_model:
         for module in loss.modules():
             if isinstance(module, Transformer):
-                module.compile()
+                module.compile(mode=compile_mode)
     optimizer = torch.optim.AdamW(loss.parameters(), lr=1e-4)
     video = make_sprite_video(8, 16, image_size=config.image_size, seed=seed)
     batch: TensorDict = sample_sprite_triplets(
@@ -194,6 +197,7 @@ def run(
     steps: int = 5,
     warmup: int = 2,
     compile_model: bool = False,
+    compile_mode: str | None = None,
     peak_size: int = 2048,
     breakdown: bool = False,
 ) -> StepResult:
@@ -208,6 +212,7 @@ def run(
         steps: timed steps (each preceded by a peak measurement).
         warmup: untimed steps first (the first one compiles under ``compile_model``).
         compile_model: ``torch.compile`` the Transformer stacks.
+        compile_mode: its mode (``None``: the default).
         peak_size: side of the square matmuls that measure the peak.
         breakdown: profile one more step (:func:`profile_step`) into ``result.breakdown``.
     """
@@ -218,7 +223,9 @@ def run(
         eager_step, _ = build_step(config, variant, batch_size)
         flops = count_step_flops(eager_step)
         del eager_step
-        step, _ = build_step(config, variant, batch_size, compile_model=True)
+        step, _ = build_step(
+            config, variant, batch_size, compile_model=True, compile_mode=compile_mode
+        )
         compile_seconds: float | None = time_call(step)
         warmup = max(warmup - 1, 0)
     else:
@@ -257,6 +264,9 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--compile", action="store_true", help="torch.compile the Transformer stacks"
+    )
+    parser.add_argument(
+        "--compile-mode", default=None, help="torch.compile mode, e.g. max-autotune (--compile)"
     )
     parser.add_argument(
         "--threads", type=int, default=None, help="torch.set_num_threads (default: torch's)"
@@ -310,7 +320,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         f"variant={args.variant} attn={config.attn_impl} batch_size={args.batch_size} "
         f"image_size={config.image_size} width={config.width} "
         f"depth={config.encoder_depth}+{config.decoder_depth} fusion={config.fusion} "
-        f"compile={args.compile}"
+        f"compile={args.compile}{f' mode={args.compile_mode}' if args.compile_mode else ''}"
     )
     start = time.perf_counter()
     result = run(
@@ -320,6 +330,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         steps=args.steps,
         warmup=args.warmup,
         compile_model=args.compile,
+        compile_mode=args.compile_mode,
         peak_size=args.peak_size,
         breakdown=args.breakdown,
     )

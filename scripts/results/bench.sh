@@ -21,3 +21,5 @@ bench late_fusion_b16 --fusion late --batch-size 16 --threads 1 --steps 10 --bre
 bench late_fusion_b32 --fusion late --batch-size 32 --threads 1 --steps 6 --breakdown
 bench late_fusion_b32_2threads --fusion late --batch-size 32 --threads 2 --steps 6 --breakdown
 bench late_fusion_b32_compile --fusion late --batch-size 32 --threads 1 --steps 6 --compile
+bench late_fusion_b32_max_autotune --fusion late --batch-size 32 --threads 1 --steps 6 --compile \
+  --compile-mode max-autotune
