@@ -4,10 +4,13 @@ Usage::
 
     python -m dlam.bench policy [--views corner2 gripperPOV] [--image-size 64] [--width 128]
         [--depth 4] [--horizon 5] [--num-steps 10] [--action-only] [--repeats 20] [--threads N]
+        [--no-compile]
 
 Times :meth:`~dlam.modules.FlowMatchingActor.forward` (conditioning once, then ``num_steps``
-Euler steps over the joint action + latent chunk) on one observation, in fp32 and under bf16
-autocast, alternating; prints the medians. The last line is ``chunk_latency_ms=<bf16 median>``.
+Euler steps over the joint action + latent chunk) on one observation: eager and compiled
+(:meth:`~dlam.modules.FlowMatchingActor.compile_for_inference`, same weights), each in fp32 and
+under bf16 autocast, all four alternating in one run; prints the medians (and the compile time).
+The last line is ``chunk_latency_ms=<compiled bf16 median>`` (eager bf16 with ``--no-compile``).
 """
 
 from __future__ import annotations
@@ -26,12 +29,19 @@ from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor
 __all__ = ["main", "time_chunk_generation"]
 
 
+PRECISIONS = ("fp32", "bf16")
+
+
 def time_chunk_generation(
-    config: FlowActorConfig, *, repeats: int = 20, warmup: int = 3
+    config: FlowActorConfig, *, repeats: int = 20, warmup: int = 3, compiled: bool = True
 ) -> dict[str, float]:
-    """Median seconds of one chunk at batch 1: ``{"fp32": s, "bf16": s}``."""
-    torch.manual_seed(0)
-    actor = FlowMatchingActor(config).eval()
+    """Median seconds of one chunk at batch 1, keyed ``"<eager|compiled>_<fp32|bf16>"``, plus
+    ``"compile_s"`` (the first compiled calls, one per precision) when ``compiled``."""
+    actors = {}
+    for mode in ("eager", "compiled") if compiled else ("eager",):
+        torch.manual_seed(0)
+        actor = FlowMatchingActor(config).eval()
+        actors[mode] = actor.compile_for_inference() if mode == "compiled" else actor
     size = config.image_size
     obs = TensorDict(
         {image_key(v): torch.randint(0, 256, (3, size, size), dtype=torch.uint8)
@@ -42,18 +52,22 @@ def time_chunk_generation(
         obs.set(STATE_KEY, torch.zeros(config.state_dim))
     obs.set_non_tensor(INSTRUCTION_KEY, config.instructions[0])
 
-    def call(dtype: str) -> float:
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=dtype == "bf16"):
-            return time_call(lambda: actor(obs.clone()))
+    def call(mode: str, precision: str) -> float:
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+            return time_call(lambda: actors[mode](obs.clone()))
 
-    times: dict[str, list[float]] = {"fp32": [], "bf16": []}
+    runs = [(mode, precision) for mode in actors for precision in PRECISIONS]
+    result: dict[str, float] = {}
+    if compiled:
+        result["compile_s"] = sum(call("compiled", precision) for precision in PRECISIONS)
+    times: dict[str, list[float]] = {f"{mode}_{precision}": [] for mode, precision in runs}
     for _ in range(warmup):
-        for dtype in times:
-            call(dtype)
+        for run in runs:
+            call(*run)
     for _ in range(repeats):
-        for dtype in times:
-            times[dtype].append(call(dtype))
-    return {dtype: statistics.median(values) for dtype, values in times.items()}
+        for mode, precision in runs:
+            times[f"{mode}_{precision}"].append(call(mode, precision))
+    return result | {name: statistics.median(values) for name, values in times.items()}
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -72,6 +86,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--action-only", action="store_true")
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--no-compile", action="store_true", help="time the eager actor only")
     args = parser.parse_args(argv)
     threads = set_threads(args.threads)
     config = FlowActorConfig(
@@ -81,10 +96,14 @@ def main(argv: Sequence[str] | None = None) -> None:
         num_latents=args.num_latents, latent_dim=args.latent_dim, state_dim=4,
         width=args.width, depth=args.depth, num_heads=args.heads, num_steps=args.num_steps,
     )
-    medians = time_chunk_generation(config, repeats=args.repeats)
+    medians = time_chunk_generation(config, repeats=args.repeats, compiled=not args.no_compile)
     print(f"threads={threads}")
     print(f"views={len(config.views)} latent_streams={len(config.latent_views)} "
           f"horizon={config.horizon} euler_steps={config.num_steps} width={config.width} "
           f"depth={config.depth}")
-    print(f"fp32_chunk_latency_ms={1000 * medians['fp32']:.2f}")
-    print(f"chunk_latency_ms={1000 * medians['bf16']:.2f}")
+    if "compile_s" in medians:
+        print(f"compile_s={medians.pop('compile_s'):.1f}")
+    for name, seconds in medians.items():
+        print(f"{name}_chunk_latency_ms={1000 * seconds:.2f}")
+    headline = "eager_bf16" if args.no_compile else "compiled_bf16"
+    print(f"chunk_latency_ms={1000 * medians[headline]:.2f}")

@@ -27,8 +27,9 @@ Keys (batch ``[B]``; an unbatched input is accepted and answered unbatched)::
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -225,6 +226,25 @@ def _time_embedding(tau: torch.Tensor, width: int) -> torch.Tensor:
     angles = tau.float()[:, None] * freqs[None] * (2 * math.pi / 4)
     emb = torch.cat([angles.sin(), angles.cos()], dim=-1)
     return nn.functional.pad(emb, (0, width - 2 * half))
+
+
+def _compiled_frozen(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``torch.compile(fn)`` with inductor's ``freezing`` on whenever it (re)compiles.
+
+    Freezing folds the weights into the graph as constants and pre-packs them for oneDNN; it
+    is read from the inductor config when a call compiles (``torch.compile``'s ``options`` do
+    not switch it on), hence the patch around every call.
+    """
+    from torch._inductor import config as inductor_config
+
+    compiled = torch.compile(fn, dynamic=False)
+
+    @functools.wraps(fn)
+    def call(*args: Any, **kwargs: Any) -> Any:
+        with inductor_config.patch(freezing=True):
+            return compiled(*args, **kwargs)
+
+    return call
 
 
 def _heads(attn: nn.Module, x: torch.Tensor) -> tuple[torch.Tensor, ...]:
@@ -461,6 +481,25 @@ class FlowMatchingActor(TensorDictModuleBase):
         return self._read_chunk(self.transformer.norm(x))
 
     # -- generation ---------------------------------------------------------------------------
+
+    def compile_for_inference(self) -> FlowMatchingActor:
+        """Compile chunk generation with ``torch.compile`` and inductor's weight freezing.
+
+        The image encoders, :meth:`condition_cache` and :meth:`velocity_cached` (where the
+        time goes: one pass per Euler step) of this instance are replaced by compiled versions
+        whose weights are folded in as constants, which removes the per-op overhead that
+        dominates at batch 1. An evaluation switch: weights changed afterwards are not seen,
+        so load the checkpoint first. Each new input shape or autocast state compiles once
+        (tens of seconds on a CPU); outputs match the eager ones within float tolerance.
+
+        Returns:
+            ``self``.
+        """
+        for encoder in self.image_encoders.values():
+            encoder.forward = _compiled_frozen(encoder.forward)
+        self.condition_cache = _compiled_frozen(self.condition_cache)
+        self.velocity_cached = _compiled_frozen(self.velocity_cached)
+        return self
 
     def generate(
         self,

@@ -129,3 +129,24 @@ def test_cached_conditioning_matches_the_full_pass(attention):
     torch.testing.assert_close(cached[0], full[0], rtol=1e-4, atol=1e-5)
     for v in VIEWS:
         torch.testing.assert_close(cached[1][v], full[1][v], rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("bf16", [False, pytest.param(True, marks=pytest.mark.slow)])
+def test_compiled_actor_generates_the_eager_chunk(bf16):
+    """compile_for_inference changes how, not what: with the same weights and noise the
+    compiled actor's chunk equals the eager one (bf16: within bf16 rounding)."""
+    torch.manual_seed(0)
+    eager = FlowMatchingActor(actor_config(depth=1)).eval()
+    compiled = FlowMatchingActor(actor_config(depth=1)).eval()
+    compiled.load_state_dict(eager.state_dict())
+    compiled.compile_for_inference()
+    td = observation(2)
+    with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        chunks = [
+            actor.generate(td, generator=torch.Generator().manual_seed(3))
+            for actor in (eager, compiled)
+        ]
+    tolerance = {"rtol": 5e-2, "atol": 5e-2} if bf16 else {"rtol": 1e-4, "atol": 1e-5}
+    torch.testing.assert_close(chunks[1][0], chunks[0][0], **tolerance)
+    for view in VIEWS:
+        torch.testing.assert_close(chunks[1][1][view], chunks[0][1][view], **tolerance)

@@ -7,10 +7,33 @@ import pytest
 from dlam.bench.__main__ import main as bench_main
 
 
-def test_policy_bench_prints_latency(capsys: pytest.CaptureFixture[str]) -> None:
-    bench_main(["policy", "--image-size", "16", "--width", "32", "--depth", "1", "--heads", "2",
-                "--num-steps", "2", "--repeats", "1", "--threads", "1", "--views", "corner2"])
+TINY = ["policy", "--image-size", "16", "--width", "32", "--depth", "1", "--heads", "2",
+        "--num-steps", "2", "--repeats", "1", "--threads", "1", "--views", "corner2"]
+
+
+def _values(capsys: pytest.CaptureFixture[str]) -> tuple[list[str], dict[str, float]]:
     lines = capsys.readouterr().out.strip().splitlines()
+    values = {}
+    for line in lines:
+        name, _, value = line.partition("=")
+        if name.endswith(("_ms", "_s")):
+            values[name] = float(value)
+    return lines, values
+
+
+def test_policy_bench_prints_latency(capsys: pytest.CaptureFixture[str]) -> None:
+    bench_main([*TINY, "--no-compile"])
+    lines, values = _values(capsys)
     assert lines[-1].startswith("chunk_latency_ms=")
-    assert float(lines[-1].split("=", 1)[1]) > 0
-    assert any(line.startswith("fp32_chunk_latency_ms=") for line in lines)
+    assert values["chunk_latency_ms"] == values["eager_bf16_chunk_latency_ms"] > 0
+    assert values["eager_fp32_chunk_latency_ms"] > 0
+    assert not any(name.startswith("compiled") for name in values)
+
+
+@pytest.mark.slow  # compiles the actor twice (tens of seconds)
+def test_policy_bench_times_the_compiled_actor(capsys: pytest.CaptureFixture[str]) -> None:
+    bench_main(TINY)
+    lines, values = _values(capsys)
+    assert values["chunk_latency_ms"] == values["compiled_bf16_chunk_latency_ms"] > 0
+    assert values["compiled_fp32_chunk_latency_ms"] > 0
+    assert values["compile_s"] > 0
