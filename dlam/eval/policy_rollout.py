@@ -12,14 +12,13 @@ import logging
 from dataclasses import dataclass
 
 import torch
-from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import InitTracker
 
 from dlam.envs import make_metaworld_env_from_preset
 from dlam.keys import SUCCESS_KEY, image_key
-from dlam.modules.flow_actor import FlowActorConfig, chunk_executor
+from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor, chunk_executor
 
-__all__ = ["EpisodeJob", "EpisodeOutcome", "PolicyWorker", "run_episode"]
+__all__ = ["PRECISIONS", "EpisodeJob", "EpisodeOutcome", "PolicyWorker", "run_episode"]
 
 logger = logging.getLogger(__name__)
 
@@ -47,13 +46,38 @@ class EpisodeOutcome:
     frames: torch.Tensor | None
 
 
+PRECISIONS = ("bf16", "fp32")
+
+
 class PolicyWorker:
-    """A loaded actor wrapped as a chunk executor, with the views and frame size it expects."""
+    """A loaded actor wrapped as a chunk executor, with the views and frame size it expects.
+
+    Args:
+        actor: the flow-matching actor.
+        config: its config.
+        replan_every: executed actions between actor calls.
+
+    Keyword Args:
+        precision: ``"bf16"`` (autocast) or ``"fp32"`` for the actor's passes.
+        compile_actor: :meth:`~dlam.modules.FlowMatchingActor.compile_for_inference` first
+            (the first chunk of the first episode then compiles).
+    """
 
     def __init__(
-        self, actor: TensorDictModuleBase, config: FlowActorConfig, replan_every: int
+        self,
+        actor: FlowMatchingActor,
+        config: FlowActorConfig,
+        replan_every: int,
+        *,
+        precision: str = "bf16",
+        compile_actor: bool = False,
     ) -> None:
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision={precision!r}; expected one of {PRECISIONS}")
         self.config = config
+        self.precision = precision
+        if compile_actor:
+            actor.compile_for_inference()
         self.policy = chunk_executor(actor, horizon=config.horizon, replan_every=replan_every)
 
 
@@ -71,7 +95,8 @@ def run_episode(worker: PolicyWorker, job: EpisodeJob) -> EpisodeOutcome:
             seed=job.seed,
         )
         env.append_transform(InitTracker())
-        with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
+        bf16 = worker.precision == "bf16"
+        with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             rollout = env.rollout(job.max_steps, worker.policy, break_when_any_done=True)
         success = bool(rollout["next", SUCCESS_KEY].any())
         frames = rollout.get(image_key(cfg.views[0])) if job.record else None

@@ -66,11 +66,15 @@ def write_video(path: str | os.PathLike, frames: torch.Tensor, *, fps: int = 20)
     return path
 
 
-def init_policy_worker(checkpoint: str, replan_every: int, num_threads: int) -> PolicyWorker:
+def init_policy_worker(
+    checkpoint: str, replan_every: int, num_threads: int, precision: str, compile_actor: bool
+) -> PolicyWorker:
     """A worker process's state: the policy of ``checkpoint`` on ``num_threads`` threads."""
     torch.set_num_threads(num_threads)
     loaded = load_policy(checkpoint)
-    return PolicyWorker(loaded.actor, loaded.config, replan_every)
+    return PolicyWorker(
+        loaded.actor, loaded.config, replan_every, precision=precision, compile_actor=compile_actor
+    )
 
 
 def _tasks(suite: str | None, tasks: Sequence[str] | None) -> list[str]:
@@ -94,6 +98,8 @@ def evaluate_policy(
     num_videos: int = 3,
     num_workers: int = 1,
     episode_timeout_s: float | None = 600.0,
+    precision: str = "bf16",
+    compile_actor: bool = False,
     progress: bool = True,
 ) -> dict[str, Any]:
     """Roll the policy on every task and write ``results.json``, ``results.md`` and videos.
@@ -112,6 +118,10 @@ def evaluate_policy(
             this process. A worker that crashes or exceeds ``episode_timeout_s`` costs exactly
             its episode, recorded as a failure with the reason; the worker is replaced.
         episode_timeout_s: wall-clock limit of one episode in a worker (``None``: none).
+        precision: the actor's passes under bf16 autocast (``"bf16"``) or in ``"fp32"``.
+        compile_actor: compile the actor for inference in every worker
+            (:meth:`~dlam.modules.FlowMatchingActor.compile_for_inference`; ``python -m
+            dlam.bench policy`` measures what it saves).
         progress: show a tqdm bar.
 
     Returns:
@@ -161,13 +171,15 @@ def evaluate_policy(
         outcomes = run_jobs(
             jobs,
             init=init_policy_worker,
-            init_args=(str(loaded.path), replan, 1),
+            init_args=(str(loaded.path), replan, 1, precision, compile_actor),
             run=run_episode,
             num_workers=num_workers,
             timeout_s=episode_timeout_s,
         )
     else:
-        state = PolicyWorker(loaded.actor, cfg, replan)
+        state = PolicyWorker(
+            loaded.actor, cfg, replan, precision=precision, compile_actor=compile_actor
+        )
         outcomes = ((i, run_episode(state, job)) for i, job in enumerate(jobs))
     successes: dict[int, bool] = {}
     errors: dict[int, str] = {}
@@ -205,6 +217,8 @@ def evaluate_policy(
         "episodes_per_task": episodes,
         "max_episode_steps": max_steps,
         "replan_every": replan,
+        "precision": precision,
+        "compiled": compile_actor,
         "checkpoint": str(loaded.path),
         "step": loaded.step,
         "encoder": loaded.encoder,
@@ -238,6 +252,8 @@ def main(cfg: DictConfig) -> None:
         num_videos=config["num_videos"],
         num_workers=config["num_workers"],
         episode_timeout_s=config["episode_timeout_s"],
+        precision=config["precision"],
+        compile_actor=config["compile"],
         progress=config["progress"],
     )
     print(f"average success: {report['average']:.4f} ({config['output_dir']}/results.md)")

@@ -106,10 +106,12 @@ def test_train_then_evaluate_on_reach(tmp_path):
     assert written["tiers"]["easy"]["tasks"] == ["reach"]
     assert (tmp_path / "eval" / "results.md").read_text().startswith("| Method |")
     assert report["videos"] and Path(report["videos"][0]).stat().st_size > 0
-    # the same evaluation with episodes in two worker processes
+    assert written["precision"] == "bf16" and written["compiled"] is False
+    # the same evaluation with episodes in two worker processes, in fp32
     parallel = evaluate_policy(tmp_path / "policy", tmp_path / "eval2", tasks=["reach"],
                                episodes_per_task=2, max_episode_steps=20, num_videos=1,
-                               num_workers=2, progress=False)
+                               num_workers=2, precision="fp32", progress=False)
+    assert parallel["precision"] == "fp32"
     assert parallel["tasks"]["reach"]["episodes"] == 2
     assert parallel["tasks"]["reach"]["errors"] == []
     assert [Path(v).name for v in parallel["videos"]] == ["reach_ep0.mp4"]
@@ -131,6 +133,14 @@ def test_crashing_episode_is_a_recorded_failure(tmp_path, monkeypatch, tiny_data
     assert reach["successes"] == 0 and reach["episodes"] == 2
     assert reach["errors"][0].startswith("episode 0: FloatingPointError: mujoco")
     torch.testing.assert_close(torch.tensor(report["average"]), torch.tensor(0.0))
+
+
+def test_unknown_precision_is_refused(tmp_path, tiny_dataset):
+    run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only",
+                      "trainer.steps=1"))
+    with pytest.raises(ValueError, match=r"precision='fp16'; expected one of \('bf16', 'fp32'\)"):
+        evaluate_policy(tmp_path / "p", tmp_path / "eval", tasks=["reach"], num_videos=0,
+                        precision="fp16", progress=False)
 
 
 def test_evaluating_an_unseen_task_is_refused(tmp_path, tiny_dataset):
