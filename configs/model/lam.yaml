@@ -6,3 +6,4 @@ vq_coef: 1.0
 relation_warmup_steps: 0     # ramp comp/rev weights from 0 over this many steps
 rec_change_weight: 0.0       # extra weight on pixels that change between source and target
 rec_change_threshold: 0.05
+scale_invariant_relations: false  # comp/rev errors relative to |mu| (shrinking does not satisfy them)

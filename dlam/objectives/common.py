@@ -15,6 +15,7 @@ __all__ = [
     "check_finite_losses",
     "get_checked",
     "posterior_discrepancy",
+    "scale_invariant_discrepancy",
 ]
 
 
@@ -86,6 +87,44 @@ def posterior_discrepancy(
     if log_var_weight == 0:
         return mean_term
     log_var_term = (log_var.float() - other_log_var.float()).pow(2).flatten(1).mean(-1)
+    return mean_term + log_var_weight * log_var_term
+
+
+def scale_invariant_discrepancy(
+    loc: torch.Tensor,
+    log_var: torch.Tensor,
+    other_loc: torch.Tensor,
+    other_log_var: torch.Tensor,
+    *,
+    log_var_weight: float,
+    eps: float = 1e-8,
+) -> torch.Tensor:
+    """D over a batch with its mean term measured relative to the size of the means.
+
+    ``Σ_b ‖μ_b − μ'_b‖² / (Σ_b ½(‖μ_b‖² + ‖μ'_b‖²) + ε) + λ_ℓ · mean_b ‖ℓ_b − ℓ'_b‖² / (K d)``.
+
+    Rescaling both means by a common factor leaves the mean term unchanged, so, unlike
+    :func:`posterior_discrepancy`, it cannot be satisfied by shrinking the latent towards 0 (the
+    failure of issue 7); 0 when ``μ = μ'``, 4 when ``μ' = −μ``. A departure from the paper.
+
+    Args:
+        loc, log_var, other_loc, other_log_var: two posteriors ``[B, K, d]`` (shapes are
+            checked by :func:`posterior_discrepancy`, which callers run first).
+
+    Keyword Args:
+        log_var_weight: λ_ℓ.
+        eps: ε.
+
+    Returns:
+        A float32 scalar.
+    """
+    loc, other_loc = loc.float(), other_loc.float()
+    error = (loc - other_loc).pow(2).sum()
+    size = 0.5 * (loc.pow(2).sum() + other_loc.pow(2).sum())
+    mean_term = error / (size + eps)
+    if log_var_weight == 0:
+        return mean_term
+    log_var_term = (log_var.float() - other_log_var.float()).pow(2).flatten(1).mean(-1).mean()
     return mean_term + log_var_weight * log_var_term
 
 

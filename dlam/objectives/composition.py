@@ -11,7 +11,12 @@ from torch import nn
 from torchrl.objectives import LossModule
 
 from dlam.modules.operators import compose_additive, compose_gaussians
-from dlam.objectives.common import TripletPosteriorKeys, get_checked, posterior_discrepancy
+from dlam.objectives.common import (
+    TripletPosteriorKeys,
+    get_checked,
+    posterior_discrepancy,
+    scale_invariant_discrepancy,
+)
 
 __all__ = ["CompositionLoss"]
 
@@ -32,8 +37,13 @@ class CompositionLoss(LossModule):
         learn_rho (bool): learn ρ; ``False`` fixes ρ = 0. Defaults to ``True``.
         operator (str): ``"normalized"`` or ``"additive"``. Defaults to ``"normalized"``.
         coef (float): λ_comp. Defaults to 1.
+        scale_invariant (bool): the loss is
+            :func:`~dlam.objectives.common.scale_invariant_discrepancy` instead of D, so that
+            shrinking the latent does not satisfy it (a departure from the paper). Defaults to
+            ``False``.
 
-    Returns ``loss_comp`` (weighted), ``comp_discrepancy`` (raw D, detached) and ``rho``.
+    Returns ``loss_comp`` (weighted), ``comp_discrepancy`` (raw D, detached, either way) and
+    ``rho``.
     """
 
     @dataclass
@@ -52,6 +62,7 @@ class CompositionLoss(LossModule):
         learn_rho: bool = True,
         operator: str = "normalized",
         coef: float = 1.0,
+        scale_invariant: bool = False,
     ) -> None:
         super().__init__()
         if not 0 < rho_max < 1:
@@ -65,6 +76,7 @@ class CompositionLoss(LossModule):
         self.learn_rho = learn_rho
         self.operator = operator
         self.coef = coef
+        self.scale_invariant = scale_invariant
         if learn_rho:
             self.rho_raw = nn.Parameter(torch.zeros(()))
         else:
@@ -93,9 +105,9 @@ class CompositionLoss(LossModule):
         loc_ac = get_checked(tensordict, keys.loc_ac, "CompositionLoss")
         if self.operator == "additive":
             composed = compose_additive(loc_ab.float(), loc_bc.float())
-            discrepancy = posterior_discrepancy(
-                loc_ac, loc_ac, composed, loc_ac, log_var_weight=0.0, names=("q_ac", "z_ab + z_bc")
-            )
+            posteriors = (loc_ac, loc_ac, composed, loc_ac)
+            log_var_weight = 0.0
+            names = ("q_ac", "z_ab + z_bc")
         else:
             log_var_ab = get_checked(tensordict, keys.log_var_ab, "CompositionLoss")
             log_var_bc = get_checked(tensordict, keys.log_var_bc, "CompositionLoss")
@@ -106,18 +118,20 @@ class CompositionLoss(LossModule):
             loc_bar, log_var_bar = compose_gaussians(
                 loc_ab, log_var_ab, loc_bc, log_var_bc, self.rho
             )
-            discrepancy = posterior_discrepancy(
-                loc_ac,
-                log_var_ac,
-                loc_bar,
-                log_var_bar,
-                log_var_weight=self.lambda_log_var,
-                names=("q_ac", "composed q_ac"),
-            )
-        discrepancy = discrepancy.mean()
+            posteriors = (loc_ac, log_var_ac, loc_bar, log_var_bar)
+            log_var_weight = self.lambda_log_var
+            names = ("q_ac", "composed q_ac")
+        discrepancy = posterior_discrepancy(
+            *posteriors, log_var_weight=log_var_weight, names=names
+        ).mean()
+        value = (
+            scale_invariant_discrepancy(*posteriors, log_var_weight=log_var_weight)
+            if self.scale_invariant
+            else discrepancy
+        )
         return TensorDict(
             {
-                "loss_comp": self.coef * discrepancy,
+                "loss_comp": self.coef * value,
                 "comp_discrepancy": discrepancy.detach(),
                 "rho": self.rho.detach(),
             }

@@ -52,6 +52,10 @@ class DLAMLoss(LossModule):
             ``train_calls`` (a trainer that resumes sets it to the resumed step).
         rec_change_weight, rec_change_threshold (float): see :class:`ReconstructionLoss`
             (``change_weight``, ``change_threshold``; a departure, off by default).
+        scale_invariant_relations (bool): a departure, off by default: the composition and
+            reversal losses measure their mean error relative to the size of the means
+            (:func:`~dlam.objectives.common.scale_invariant_discrepancy`), so that shrinking
+            the latent towards 0 does not satisfy them.
 
     Keys:
         - in: ``pixels`` ``[B, 3, C, H, W]``.
@@ -103,6 +107,7 @@ class DLAMLoss(LossModule):
         relation_warmup_steps: int = 0,
         rec_change_weight: float = 0.0,
         rec_change_threshold: float = 0.05,
+        scale_invariant_relations: bool = False,
     ) -> None:
         super().__init__()
         spec = get_variant(variant)
@@ -143,13 +148,16 @@ class DLAMLoss(LossModule):
                 learn_rho=spec.learn_rho,
                 operator=spec.composition,
                 coef=comp_coef,
+                scale_invariant=scale_invariant_relations,
             )
             if spec.composition is not None
             else None
         )
         self.reversal = (
             ReversalLoss(
-                lambda_log_var=lambda_log_var if spec.head == "gaussian" else 0.0, coef=rev_coef
+                lambda_log_var=lambda_log_var if spec.head == "gaussian" else 0.0,
+                coef=rev_coef,
+                scale_invariant=scale_invariant_relations,
             )
             if spec.reversal
             else None

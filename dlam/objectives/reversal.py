@@ -10,7 +10,11 @@ from torchrl.objectives import LossModule
 
 from dlam.keys import loc_key, log_var_key
 from dlam.modules.operators import reverse_gaussian
-from dlam.objectives.common import get_checked, posterior_discrepancy
+from dlam.objectives.common import (
+    get_checked,
+    posterior_discrepancy,
+    scale_invariant_discrepancy,
+)
 
 __all__ = ["ReversalLoss"]
 
@@ -24,8 +28,12 @@ class ReversalLoss(LossModule):
     Keyword Args:
         lambda_log_var (float): λ_ℓ. Defaults to 0.1.
         coef (float): λ_rev. Defaults to 1.
+        scale_invariant (bool): the loss is
+            :func:`~dlam.objectives.common.scale_invariant_discrepancy` instead of D, so that
+            shrinking the latent does not satisfy it (a departure from the paper). Defaults to
+            ``False``.
 
-    Returns ``loss_rev`` (weighted) and ``rev_discrepancy`` (raw D, detached).
+    Returns ``loss_rev`` (weighted) and ``rev_discrepancy`` (raw D, detached, either way).
     """
 
     @dataclass
@@ -46,10 +54,13 @@ class ReversalLoss(LossModule):
     tensor_keys: _AcceptedKeys
     out_keys = ["loss_rev", "rev_discrepancy"]
 
-    def __init__(self, *, lambda_log_var: float = 0.1, coef: float = 1.0) -> None:
+    def __init__(
+        self, *, lambda_log_var: float = 0.1, coef: float = 1.0, scale_invariant: bool = False
+    ) -> None:
         super().__init__()
         self.lambda_log_var = lambda_log_var
         self.coef = coef
+        self.scale_invariant = scale_invariant
 
     def _forward_value_estimator_keys(self, **kwargs) -> None:
         pass
@@ -67,14 +78,13 @@ class ReversalLoss(LossModule):
             get_checked(tensordict, keys.loc_ba, "ReversalLoss"),
             get_checked(tensordict, keys.log_var_ba, "ReversalLoss"),
         )
+        posteriors = (loc_ab, log_var_ab, loc_rev, log_var_rev)
         discrepancy = posterior_discrepancy(
-            loc_ab,
-            log_var_ab,
-            loc_rev,
-            log_var_rev,
-            log_var_weight=self.lambda_log_var,
-            names=("q_ab", "R[q_ba]"),
+            *posteriors, log_var_weight=self.lambda_log_var, names=("q_ab", "R[q_ba]")
         ).mean()
-        return TensorDict(
-            {"loss_rev": self.coef * discrepancy, "rev_discrepancy": discrepancy.detach()}
+        value = (
+            scale_invariant_discrepancy(*posteriors, log_var_weight=self.lambda_log_var)
+            if self.scale_invariant
+            else discrepancy
         )
+        return TensorDict({"loss_rev": self.coef * value, "rev_discrepancy": discrepancy.detach()})

@@ -187,3 +187,50 @@ def test_change_weighted_reconstruction_hand_computed():
     ac = (0 * 1 + 1 * 4) / 5
     assert out["loss_rec"].item() == pytest.approx((ab + 0 + ac) / 3)
     assert out["rec_mse"].item() == pytest.approx((0.25 + 0 + 0.5) / 3)
+
+
+class TestScaleInvariantRelations:
+    """The ``scale_invariant`` departure: relation errors relative to the size of the means."""
+
+    def test_reversal_hand_computed(self):
+        td = TensorDict({}, [2])
+        td[loc_key("ab")] = torch.tensor([[[1.0, 2.0]], [[0.0, 1.0]]])
+        td[loc_key("ba")] = torch.tensor([[[-1.0, 0.0]], [[1.0, -1.0]]])
+        for pair in ("ab", "ba"):
+            td[log_var_key(pair)] = torch.zeros(2, 1, 2)
+        td[log_var_key("ba")][0] = 1.0  # log-var residual 1 on example 0 only
+        # reversed ba: [[1, 0]], [[-1, 1]]; squared errors 0 + 4 and 1 + 0 → 5
+        # squared norms: ab 1 + 4 + 0 + 1 = 6, reversed ba 1 + 0 + 1 + 1 = 3 → ½ · 9 = 4.5
+        # log-var term: mean over examples of (1, 0) = 0.5
+        out = ReversalLoss(lambda_log_var=0.1, coef=0.5, scale_invariant=True)(td)
+        assert out["loss_rev"].item() == pytest.approx(0.5 * (5 / 4.5 + 0.1 * 0.5), rel=1e-6)
+        # the logged discrepancy stays the raw D: (4 + 0.1·1 + 1) / 2 per element mean
+        assert out["rev_discrepancy"].item() == pytest.approx(((4 / 2 + 0.1) + 1 / 2) / 2)
+
+    def test_shrinking_the_latent_does_not_help(self):
+        td = posteriors()
+        plain = ReversalLoss(lambda_log_var=0.0)
+        invariant = ReversalLoss(lambda_log_var=0.0, scale_invariant=True)
+        before = (plain(td)["loss_rev"].item(), invariant(td)["loss_rev"].item())
+        for pair in ("ab", "ba"):
+            td[loc_key(pair)] = 0.01 * td[loc_key(pair)]
+        # the paper's D falls with the square of the scale; the invariant one does not move
+        assert plain(td)["loss_rev"].item() == pytest.approx(1e-4 * before[0], rel=1e-4)
+        assert invariant(td)["loss_rev"].item() == pytest.approx(before[1], rel=1e-4)
+
+    def test_no_gradient_along_the_scale(self):
+        """d/dc L(c·μ) at c = 1 is 0: the gradient is orthogonal to the means."""
+        td = posteriors()
+        scale = torch.ones((), requires_grad=True)
+        for pair in ("ab", "bc", "ac"):
+            td[loc_key(pair)] = scale * td[loc_key(pair)]
+        CompositionLoss(scale_invariant=True)(td)["loss_comp"].backward()
+        assert abs(scale.grad.item()) < 1e-5
+
+    def test_additive_composition_exact_is_zero(self):
+        td = posteriors()
+        td[loc_key("ac")] = td[loc_key("ab")] + td[loc_key("bc")]
+        loss = CompositionLoss(
+            operator="additive", learn_rho=False, lambda_log_var=0.0, scale_invariant=True
+        )
+        assert loss(td)["loss_comp"].item() == pytest.approx(0.0, abs=1e-12)

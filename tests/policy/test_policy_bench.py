@@ -6,7 +6,6 @@ import pytest
 
 from dlam.bench.__main__ import main as bench_main
 
-
 TINY = ["policy", "--image-size", "16", "--width", "32", "--depth", "1", "--heads", "2",
         "--num-steps", "2", "--repeats", "1", "--threads", "1", "--views", "corner2"]
 
