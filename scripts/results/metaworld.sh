@@ -4,6 +4,7 @@
 # each on the same data with one seed, and compare them on the same held-out windows (held-out
 # episodes).
 # Resumable: rerunning skips what is finished. TASKS=[reach,door-open] narrows the task set.
+# EXTRA="model.scale_invariant_relations=true" appends pretraining overrides (recorded in run_info).
 #
 #   scripts/results/metaworld.sh                  # ~60 min on one core
 #   CAMERA=gripperPOV STEPS=1500 OUT=runs/results/metaworld_gripper \
@@ -23,7 +24,7 @@ camera=${CAMERA:-corner2}
 collect=(data.path="$data" data.episodes_per_task="$episodes" data.max_episode_steps=150
   "data.cameras=[$camera]" data.heldout_fraction=0.1 ${TASKS:+data.tasks=$TASKS})
 train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
-  trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
+  trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40 ${EXTRA:-})
 evaluation=(data_path="$data" camera="$camera" gap=10 num_windows=128 autocast_bf16=true)
 run_info "$out" steps="$steps" seed="$seed" variants="$VARIANTS" collect="${collect[*]}" \
   pretrain="${train[*]}" evaluate="${evaluation[*]}"

@@ -6,6 +6,7 @@
 #
 #   scripts/results/synthetic.sh                  # ~90 min on one core (18 runs + 3 compares)
 #   SEEDS="0" STEPS=600 scripts/results/synthetic.sh
+#   EXTRA="model.scale_invariant_relations=true" OUT=... scripts/results/synthetic.sh  # a departure
 #
 # Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md from the comparison.json).
 set -euo pipefail
@@ -16,7 +17,7 @@ seeds=${SEEDS:-"0 1 2"}
 steps=${STEPS:-600}
 # The protocol: early fusion (issue 7: the late-fusion encoder never used its latent here).
 synthetic_protocol "$steps" early
-train=("${synthetic_train[@]}")
+train=("${synthetic_train[@]}" ${EXTRA:-})
 evaluation=("${synthetic_evaluation[@]}")
 run_info "$out" steps="$steps" seeds="$seeds" variants="$VARIANTS" \
   pretrain="${train[*]}" evaluate="${evaluation[*]}"
