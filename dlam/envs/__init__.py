@@ -40,7 +40,12 @@ from dlam.envs.robosuite import (
     RobosuiteTaskEnv,
     make_robosuite_env,
 )
-from dlam.envs.robosuite_experts import LiftExpertPolicy
+from dlam.envs.robosuite_experts import (
+    LiftExpertPolicy,
+    PickPlaceCanExpertPolicy,
+    PlaceExpertPolicy,
+    StackExpertPolicy,
+)
 from dlam.envs.transforms import LanguageInstruction, RenderCameras
 
 __all__ = [
@@ -78,4 +83,7 @@ __all__ = [
     "RobosuiteTaskEnv",
     "make_robosuite_env",
     "LiftExpertPolicy",
+    "PickPlaceCanExpertPolicy",
+    "PlaceExpertPolicy",
+    "StackExpertPolicy",
 ]
