@@ -33,7 +33,7 @@ from dlam.keys import SUCCESS_KEY
 __all__ = ["EXPERT_EPISODE_STEPS", "ExpertStats", "main", "make_expert", "measure_expert"]
 
 #: Episode length per task for :func:`measure_expert`: 2-3 times the experts' mean steps to
-#: success (``docs/results/robosuite_experts.txt``).
+#: success (``docs/results/experts/robosuite.txt``).
 EXPERT_EPISODE_STEPS: dict[str, int] = {"Lift": 150, "Stack": 250, "PickPlaceCan": 300}
 
 

@@ -185,22 +185,40 @@ def gather_bench(source: Path, store: Path) -> int:
     return len(files)
 
 
-def _bench_section(folder: Path) -> str:
+def _printouts(folder: Path) -> list[str]:
+    """Each ``<name>.txt`` of ``folder`` (first line the command) as a command + output block."""
     blocks = []
     for path in sorted(folder.glob("*.txt")):
         command, _, output = path.read_text().partition("\n")
         blocks.append(f"`{command}`\n\n```text\n{output.strip()}\n```")
+    return blocks
+
+
+def _bench_section(folder: Path) -> str:
     return "\n\n".join(
         [
-            "## Training-step throughput and MFU",
-            "The printout of `scripts/results/bench.sh` (one run per block on an idle machine): "
-            "the pretraining configuration of the tables above (early fusion, batch 16, one "
-            "thread) and issue 2's reference configuration (the CPU preset as shipped: late "
-            "fusion, batch 32) at one and two threads and compiled. `time_outside_matmuls` is "
-            "the share of a profiled step spent in element-wise ops, copies and reductions; "
-            "`matmul_only_mfu` is the MFU if those took no time. The wall-clock throughput of "
-            "the actual runs is in each benchmark's cost table.",
-            *blocks,
+            "## Throughput, MFU and chunk latency",
+            "The printout of `scripts/results/bench.sh` (one run per block): the pretraining "
+            "configuration of the tables above (early fusion, batch 16, one thread) and issue "
+            "2's reference configuration (the CPU preset as shipped: late fusion, batch 32) at "
+            "one and two threads and compiled; `time_outside_matmuls` is the share of a "
+            "profiled step spent in element-wise ops, copies and reductions, `matmul_only_mfu` "
+            "the MFU if those took no time. `policy_chunk_latency` is the flow-matching actor's "
+            "chunk generation at batch 1 (eager and compiled, fp32 and bf16, alternating in one "
+            "run). The wall-clock throughput of the actual runs is in each benchmark's cost "
+            "table.",
+            *_printouts(folder),
+        ]
+    )
+
+
+def _experts_section(folder: Path) -> str:
+    return "\n\n".join(
+        [
+            "## Scripted experts",
+            "Success of the scripted experts that make the demonstrations (no demonstration "
+            "files can be downloaded here): the command's printout, one line per task.",
+            *_printouts(folder),
         ]
     )
 
@@ -234,6 +252,8 @@ def render_document(store: Path, doc: Path) -> str:
             }
     if (store / "policy" / "run_info.json").is_file():
         parts.append(_policy_section(store / "policy", encoders))
+    if any((store / "experts").glob("*.txt")):
+        parts.append(_experts_section(store / "experts"))
     if any((store / "bench").glob("*.txt")):
         parts.append(_bench_section(store / "bench"))
     return "\n\n".join(parts) + "\n"
