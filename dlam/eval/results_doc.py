@@ -524,13 +524,19 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
     cost = []
     for p in policies:
         facts = first["runs"].get(p, {})
+        train_s, eval_s = facts.get("wall_s"), facts.get("eval_wall_s")
+        samples = facts.get("steps", 0) * facts.get("batch_size", 0)
+        episodes = first["results"][p]["tasks"]
+        episodes = sum(entry["episodes"] for entry in episodes.values())
         cost.append(
             [
                 p,
                 str(facts.get("steps", "n/a")),
                 str(facts.get("batch_size", "n/a")),
-                fmt(facts["wall_s"] / 60, 1) if "wall_s" in facts else "n/a",
-                fmt(facts["eval_wall_s"] / 60, 1) if "eval_wall_s" in facts else "n/a",
+                fmt(train_s / 60, 1) if train_s else "n/a",
+                fmt(samples / train_s, 0) if train_s and samples else "n/a",
+                fmt(eval_s / 60, 1) if eval_s else "n/a",
+                fmt(episodes / (eval_s / 60), 1) if eval_s else "n/a",
             ]
         )
     r0 = first["results"][policies[0]]
@@ -543,7 +549,16 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
             "success % [Wilson 95 % interval] (successes/episodes).",
             markdown_table(["task"] + policies, task_rows),
             markdown_table(
-                ["policy", "steps", "batch", "training (min)", "evaluation (min)"], cost
+                [
+                    "policy",
+                    "steps",
+                    "batch",
+                    "training (min)",
+                    "training samples/s",
+                    "evaluation (min)",
+                    "episodes/min",
+                ],
+                cost,
             ),
         ]
     )
