@@ -247,3 +247,14 @@ def test_committed_results_doc_matches_its_metrics_files(monkeypatch) -> None:
     monkeypatch.chdir(root)
     doc = Path("docs/RESULTS.md")
     assert render_document(Path("docs/results"), doc) == doc.read_text()
+
+
+def test_policy_cost_rates() -> None:
+    from dlam.eval.results_doc import policy_tables
+
+    results = {"dlam": fake_policy_results({"reach": (4, 4), "door-open": (2, 4),
+                                            "basketball": (0, 4)})}
+    runs = {"dlam": {"steps": 300, "batch_size": 32, "wall_s": 120.0, "eval_wall_s": 90.0}}
+    text = policy_tables({0: {"results": results, "runs": runs}}, collapsed={})
+    # 300 · 32 samples in 120 s = 80 /s; 12 episodes in 1.5 min = 8.0 /min
+    assert "| dlam | 300 | 32 | 2.0 | 80 | 1.5 | 8.0 |" in text
