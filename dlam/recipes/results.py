@@ -69,6 +69,29 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "scripts/results/metaworld.sh`.",
         True,
     ),
+    "synthetic_scale_invariant": (
+        "Departure probe: scale-invariant relation losses on the synthetic benchmark",
+        "`model.scale_invariant_relations=true` (a departure from the paper, off in the presets): "
+        "the composition and reversal losses measure their mean error relative to the size of "
+        "the means, so that shrinking the latent towards 0 no longer satisfies them. The "
+        "variants with relation terms that the issue-7 acceptance names (alam, dlam), seed 0, "
+        "otherwise the synthetic benchmark's exact protocol and budget; compare with seed 0 of "
+        "the synthetic tables. Made by `VARIANTS=\"alam dlam\" SEEDS=0 "
+        "EXTRA=model.scale_invariant_relations=true OUT=runs/results/synthetic_scale_invariant "
+        "scripts/results/synthetic.sh`.",
+        True,
+    ),
+    "metaworld_gripper_si": (
+        "Departure probe: scale-invariant relation losses on MetaWorld with the wrist camera",
+        "The wrist-camera probe's data, budget and seed with `model.scale_invariant_relations="
+        "true`. Only variants with relation terms change under the switch, so lam and "
+        "dlam_no_relations are the wrist-camera probe's own runs (linked, not retrained); "
+        "alam and dlam are retrained with it. Made by `CAMERA=gripperPOV STEPS=1500 "
+        "DATA=runs/results/metaworld_gripper/data OUT=runs/results/metaworld_gripper_si "
+        "EXTRA=model.scale_invariant_relations=true scripts/results/metaworld.sh` (with lam and "
+        "dlam_no_relations linked from runs/results/metaworld_gripper/seed0).",
+        True,
+    ),
 }
 
 _FIGURES = {
