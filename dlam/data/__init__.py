@@ -3,6 +3,7 @@
 See :mod:`dlam.data.format` for the on-disk layout.
 """
 
+from dlam.data.collection import ExpertSource, collect_expert_rollouts, episode_seed
 from dlam.data.dataset import EpisodeDataset, load_dataset
 from dlam.data.format import (
     DatasetFormatError,
@@ -36,13 +37,16 @@ __all__ = [
     "EpisodeDataset",
     "EpisodeDatasetWriter",
     "EpisodeRecord",
+    "ExpertSource",
     "ImportReport",
     "IncompleteDatasetError",
     "TripletSampler",
     "VideoDecodeError",
     "assign_splits",
     "benchmark_sampling",
+    "collect_expert_rollouts",
     "episode_from_rollout",
+    "episode_seed",
     "import_lerobot",
     "import_video_folder",
     "incomplete_path",
