@@ -7,7 +7,7 @@ Very Hard; PROTOCOLS.md), computed on unrounded values; rounding happens only wh
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,6 +21,7 @@ __all__ = [
     "TaskResult",
     "get_protocol",
     "render_policy_table",
+    "render_success_table",
     "summarize_policy_results",
     "wilson_interval",
 ]
@@ -29,7 +30,10 @@ __all__ = [
 SUITES: dict[str, tuple[str, ...]] = {"mt50": MT50_TASKS, "mt10": MT10_TASKS}
 #: Column headers of the paper's Table 1, per tier.
 TIER_LABELS: dict[str, str] = {
-    "easy": "Easy", "medium": "Med", "hard": "Hard", "very_hard": "V-Hard",
+    "easy": "Easy",
+    "medium": "Med",
+    "hard": "Hard",
+    "very_hard": "V-Hard",
 }
 
 
@@ -154,24 +158,59 @@ def _pct(value: float | None) -> str:
     return "–" if value is None or math.isnan(value) else f"{100 * value:.1f}"
 
 
-def render_policy_table(summary: Mapping[str, Any], *, name: str = "policy") -> str:
-    """Markdown in the layout of the paper's Table 1 (percent, one decimal), then per-task rows
-    with their Wilson 95 % intervals."""
-    tiers = summary["tiers"]
-    head = ["Method", *(TIER_LABELS.get(t, t) for t in tiers), "Avg"]
-    row = [name, *(_pct(tiers[t]["mean"]) for t in tiers), _pct(summary["average"])]
+def render_success_table(
+    groups: Mapping[str, float | None],
+    average: float,
+    tasks: Mapping[str, Mapping[str, Any]],
+    *,
+    name: str = "policy",
+    labels: Mapping[str, str] | None = None,
+    task_label: Callable[[str, Mapping[str, Any]], str] | None = None,
+    trials_header: str = "Episodes",
+) -> str:
+    """Markdown: one headline row (group means and their average, percent with one decimal),
+    then one row per task with its Wilson 95 % interval.
+
+    Args:
+        groups: group name (tier, suite) → its mean success in [0, 1] (``None``: no task).
+        average: the unrounded headline average.
+        tasks: task name → :meth:`TaskResult.to_json`.
+
+    Keyword Args:
+        name: the method cell of the headline row.
+        labels: group name → column header (default: the name).
+        task_label: ``(task, result) -> str`` of the task cell (default: the name).
+        trials_header: header of the per-task trial count.
+    """
+    labels = labels or {}
+    head = ["Method", *(labels.get(g, g) for g in groups), "Avg"]
+    row = [name, *(_pct(mean) for mean in groups.values()), _pct(average)]
     lines = [
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
         "| " + " | ".join(row) + " |",
         "",
-        "| Task | Success (%) | Wilson 95 % | Episodes | Crashed |",
+        f"| Task | Success (%) | Wilson 95 % | {trials_header} | Crashed |",
         "|---|---|---|---|---|",
     ]
-    for task, res in summary["tasks"].items():
+    for task, res in tasks.items():
         low, high = res["wilson95"]
+        label = task if task_label is None else task_label(task, res)
         lines.append(
-            f"| {task} | {_pct(res['success_rate'])} | [{_pct(low)}, {_pct(high)}] | "
+            f"| {label} | {_pct(res['success_rate'])} | [{_pct(low)}, {_pct(high)}] | "
             f"{res['episodes']} | {len(res['errors'])} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def render_policy_table(summary: Mapping[str, Any], *, name: str = "policy") -> str:
+    """Markdown in the layout of the paper's Table 1 (percent, one decimal), then per-task rows
+    with their Wilson 95 % intervals."""
+    tiers = summary["tiers"]
+    return render_success_table(
+        {tier: tiers[tier]["mean"] for tier in tiers},
+        summary["average"],
+        summary["tasks"],
+        name=name,
+        labels=TIER_LABELS,
+    )

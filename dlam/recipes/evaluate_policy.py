@@ -1,4 +1,5 @@
-"""Evaluate a trained policy on MetaWorld: per-task success, tier means, their macro average.
+"""Evaluate a trained policy on MetaWorld (per-task success, tier means, their macro average) or,
+with ``benchmark=libero``, on the LIBERO suites (:mod:`dlam.recipes.evaluate_libero`).
 
 Examples::
 
@@ -9,6 +10,10 @@ Examples::
         episodes_per_task=3 num_videos=0
     # a few named tasks under the LeRobot protocol
     python -m dlam.recipes.evaluate_policy checkpoint=... tasks=[reach,door-open] protocol=lerobot
+    # LIBERO Spatial / Object / Goal / Long (Table 2), openpi protocol, 3 or all 50 trials per task
+    python -m dlam.recipes.evaluate_policy checkpoint=... benchmark=libero trials=reduced
+    python -m dlam.recipes.evaluate_policy checkpoint=... benchmark=libero trials=full \\
+        suites=[libero_spatial,libero_object,libero_goal,libero_10] num_workers=2
 
 Writes into ``output_dir``: ``results.json`` (protocol, checkpoint, per-task successes with Wilson
 95 % intervals and crash reasons, tier means, macro average), ``results.md`` (the paper's Table 1
@@ -30,9 +35,9 @@ from typing import Any
 import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
-from tqdm.auto import tqdm
 
 from dlam.envs import METAWORLD_PRESETS, metaworld_instruction
+from dlam.eval.episode_results import gather_episodes, write_video
 from dlam.eval.policy_protocol import (
     SUITES,
     TaskResult,
@@ -40,30 +45,21 @@ from dlam.eval.policy_protocol import (
     render_policy_table,
     summarize_policy_results,
 )
-from dlam.eval.policy_rollout import EpisodeJob, EpisodeOutcome, PolicyWorker, run_episode
-from dlam.eval.worker_pool import JobFailure, run_jobs
-from dlam.recipes.train_policy import CONFIG_PATH, load_policy
+from dlam.eval.policy_rollout import EpisodeJob, PolicyWorker, run_episode
+from dlam.eval.worker_pool import run_jobs
+from dlam.recipes.train_policy import CONFIG_PATH, LoadedPolicy, load_policy
 
-__all__ = ["evaluate_policy", "init_policy_worker", "main", "write_video"]
+__all__ = [
+    "BENCHMARKS",
+    "evaluate_policy",
+    "init_policy_worker",
+    "main",
+    "policy_label",
+    "run",
+    "write_video",
+]
 
 logger = logging.getLogger(__name__)
-
-
-def write_video(path: str | os.PathLike, frames: torch.Tensor, *, fps: int = 20) -> Path:
-    """Write uint8 frames ``[T, 3, H, W]`` as an H.264 mp4 (PyAV)."""
-    import av
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    array = frames.permute(0, 2, 3, 1).contiguous().numpy()
-    with av.open(str(path), mode="w") as container:
-        stream = container.add_stream("libx264", rate=fps)
-        stream.height, stream.width = array.shape[1], array.shape[2]
-        stream.pix_fmt = "yuv420p"
-        for image in array:
-            container.mux(stream.encode(av.VideoFrame.from_ndarray(image, format="rgb24")))
-        container.mux(stream.encode())
-    return path
 
 
 def init_policy_worker(
@@ -74,6 +70,17 @@ def init_policy_worker(
     loaded = load_policy(checkpoint)
     return PolicyWorker(
         loaded.actor, loaded.config, replan_every, precision=precision, compile_actor=compile_actor
+    )
+
+
+def policy_label(loaded: LoadedPolicy) -> str:
+    """The method name of a results table: ``"flow policy (action-only)"`` or
+    ``"flow policy + <encoder variant>"``."""
+    variant = (loaded.encoder or {}).get("variant")
+    return (
+        "flow policy (action-only)"
+        if not loaded.config.latent_views
+        else f"flow policy + {variant}"
     )
 
 
@@ -181,26 +188,16 @@ def evaluate_policy(
             loaded.actor, cfg, replan, precision=precision, compile_actor=compile_actor
         )
         outcomes = ((i, run_episode(state, job)) for i, job in enumerate(jobs))
-    successes: dict[int, bool] = {}
-    errors: dict[int, str] = {}
-    videos = []
-    bar = tqdm(total=len(jobs), disable=not progress, desc="evaluate", unit="episode")
-    for index, outcome in outcomes:
-        job = jobs[index]
-        if isinstance(outcome, JobFailure):  # the worker crashed or hung
-            outcome = EpisodeOutcome(False, outcome.reason, None)
-        successes[index] = outcome.success
-        if outcome.error is not None:
-            errors[index] = f"episode {job.episode}: {outcome.error}"
-            logger.warning("%s %s", job.task, errors[index])
-        if outcome.frames is not None:
-            try:
-                path = out / "videos" / f"{job.task}_ep{job.episode}.mp4"
-                videos.append(str(write_video(path, outcome.frames)))
-            except Exception as err:  # videos are a nicety: never lose the results
-                logger.warning("could not write the video of %s/%d: %s", job.task, job.episode, err)
-        bar.update()
-        bar.set_postfix(task=job.task)
+    gathered = gather_episodes(
+        jobs,
+        outcomes,
+        video_dir=out / "videos",
+        video_name=lambda job: f"{job.task}_ep{job.episode}.mp4",
+        describe=lambda job: f"episode {job.episode}",
+        label=lambda job: job.task,
+        progress=progress,
+    )
+    successes, errors = gathered.successes, gathered.errors
     results = []
     for t, task in enumerate(task_list):
         indices = range(t * episodes, (t + 1) * episodes)
@@ -209,9 +206,9 @@ def evaluate_policy(
                 task, [successes[i] for i in indices], [errors[i] for i in indices if i in errors]
             )
         )
-    bar.close()
     summary = summarize_policy_results(results)
     report = {
+        "benchmark": "metaworld",
         "protocol": protocol,
         "env_preset": spec.env_preset,
         "episodes_per_task": episodes,
@@ -222,25 +219,18 @@ def evaluate_policy(
         "checkpoint": str(loaded.path),
         "step": loaded.step,
         "encoder": loaded.encoder,
-        "videos": sorted(videos),
+        "videos": gathered.videos,
         **summary,
     }
     (out / "results.json").write_text(json.dumps(report, indent=2, allow_nan=True) + "\n")
-    variant = (loaded.encoder or {}).get("variant")
-    name = "flow policy (action-only)" if not cfg.latent_views else f"flow policy + {variant}"
-    (out / "results.md").write_text(render_policy_table(summary, name=name))
+    (out / "results.md").write_text(render_policy_table(summary, name=policy_label(loaded)))
     average = summary["average"]
     logger.info("average success %s", "nan" if math.isnan(average) else f"{100 * average:.1f}%")
     return report
 
 
-@hydra.main(config_path=CONFIG_PATH, config_name="evaluate_policy", version_base=None)
-def main(cfg: DictConfig) -> None:
-    """Entry point of ``python -m dlam.recipes.evaluate_policy``."""
-    config = OmegaConf.to_container(cfg, resolve=True)
-    if config["num_threads"]:
-        torch.set_num_threads(config["num_threads"])
-    report = evaluate_policy(
+def _evaluate_metaworld(config: dict[str, Any]) -> dict[str, Any]:
+    return evaluate_policy(
         config["checkpoint"],
         config["output_dir"],
         protocol=config["protocol"],
@@ -256,6 +246,53 @@ def main(cfg: DictConfig) -> None:
         compile_actor=config["compile"],
         progress=config["progress"],
     )
+
+
+def _evaluate_libero(config: dict[str, Any]) -> dict[str, Any]:
+    from dlam.recipes.evaluate_libero import evaluate_libero_policy
+
+    return evaluate_libero_policy(
+        config["checkpoint"],
+        config["output_dir"],
+        protocol=config["protocol"],
+        suites=config["suites"],
+        trials=config["trials"],
+        task_ids=config["task_ids"],
+        max_episode_steps=config["max_episode_steps"],
+        replan_every=config["replan_every"],
+        env_overrides=config["env_overrides"],
+        num_videos=config["num_videos"],
+        num_workers=config["num_workers"],
+        episode_timeout_s=config["episode_timeout_s"],
+        precision=config["precision"],
+        compile_actor=config["compile"],
+        progress=config["progress"],
+    )
+
+
+#: ``benchmark`` (the config group ``configs/benchmark``) -> its evaluation ``(config) -> report``.
+BENCHMARKS = {"metaworld": _evaluate_metaworld, "libero": _evaluate_libero}
+
+
+def run(config: dict[str, Any]) -> dict[str, Any]:
+    """Evaluates as the composed ``evaluate_policy`` config (a plain dict) says.
+
+    Raises:
+        ValueError: on an unknown ``benchmark`` (the message lists the valid ones).
+    """
+    benchmark = config.get("benchmark", "metaworld")
+    if benchmark not in BENCHMARKS:
+        raise ValueError(f"benchmark={benchmark!r}; expected one of {sorted(BENCHMARKS)}")
+    if config["num_threads"]:
+        torch.set_num_threads(config["num_threads"])
+    return BENCHMARKS[benchmark](config)
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="evaluate_policy", version_base=None)
+def main(cfg: DictConfig) -> None:
+    """Entry point of ``python -m dlam.recipes.evaluate_policy``."""
+    config = OmegaConf.to_container(cfg, resolve=True)
+    report = run(config)
     print(f"average success: {report['average']:.4f} ({config['output_dir']}/results.md)")
 
 

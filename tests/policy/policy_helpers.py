@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import DictConfig
 
 from dlam.data import EpisodeDataset, EpisodeDatasetWriter
 from dlam.envs import metaworld_instruction
 from dlam.modules import FlowActorConfig, ModelConfig
+from dlam.recipes.train_policy import CONFIG_PATH
 from dlam.training import CheckpointManager, checkpoint_description, make_loss
 
 #: Two views at 16 px (the tiny encoder's size).
@@ -19,6 +23,31 @@ STATE_DIM = 4
 #: Episode lengths and tasks of the tiny dataset.
 LENGTHS = (6, 9, 4)
 TASKS = ("reach", "push", "reach")
+#: Overrides of a tiny, 4-step policy training run.
+TINY = [
+    "policy.width=32",
+    "policy.depth=1",
+    "policy.num_heads=2",
+    "policy.horizon=3",
+    "policy.replan_every=3",
+    "policy.num_steps=3",
+    "trainer.steps=4",
+    "trainer.batch_size=4",
+    "trainer.log_every=2",
+    "trainer.checkpoint_every=2",
+    "trainer.num_threads=1",
+    "trainer.progress=false",
+    "optim.warmup_steps=1",
+    "optim.lr=1e-3",
+]
+
+
+def compose_train(data: Path, out: Path, *overrides: str) -> DictConfig:
+    """The ``train_policy`` config of a :data:`TINY` run on ``data`` into ``out``."""
+    with initialize_config_dir(config_dir=CONFIG_PATH, version_base=None):
+        return compose(
+            "train_policy", overrides=[*TINY, f"data_path={data}", f"output_dir={out}", *overrides]
+        )
 
 
 def tiny_model_config() -> ModelConfig:
@@ -73,3 +102,30 @@ def save_pretrained(root: Path, variant: str = "dlam") -> Path:
         ),
         variant=variant,
     )
+
+
+#: The LIBERO cameras, actions and state of :func:`write_libero_dataset`.
+LIBERO_VIEWS = ("agentview", "robot0_eye_in_hand")
+LIBERO_ACTION_DIM, LIBERO_STATE_DIM = 7, 8
+
+
+def write_libero_dataset(path: Path, instructions: Sequence[str]) -> EpisodeDataset:
+    """One 5-frame episode per instruction of random frames (both LIBERO cameras, 16 px), 7-dim
+    actions and 8-dim states: enough to train a tiny policy that LIBERO evaluation accepts."""
+    g = torch.Generator().manual_seed(0)
+    with EpisodeDatasetWriter(
+        path, cameras=list(LIBERO_VIEWS), resolution=RES, fps=20, heldout_fraction=0.0
+    ) as writer:
+        for i, instruction in enumerate(instructions):
+            frames = {
+                v: torch.randint(0, 256, (5, 3, RES, RES), generator=g, dtype=torch.uint8)
+                for v in LIBERO_VIEWS
+            }
+            writer.add_episode(
+                frames,
+                task=f"task{i}",
+                actions=torch.rand(5, LIBERO_ACTION_DIM, generator=g) * 2 - 1,
+                states=torch.randn(5, LIBERO_STATE_DIM, generator=g),
+                instruction=instruction,
+            )
+    return EpisodeDataset.load(path)

@@ -8,37 +8,12 @@ from pathlib import Path
 
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
-from omegaconf import DictConfig
-from policy_helpers import save_pretrained
+from policy_helpers import compose_train, save_pretrained
 
 from dlam.recipes.evaluate_policy import evaluate_policy
 from dlam.recipes.label import label_dataset
-from dlam.recipes.train_policy import CONFIG_PATH, load_policy, run
+from dlam.recipes.train_policy import load_policy, run
 from dlam.training import CheckpointError, read_csv_scalars
-
-TINY = [
-    "policy.width=32",
-    "policy.depth=1",
-    "policy.num_heads=2",
-    "policy.horizon=3",
-    "policy.replan_every=3",
-    "policy.num_steps=3",
-    "trainer.steps=4",
-    "trainer.batch_size=4",
-    "trainer.log_every=2",
-    "trainer.checkpoint_every=2",
-    "trainer.num_threads=1",
-    "trainer.progress=false",
-    "optim.warmup_steps=1",
-    "optim.lr=1e-3",
-]
-
-
-def compose_train(data: Path, out: Path, *overrides: str) -> DictConfig:
-    with initialize_config_dir(config_dir=CONFIG_PATH, version_base=None):
-        return compose("train_policy", overrides=[
-            *TINY, f"data_path={data}", f"output_dir={out}", *overrides])
 
 
 class TestTrainPolicy:

@@ -1,0 +1,8 @@
+# @package _global_
+# MetaWorld MT50 / MT10: per-task success, tier means and their macro average (Table 1 layout).
+benchmark: metaworld
+protocol: alam            # alam | lerobot | default (dlam.eval.policy_protocol.POLICY_PROTOCOLS)
+suite: mt50               # mt50 | mt10; ignored when tasks is set
+tasks: null               # e.g. [reach, door-open]
+episodes_per_task: null   # null: the protocol's (10)
+output_dir: runs/evaluate_policy/${protocol}-${suite}
