@@ -11,12 +11,15 @@ from dlam.envs.libero import (
     LIBERO_CAMERAS,
     LIBERO_PRESETS,
     LIBERO_SUITES,
+    OBJECT_GRASPED_KEY,
+    OBJECT_POSE_KEY,
     LiberoTaskEnv,
     libero_suite_tasks,
     make_libero_env,
     make_libero_env_from_preset,
 )
 from dlam.envs.libero_config import LiberoSetupError, setup_libero
+from dlam.envs.libero_experts import LiberoPickPlaceExpert, pick_place_goal
 from dlam.envs.metaworld import (
     FULL_STATE_KEY,
     METAWORLD_PRESETS,
@@ -66,11 +69,15 @@ __all__ = [
     "LIBERO_CAMERAS",
     "LIBERO_PRESETS",
     "LIBERO_SUITES",
+    "LiberoPickPlaceExpert",
     "LiberoSetupError",
     "LiberoTaskEnv",
+    "OBJECT_GRASPED_KEY",
+    "OBJECT_POSE_KEY",
     "libero_suite_tasks",
     "make_libero_env",
     "make_libero_env_from_preset",
+    "pick_place_goal",
     "setup_libero",
     "OBJECT_STATE_KEY",
     "ROBOSUITE_CAMERAS",

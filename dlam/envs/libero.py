@@ -15,7 +15,10 @@ termination and truncation, and changes what differs in dlam:
 - the dummy-action wait of the protocols (``num_steps_wait`` steps of ``[0] * 6 + [-1]``
   after the init state is set; they do not count towards ``max_episode_steps``, as in the
   openpi and OpenVLA evaluation loops, whose limit is ``max_steps + num_steps_wait``);
-- clear errors (with the install / set-up command) when the extra or its set-up is missing.
+- clear errors (with the install / set-up command) when the extra or its set-up is missing;
+- optional privileged simulator state for scripted experts (``privileged=True``): the pose of
+  every object, fixture and region of the scene and which objects the gripper holds;
+- no rendering at all with ``cameras=()`` (about 20 ms a step instead of 120 ms or more).
 
 Protocol presets (:data:`LIBERO_PRESETS`, mirrored by ``configs/env/libero_*.yaml``) fix step
 limits per suite, render and output sizes, the wait and the seed.
@@ -28,6 +31,7 @@ import os
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
+import mujoco
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -55,6 +59,8 @@ __all__ = [
     "LIBERO_CAMERAS",
     "LIBERO_PRESETS",
     "LIBERO_SUITES",
+    "OBJECT_GRASPED_KEY",
+    "OBJECT_POSE_KEY",
     "LiberoTaskEnv",
     "libero_suite_tasks",
     "make_libero_env",
@@ -71,6 +77,10 @@ LIBERO_SUITES: dict[str, int] = {
 }
 #: Cameras of every LIBERO scene: third-person agent view and the wrist camera.
 LIBERO_CAMERAS: tuple[str, str] = ("agentview", "robot0_eye_in_hand")
+#: Privileged keys (``privileged=True``): ``(*OBJECT_POSE_KEY, <name>)`` for every object,
+#: fixture and region site, ``(*OBJECT_GRASPED_KEY, <name>)`` for every movable object.
+OBJECT_POSE_KEY: tuple[str, str] = ("observation", "object_pose")
+OBJECT_GRASPED_KEY: tuple[str, str] = ("observation", "object_grasped")
 #: The protocols' dummy action: zero end-effector delta, gripper open.
 DUMMY_ACTION: tuple[float, ...] = (0.0,) * 6 + (-1.0,)
 
@@ -206,6 +216,18 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         success                              bool    [1]         the task's BDDL goal holds
         init_state_id                        int64   []          init state of the episode
 
+    and with ``privileged=True`` (simulator state for scripted experts, not for policies)::
+
+        ("observation", "object_pose", <name>)     float32 [7]   world position [3] and
+                                                                 quaternion (x, y, z, w) [4]
+                                                                 of every object, fixture
+                                                                 and region site (BDDL names)
+        ("observation", "object_grasped", <obj>)   bool    [1]   both fingers (pads or
+                                                                 links) touch movable
+                                                                 object ``obj``
+
+    (object and fixture poses are their root bodies' frames, regions their sites' frames).
+
     plus ``reward`` (``float32 [1]``, 1 on success) and ``done`` / ``terminated`` (success) /
     ``truncated`` (step limit) ``bool [1]``. ``action`` is ``float32 [7]`` in ``[-1, 1]``
     (OSC end-effector delta pose, gripper: -1 open, +1 close).
@@ -224,7 +246,8 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         task_id: task index in the suite.
 
     Keyword Args:
-        cameras: cameras to render, from :data:`LIBERO_CAMERAS`. Defaults to both.
+        cameras: cameras to render, from :data:`LIBERO_CAMERAS`. Defaults to both. ``()``
+            renders nothing (no image keys; for scripted experts on privileged state).
         resolution: output frame size. Defaults to ``128``.
         render_size: rendered frame size (resized to ``resolution``). Defaults to
             ``resolution``.
@@ -236,6 +259,8 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         reflections: render reflections. Defaults to ``False``.
         hard_reset: rebuild the simulator at every reset (robosuite's default; 3-5 s instead
             of 0.2-0.3 s). Defaults to ``False``.
+        privileged: also write the privileged simulator state (object poses and grasps, see
+            above). Defaults to ``False``.
         device: device of the output tensordicts. Defaults to ``"cpu"``.
 
     Raises:
@@ -258,14 +283,16 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         shadows: bool = False,
         reflections: bool = False,
         hard_reset: bool = False,
+        privileged: bool = False,
         device: str | torch.device = "cpu",
     ) -> None:
         _check_suite_task(suite, task_id)
         cameras = tuple(cameras)
         unknown = [camera for camera in cameras if camera not in LIBERO_CAMERAS]
-        if not cameras or unknown or len(set(cameras)) != len(cameras):
+        if unknown or len(set(cameras)) != len(cameras):
             raise ValueError(
-                f"cameras must be distinct names from {list(LIBERO_CAMERAS)}, got {list(cameras)}."
+                f"cameras must be distinct names from {list(LIBERO_CAMERAS)} (or none), got "
+                f"{list(cameras)}."
             )
         render_size = resolution if render_size is None else render_size
         for name, value in (
@@ -283,20 +310,23 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         self.shadows = bool(shadows)
         self.reflections = bool(reflections)
         self.hard_reset = bool(hard_reset)
+        self.privileged = bool(privileged)
         super().__init__(
             suite,
             task_id,
             camera_height=self.render_size,
             camera_width=self.render_size,
             env_kwargs={
-                "camera_names": list(cameras),
+                # LIBERO always builds an offscreen renderer; without cameras nothing renders
+                "camera_names": list(cameras) or [LIBERO_CAMERAS[0]],
+                "use_camera_obs": bool(cameras),
                 "hard_reset": self.hard_reset,
                 # robosuite's own horizon must not end an episode before ours does
                 "horizon": max_episode_steps + num_steps_wait + 1,
             },
             init_state_mode=init_state_mode,
             init_state_id=init_state_id,
-            camera=cameras[0],
+            camera=(cameras or LIBERO_CAMERAS)[0],
             max_episode_steps=max_episode_steps,
             settle_steps=num_steps_wait,
             device=device,
@@ -322,6 +352,59 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         """The underlying robosuite env (``OffScreenRenderEnv.env``)."""
         return self._env.env
 
+    @property
+    def parsed_problem(self) -> dict[str, Any]:
+        """The task's parsed BDDL problem (``goal_state``, ``objects``, ``regions``, ...)."""
+        return self.robosuite_env.parsed_problem
+
+    def pose_names(self) -> list[str]:
+        """Names under ``("observation", "object_pose")``: objects, fixtures, region sites."""
+        env = self.robosuite_env
+        return [*env.objects_dict, *env.fixtures_dict, *env.object_sites_dict]
+
+    def _read_privileged(self) -> TensorDict:
+        """``object_pose`` and ``object_grasped`` entries of the current simulator state."""
+        env = self.robosuite_env
+        data = env.sim.data
+        poses = {}
+        for name in (*env.objects_dict, *env.fixtures_dict):
+            body = env.obj_body_id[name]
+            # mujoco quaternions are (w, x, y, z); robosuite's convention is (x, y, z, w)
+            quat = np.roll(data.body_xquat[body], -1)
+            poses[name] = np.concatenate([data.body_xpos[body], quat])
+        for name in env.object_sites_dict:
+            quat = _matrix_to_quat(data.get_site_xmat(name))
+            poses[name] = np.concatenate([data.get_site_xpos(name), quat])
+        touched = _geoms_touched_by_pads(env)
+        grasped = {
+            name: torch.tensor([bool(touched[0] & ids and touched[1] & ids)])
+            for name, ids in self._object_geom_ids.items()
+        }
+        return TensorDict(
+            {
+                "object_pose": {
+                    name: torch.from_numpy(pose.astype(np.float32)) for name, pose in poses.items()
+                },
+                "object_grasped": grasped,
+            },
+            batch_size=[],
+        )
+
+    @property
+    def _object_geom_ids(self) -> dict[str, set[int]]:
+        """Contact geom ids of every movable object (cached per simulator)."""
+        env = self.robosuite_env
+        cache = getattr(self, "_geom_id_cache", None)
+        if cache is None or cache[0] is not env.sim:
+            model = env.sim.model
+            ids = {
+                name: {model.geom_name2id(geom) for geom in obj.contact_geoms}
+                for name, obj in env.objects_dict.items()
+            }
+            cache = (env.sim, ids)
+            self._geom_id_cache = cache
+        return cache[1]
+
     def set_init_state_id(self, index: int) -> None:
         """Makes the following resets use init state ``index`` (switches to ``"fixed"`` mode).
 
@@ -342,12 +425,23 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
             low=0, high=255, shape=(3, self.resolution, self.resolution), dtype=torch.uint8,
             device=self.device,
         )
+        observation = {
+            "image": Composite({camera: pixels.clone() for camera in self.cameras}, shape=()),
+            "state": Unbounded(shape=(8,), dtype=torch.float32, device=self.device),
+        }
+        if not self.cameras:
+            del observation["image"]
+        if self.privileged:
+            pose = Unbounded(shape=(7,), dtype=torch.float32, device=self.device)
+            flag = Categorical(2, dtype=torch.bool, shape=(1,), device=self.device)
+            observation["object_pose"] = Composite(
+                {name: pose.clone() for name in self.pose_names()}, shape=()
+            )
+            observation["object_grasped"] = Composite(
+                {name: flag.clone() for name in env.env.objects_dict}, shape=()
+            )
         self.observation_spec = Composite(
-            observation=Composite(
-                image=Composite({camera: pixels.clone() for camera in self.cameras}, shape=()),
-                state=Unbounded(shape=(8,), dtype=torch.float32, device=self.device),
-                shape=(),
-            ),
+            observation=Composite(observation, shape=()),
             **{
                 INSTRUCTION_KEY: NonTensor(
                     shape=(), example_data=self.instruction or "", device=self.device
@@ -393,6 +487,8 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
                     obs[f"{camera}_image"], orientation="rotate180", resolution=self.resolution
                 ),
             )
+        if self.privileged:
+            out.get("observation").update(self._read_privileged())
         return out.to(self.device) if self.device is not None else out
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
@@ -421,6 +517,30 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
             f"{type(self).__name__}(suite={self.task_suite!r}, task_id={self.task_id}, "
             f"cameras={list(self.cameras)}, resolution={self.resolution})"
         )
+
+
+def _matrix_to_quat(matrix: np.ndarray) -> np.ndarray:
+    """``(x, y, z, w)`` quaternion ``[4]`` of a rotation matrix ``[3, 3]`` (or ``[9]``)."""
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, np.asarray(matrix, dtype=np.float64).reshape(9))
+    return np.roll(quat, -1)
+
+
+def _geoms_touched_by_pads(robosuite_env: Any) -> tuple[set[int], set[int]]:
+    """Geom ids in contact with the left and with the right finger (pad or link) of robot 0."""
+    sim = robosuite_env.sim
+    gripper = robosuite_env.robots[0].gripper
+    pads = []
+    for group in ("left_finger", "right_finger"):
+        names = gripper.important_geoms[group]
+        pads.append({sim.model.geom_name2id(name) for name in names})
+    touched: tuple[set[int], set[int]] = (set(), set())
+    for contact in sim.data.contact[: sim.data.ncon]:
+        for pad, other in ((contact.geom1, contact.geom2), (contact.geom2, contact.geom1)):
+            for side in (0, 1):
+                if pad in pads[side]:
+                    touched[side].add(other)
+    return touched
 
 
 def make_libero_env(
