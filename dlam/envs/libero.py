@@ -18,7 +18,8 @@ termination and truncation, and changes what differs in dlam:
 - clear errors (with the install / set-up command) when the extra or its set-up is missing;
 - optional privileged simulator state for scripted experts (``privileged=True``): the pose of
   every object, fixture and region of the scene and which objects the gripper holds;
-- no rendering at all with ``cameras=()`` (about 20 ms a step instead of 120 ms or more).
+- no rendering at all with ``cameras=()`` (physics and control only: ~20 ms a step of the raw
+  env on this machine kind, against ~120 ms with two 128 px cameras).
 
 Protocol presets (:data:`LIBERO_PRESETS`, mirrored by ``configs/env/libero_*.yaml``) fix step
 limits per suite, render and output sizes, the wait and the seed.
