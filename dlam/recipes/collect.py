@@ -1,5 +1,5 @@
-"""Build an episode dataset: MetaWorld or robosuite expert rollouts, or an import of video /
-LeRobot data.
+"""Build an episode dataset: MetaWorld, robosuite or LIBERO expert rollouts, or an import of
+video / LeRobot data.
 
 Examples::
 
@@ -12,6 +12,10 @@ Examples::
     MUJOCO_GL=osmesa python -m dlam.recipes.collect data=robosuite data.path=data/robosuite
     python -m dlam.recipes.collect data=robosuite data.tasks=[Lift] data.episodes_per_task=2 \\
         data.resolution=32 data.path=data/lift_small
+    # LIBERO-Object (or libero_spatial) pick-and-place experts, all 10 tasks (libero extra)
+    MUJOCO_GL=osmesa python -m dlam.recipes.collect data=libero data.path=data/libero_object
+    python -m dlam.recipes.collect data=libero data.suite=libero_spatial data.task_ids=[0,1] \\
+        data.episodes_per_task=2 data.path=data/spatial_small
     # a folder of videos, or a local LeRobot dataset
     python -m dlam.recipes.collect data=video_folder data.src=/videos data.path=data/videos
     python -m dlam.recipes.collect data=lerobot data.src=/lerobot/pusht data.path=data/pusht
@@ -44,11 +48,15 @@ from dlam.data.format import read_metadata
 from dlam.recipes import CONFIG_PATH
 
 __all__ = [
+    "LIBERO_EXPERT_SUITES",
+    "LIBERO_FPS",
     "ROBOSUITE_FPS",
     "SOURCES",
+    "collect_libero",
     "collect_metaworld",
     "collect_robosuite",
     "episode_seed",
+    "libero_task_name",
     "main",
     "run",
 ]
@@ -58,6 +66,10 @@ logger = logging.getLogger(__name__)
 
 #: Frame rate of robosuite rollouts: one frame per control step at robosuite's default 20 Hz.
 ROBOSUITE_FPS = 20.0
+#: Frame rate of LIBERO rollouts: one frame per control step (LIBERO controls at 20 Hz).
+LIBERO_FPS = 20.0
+#: The LIBERO suites with a scripted expert (:class:`dlam.envs.LiberoPickPlaceExpert`).
+LIBERO_EXPERT_SUITES: tuple[str, ...] = ("libero_object", "libero_spatial")
 
 
 def _finished(path: Path, overwrite: bool) -> bool:
@@ -294,6 +306,176 @@ def collect_robosuite(
     )
 
 
+def libero_task_name(suite: str, task_id: int) -> str:
+    """The dataset task name of a LIBERO task: ``"<suite>/<task_id>"`` (e.g. ``"libero_object/3"``).
+
+    The same key as the LIBERO policy-evaluation results
+    (:func:`dlam.eval.libero_protocol.libero_task_key`); the task's language is the episode's
+    instruction.
+    """
+    return f"{suite}/{task_id}"
+
+
+def _libero_parts() -> tuple[Callable[..., Any], Callable[..., Any], Mapping[str, Any]]:
+    from dlam.envs.libero import LIBERO_PRESETS, make_libero_env
+    from dlam.envs.libero_experts import LiberoPickPlaceExpert
+
+    return make_libero_env, LiberoPickPlaceExpert.from_env, LIBERO_PRESETS
+
+
+def collect_libero(
+    path: str | Path,
+    *,
+    suite: str = "libero_object",
+    task_ids: Sequence[int] | None = None,
+    episodes_per_task: int = 10,
+    cameras: Sequence[str] = ("agentview", "robot0_eye_in_hand"),
+    resolution: int = 64,
+    render_size: int | None = None,
+    preset: str = "default",
+    max_episode_steps: int | None = None,
+    seed: int = 0,
+    fps: float = LIBERO_FPS,
+    heldout_fraction: float = 0.1,
+    split_seed: int = 0,
+    resume: bool = True,
+    overwrite: bool = False,
+    progress: bool = True,
+    make_env: Callable[..., Any] | None = None,
+    make_expert: Callable[[Any], Any] | None = None,
+) -> Path:
+    """Rolls the LIBERO pick-and-place expert over a suite's tasks into a dataset.
+
+    The same loop and layout as :func:`collect_metaworld`. Episode ``e`` of task ``i`` runs in
+    a fresh :class:`~dlam.envs.LiberoTaskEnv` built with the ``preset``'s settings (the
+    ``default`` preset: fast rendering, soft resets, the 10-step dummy-action wait), seeded
+    with ``episode_seed(seed, task, e)`` and started from the task's fixed init state
+    ``e % num_init_states`` (50 per task: episodes ``0 .. 49`` are the 50 init states of the
+    evaluation protocols), driven by :class:`~dlam.envs.LiberoPickPlaceExpert`. LIBERO ends an
+    episode at its first success (``terminated``; as ``collect_robosuite``'s default
+    ``terminate_on_success=True``) or at the step limit (``truncated``).
+
+    Tasks are named ``"<suite>/<task_id>"`` (:func:`libero_task_name`, the key of the LIBERO
+    evaluation results); each episode's instruction is its task's language instruction
+    (``"pick up the alphabet soup and place it in the basket"``), also listed in
+    ``metadata["info"]["instructions"]``. Stored per frame: the cameras uint8
+    ``[T, 3, H, W]`` (rotated the right way up), ``action`` float32 ``[T, 7]`` (OSC delta
+    pose + gripper), ``("observation", "state")`` float32 ``[T, 8]``. The expert reads
+    privileged keys (``("observation", "object_pose" | "object_grasped", <name>)``, named
+    per task); they are not stored (:func:`~dlam.data.episode_from_rollout` keeps only the
+    cameras, actions, state, success and instruction), so episodes of every task stack.
+
+    Args:
+        path (str or Path): dataset directory to write.
+
+    Keyword Args:
+        suite (str, optional): a suite with an expert, :data:`LIBERO_EXPERT_SUITES`.
+            Defaults to ``"libero_object"``.
+        task_ids (sequence of int, optional): task ids in the suite; all (10) by default.
+        episodes_per_task (int, optional): episodes per task. Defaults to ``10``.
+        cameras (sequence of str, optional): cameras to render, from
+            :data:`dlam.envs.LIBERO_CAMERAS`. Defaults to agentview and the wrist camera.
+        resolution (int, optional): square frame size. Defaults to ``64``.
+        render_size (int, optional): rendered frame size, resized to ``resolution``;
+            ``None``: render at ``resolution`` (fastest).
+        preset (str, optional): the :data:`dlam.envs.LIBERO_PRESETS` entry giving the render
+            switches, the wait and the step limits. Defaults to ``"default"``.
+        max_episode_steps (int, optional): policy steps per episode; ``None``: the preset's
+            limit for the suite (``default``: 280 for Object, 220 for Spatial; the expert
+            needs 110-170 on average).
+        seed (int, optional): base seed. Defaults to ``0``.
+        fps (float, optional): frame rate written to the metadata (20 Hz control).
+        heldout_fraction (float, optional): held-out fraction, stratified per task.
+        split_seed (int, optional): split seed.
+        resume (bool, optional): continue ``<path>.incomplete``. Defaults to ``True``.
+        overwrite (bool, optional): replace an existing dataset at ``path``.
+        progress (bool, optional): show a tqdm bar with frames/s.
+        make_env (callable, optional): env factory with the signature of
+            ``dlam.envs.make_libero_env`` (default: that one); it gets ``privileged=True``.
+        make_expert (callable, optional): ``make_expert(env) -> policy`` (default:
+            ``LiberoPickPlaceExpert.from_env``).
+
+    Returns:
+        The dataset path.
+
+    Raises:
+        ValueError: on an unknown suite or preset, a suite without an expert, or a task id
+            outside the suite (the messages list the valid values).
+        ImportError: without the ``libero`` extra, with the install command (raised before
+            anything is written). LiberoSetupError: if its set-up step has not been run.
+    """
+    path = Path(path)
+    if _finished(path, overwrite):
+        return path
+    from dlam.envs.libero import LIBERO_SUITES, libero_suite_tasks
+
+    if suite not in LIBERO_SUITES:
+        raise ValueError(f"Unknown LIBERO suite {suite!r}; valid suites: {list(LIBERO_SUITES)}.")
+    if suite not in LIBERO_EXPERT_SUITES:
+        raise ValueError(
+            f"No LIBERO expert for suite {suite!r} (its tasks are not all one pick-and-place); "
+            f"suites with an expert: {list(LIBERO_EXPERT_SUITES)}."
+        )
+    n_tasks = LIBERO_SUITES[suite]
+    ids = list(range(n_tasks)) if task_ids is None else [int(t) for t in task_ids]
+    bad = [t for t in ids if not 0 <= t < n_tasks]
+    if bad or len(set(ids)) != len(ids):
+        raise ValueError(
+            f"task_ids must be distinct ids in [0, {n_tasks}) for {suite!r}, got {list(task_ids)}."
+        )
+    default_env, default_expert, presets = _libero_parts()
+    if preset not in presets:
+        raise ValueError(f"Unknown LIBERO preset {preset!r}; valid presets: {list(presets)}.")
+    make_env, make_expert = make_env or default_env, make_expert or default_expert
+    settings = dict(presets[preset])
+    limit = settings.pop("max_episode_steps")
+    steps = int(limit[suite] if max_episode_steps is None else max_episode_steps)
+    settings.update(
+        cameras=tuple(cameras),
+        resolution=resolution,
+        render_size=resolution if render_size is None else render_size,
+        init_state_mode="fixed",
+        privileged=True,
+    )
+    settings.pop("init_state_id", None)
+    settings.pop("seed", None)
+    # the language of every task; checks the extra and its set-up before anything is written
+    languages = libero_suite_tasks(suite)
+    task_of = {libero_task_name(suite, t): t for t in ids}
+
+    def env_for(task: str, episode: int, rollout_seed: int) -> Any:
+        env = make_env(suite, task_of[task], max_episode_steps=steps, seed=rollout_seed, **settings)
+        env.set_init_state_id(episode % env.num_init_states)
+        return env
+
+    def expert_for(task: str, env: Any, rollout_seed: int) -> Any:
+        return make_expert(env)
+
+    return collect_expert_rollouts(
+        path,
+        ExpertSource("libero", env_for, expert_for),
+        tasks=list(task_of),
+        episodes_per_task=episodes_per_task,
+        cameras=cameras,
+        resolution=resolution,
+        max_episode_steps=steps,
+        fps=fps,
+        seed=seed,
+        heldout_fraction=heldout_fraction,
+        split_seed=split_seed,
+        resume=resume,
+        overwrite=overwrite,
+        progress=progress,
+        info={
+            "suite": suite,
+            "preset": preset,
+            "render_size": settings["render_size"],
+            "init_state": "episode % num_init_states",
+            "instructions": {name: languages[t] for name, t in task_of.items()},
+        },
+    )
+
+
 def _collect_metaworld_cfg(cfg: DictConfig, **run: Any) -> Path:
     data = cfg.data
     return collect_metaworld(
@@ -331,6 +513,26 @@ def _collect_robosuite_cfg(cfg: DictConfig, **run: Any) -> Path:
     )
 
 
+def _collect_libero_cfg(cfg: DictConfig, **run: Any) -> Path:
+    data = cfg.data
+    return collect_libero(
+        data.path,
+        suite=data.suite,
+        task_ids=None if data.task_ids is None else list(data.task_ids),
+        episodes_per_task=data.episodes_per_task,
+        cameras=list(data.cameras),
+        resolution=data.resolution,
+        render_size=data.render_size,
+        preset=data.preset,
+        max_episode_steps=data.max_episode_steps,
+        seed=data.seed,
+        fps=data.fps,
+        heldout_fraction=data.heldout_fraction,
+        split_seed=data.split_seed,
+        **run,
+    )
+
+
 def _import_cfg(importer: Callable[..., Any], options: Sequence[str]):
     def collect(cfg: DictConfig, **run: Any) -> Path:
         data = cfg.data
@@ -357,6 +559,7 @@ def _import_cfg(importer: Callable[..., Any], options: Sequence[str]):
 SOURCES: dict[str, Callable[..., Path]] = {
     "metaworld": _collect_metaworld_cfg,
     "robosuite": _collect_robosuite_cfg,
+    "libero": _collect_libero_cfg,
     "video_folder": _import_cfg(
         import_video_folder,
         ("resolution", "camera", "fps", "crop", "heldout_fraction", "split_seed"),
@@ -375,7 +578,7 @@ def run(cfg: DictConfig, **factories: Any) -> Path:
         cfg (DictConfig): ``data`` (a ``configs/data`` group), ``resume``, ``overwrite``,
             ``progress``.
         **factories: factory overrides of the source: ``make_env`` / ``make_policy``
-            (MetaWorld), ``make_env`` / ``make_expert`` (robosuite).
+            (MetaWorld), ``make_env`` / ``make_expert`` (robosuite, LIBERO).
 
     Returns:
         The dataset path.

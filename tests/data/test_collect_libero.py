@@ -1,0 +1,169 @@
+"""The collect recipe's LIBERO source on a real LIBERO-Object rollout (tiny: 32 px, 12 steps).
+
+Tests that build an env need the ``libero`` extra and its set-up step; without them they skip
+(as in ``tests/envs/test_libero_env.py``). The argument checks run without the extra. One
+collected episode and one direct rollout of it: about 30 s on 2 busy cores (a LIBERO env takes
+~10 s to build there).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from dlam.data import episode_seed, load_dataset
+from dlam.envs.libero_config import check_libero_setup
+from dlam.keys import ACTION_KEY, STATE_KEY, image_key
+from dlam.recipes import collect
+
+pytestmark = pytest.mark.mujoco
+
+SUITE, TASK_ID = "libero_object", 0
+TASK = f"{SUITE}/{TASK_ID}"
+CAMERAS = ("agentview", "robot0_eye_in_hand")
+RES = 32
+STEPS = 12
+SEED = 3
+
+
+def _require_extra() -> None:
+    pytest.importorskip("robosuite")
+    pytest.importorskip("bddl")
+    if importlib.util.find_spec("libero") is None:
+        pytest.skip("the libero extra is not installed")
+    problems = check_libero_setup()
+    if problems:
+        pytest.skip(f"LIBERO not set up ({'; '.join(problems)}); run dlam.envs.libero_setup")
+
+
+def _collect(path, **kwargs):
+    return collect.collect_libero(
+        path,
+        suite=SUITE,
+        task_ids=[TASK_ID],
+        episodes_per_task=1,
+        cameras=CAMERAS,
+        resolution=RES,
+        max_episode_steps=STEPS,
+        seed=SEED,
+        progress=False,
+        **kwargs,
+    )
+
+
+class _RecordingExpert:
+    """The default expert factory, recording the init state of every env it acts in."""
+
+    def __init__(self) -> None:
+        self.init_states: list[int] = []
+
+    def __call__(self, env):
+        from dlam.envs import LiberoPickPlaceExpert
+
+        self.init_states.append(env.init_state_id)
+        return LiberoPickPlaceExpert.from_env(env)
+
+
+def _direct_rollout():
+    """Episode 0 of the collection, rolled directly: same preset, init state 0 and seed."""
+    from dlam.envs import LIBERO_PRESETS, LiberoPickPlaceExpert, make_libero_env
+
+    settings = {**LIBERO_PRESETS["default"], "seed": episode_seed(SEED, TASK, 0)}
+    settings.update(
+        cameras=CAMERAS, resolution=RES, render_size=RES, max_episode_steps=STEPS, privileged=True
+    )
+    env = make_libero_env(SUITE, TASK_ID, init_state_id=0, **settings)
+    try:
+        return env.rollout(STEPS, LiberoPickPlaceExpert.from_env(env), break_when_any_done=True)
+    finally:
+        env.close()
+
+
+@pytest.fixture(scope="module")
+def collected(tmp_path_factory):
+    """``(dataset, expert factory)`` of a one-episode LIBERO-Object task-0 collection."""
+    _require_extra()
+    expert = _RecordingExpert()
+    path = _collect(tmp_path_factory.mktemp("libero") / "object", make_expert=expert)
+    return load_dataset(path), expert
+
+
+class TestCollectLibero:
+    def test_layout(self, collected):
+        from dlam.envs import libero_suite_tasks
+
+        dataset, expert = collected
+        language = libero_suite_tasks(SUITE)[TASK_ID]
+        assert expert.init_states == [0]  # episode 0 -> init state 0
+        assert dataset.cameras == CAMERAS and dataset.resolution == (RES, RES)
+        assert dataset.fps == collect.LIBERO_FPS and dataset.tasks == (TASK,)
+        [record] = dataset.episodes
+        assert record.source == f"libero/{TASK}/0" and record.instruction == language
+        assert record.success is False  # 12 steps are too few
+        assert dataset.num_frames == record.length == STEPS
+        for camera in CAMERAS:
+            frames = dataset.frames(camera)
+            assert frames.shape == (STEPS, 3, RES, RES) and frames.dtype == torch.uint8
+            assert frames.float().std() > 1  # rendered, not blank
+        assert dataset.actions.shape == (STEPS, 7) and dataset.states.shape == (STEPS, 8)
+        # only cameras, action and state per frame: no privileged simulator state
+        stored = {key for key in dataset.data.keys(True, True) if "image" not in key}
+        assert {ACTION_KEY, STATE_KEY} <= stored
+        assert not any(
+            name in key for key in stored for name in ("object_pose", "object_grasped")
+        )
+        info = dataset.metadata["info"]
+        assert info["source"] == "libero" and info["suite"] == SUITE
+        assert info["preset"] == "default" and info["max_episode_steps"] == STEPS
+        assert info["instructions"] == {TASK: language} and info["failed_episodes"] == 1
+
+    def test_matches_direct_rollout(self, collected):
+        """The stored actions and frames are what the expert produced in a direct rollout."""
+        dataset, _ = collected
+        rollout = _direct_rollout()
+        stored = dataset.episode(0)
+        torch.testing.assert_close(stored[ACTION_KEY], rollout[ACTION_KEY], rtol=0, atol=0)
+        torch.testing.assert_close(stored[STATE_KEY], rollout[STATE_KEY])
+        for camera in CAMERAS:
+            # osmesa renders a few edge pixels differently from one GL context to the next
+            differ = stored[image_key(camera)] != rollout[image_key(camera)]
+            assert differ.flatten(1).float().mean(1).max() < 0.02
+
+    def test_finished_dataset_is_left_alone(self, collected):
+        dataset, _ = collected
+        expert = _RecordingExpert()
+        assert _collect(dataset.path, make_expert=expert) == dataset.path
+        assert expert.init_states == []
+
+
+class TestLiberoConfigAndErrors:
+    """The config and the argument checks (raised before any simulator or LIBERO import)."""
+
+    def test_config(self, tmp_path):
+        with initialize_config_dir(config_dir=collect.CONFIG_PATH, version_base=None):
+            cfg = compose(
+                config_name="collect",
+                overrides=["data=libero", f"data.path={tmp_path / 'lb'}", "data.suite=libero_10"],
+            )
+        assert cfg.data.source == "libero" and list(cfg.data.cameras) == list(CAMERAS)
+        assert cfg.data.fps == collect.LIBERO_FPS and cfg.data.max_episode_steps is None
+        with pytest.raises(ValueError, match=r"No LIBERO expert for suite 'libero_10'.*object"):
+            collect.run(cfg)
+        assert not (tmp_path / "lb.incomplete").exists()
+
+    @pytest.mark.parametrize(
+        ("kwargs", "match"),
+        [
+            ({"suite": "libero_foo"}, "valid suites"),
+            ({"suite": "libero_goal"}, "No LIBERO expert"),
+            ({"task_ids": [10]}, r"\[0, 10\)"),
+            ({"task_ids": [1, 1]}, "distinct"),
+            ({"preset": "nope"}, "valid presets"),
+        ],
+    )
+    def test_bad_arguments(self, tmp_path, kwargs, match):
+        with pytest.raises(ValueError, match=match):
+            collect.collect_libero(tmp_path / "lb", **kwargs)
