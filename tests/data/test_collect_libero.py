@@ -112,9 +112,7 @@ class TestCollectLibero:
         # only cameras, action and state per frame: no privileged simulator state
         stored = {key for key in dataset.data.keys(True, True) if "image" not in key}
         assert {ACTION_KEY, STATE_KEY} <= stored
-        assert not any(
-            name in key for key in stored for name in ("object_pose", "object_grasped")
-        )
+        assert not any(name in key for key in stored for name in ("object_pose", "object_grasped"))
         info = dataset.metadata["info"]
         assert info["source"] == "libero" and info["suite"] == SUITE
         assert info["preset"] == "default" and info["max_episode_steps"] == STEPS
