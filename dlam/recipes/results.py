@@ -69,6 +69,15 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "scripts/results/metaworld.sh`.",
         True,
     ),
+    "libero": (
+        "LIBERO-Object scripted-expert video",
+        "All 10 LIBERO-Object tasks, the pick-and-place expert's rollouts from fixed init "
+        "states (three per task, all successful), agent-view camera, 64 px, frame gap k = 10, "
+        "the paper's presets; held-out windows come from held-out episodes. Two variants "
+        "(lam, dlam) for the budget of one session. Made by `VARIANTS=\"lam dlam\" "
+        "scripts/results/libero.sh`.",
+        True,
+    ),
     "synthetic_scale_invariant": (
         "Departure probe: scale-invariant relation losses on the synthetic benchmark",
         "`model.scale_invariant_relations=true` (a departure from the paper, off in the presets): "
