@@ -514,32 +514,50 @@ class FlowMatchingActor(TensorDictModuleBase):
             ``(action chunk [B, H, A], {view: latent chunk [B, H, K, d]})``, float32; the
             actions are clamped to ``action_clip``.
         """
-        from dlam.objectives.flow_matching import euler_integrate
-
         cfg = self.config
         condition = self.condition(tensordict)
         batch, device = condition.shape[0], condition.device
         cache = self.condition_cache(condition)
-        sizes = [cfg.action_dim] + [cfg.num_latents * cfg.latent_dim] * len(cfg.latent_views)
-        noise = torch.randn(batch, cfg.horizon, sum(sizes), device=device, generator=generator)
-
-        def unpack(x: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-            parts = x.split(sizes, dim=-1)
-            latents = {
-                v: p.reshape(batch, cfg.horizon, cfg.num_latents, cfg.latent_dim)
-                for v, p in zip(cfg.latent_views, parts[1:], strict=True)
-            }
-            return parts[0], latents
-
-        def velocity(x: torch.Tensor, tau: torch.Tensor) -> torch.Tensor:
-            v_action, v_latents = self.velocity_cached(cache, *unpack(x), tau)
-            flat = [v_action] + [v_latents[v].flatten(2) for v in cfg.latent_views]
-            return torch.cat(flat, dim=-1)
-
-        action, latents = unpack(euler_integrate(velocity, noise, num_steps or cfg.num_steps))
+        noise = torch.randn(
+            batch, cfg.horizon, sum(self._stream_sizes), device=device, generator=generator
+        )
+        action, latents = self._unpack(self.integrate(cache, noise, num_steps or cfg.num_steps))
         if cfg.action_clip is not None:
             action = action.clamp(-cfg.action_clip, cfg.action_clip)
         return action, latents
+
+    @property
+    def _stream_sizes(self) -> list[int]:
+        """Widths of the action and every latent stream in the flat chunk ``[B, H, Σ]``."""
+        cfg = self.config
+        return [cfg.action_dim] + [cfg.num_latents * cfg.latent_dim] * len(cfg.latent_views)
+
+    def _unpack(self, x: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Flat chunk ``[B, H, Σ]`` → ``(action [B, H, A], {view: latent [B, H, K, d]})``."""
+        cfg = self.config
+        parts = x.split(self._stream_sizes, dim=-1)
+        latents = {
+            v: p.reshape(*x.shape[:2], cfg.num_latents, cfg.latent_dim)
+            for v, p in zip(cfg.latent_views, parts[1:], strict=True)
+        }
+        return parts[0], latents
+
+    def integrate(
+        self,
+        cache: Sequence[tuple[torch.Tensor, torch.Tensor]],
+        noise: torch.Tensor,
+        num_steps: int,
+    ) -> torch.Tensor:
+        """Euler-integrate the flat chunk ``[B, H, Σ]`` from ``noise`` (τ = 1) to τ = 0 with the
+        velocity of :meth:`velocity_cached` (the part :meth:`compile_for_inference` compiles)."""
+        from dlam.objectives.flow_matching import euler_integrate
+
+        def velocity(x: torch.Tensor, tau: torch.Tensor) -> torch.Tensor:
+            v_action, v_latents = self.velocity_cached(cache, *self._unpack(x), tau)
+            flat = [v_action] + [v_latents[v].flatten(2) for v in self.config.latent_views]
+            return torch.cat(flat, dim=-1)
+
+        return euler_integrate(velocity, noise, num_steps)
 
     @torch.no_grad()
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
