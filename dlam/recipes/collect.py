@@ -476,21 +476,32 @@ def collect_libero(
     )
 
 
+def _rollout_options(data: DictConfig) -> dict[str, Any]:
+    """The keyword arguments every simulator collection takes from the ``data`` group."""
+    return {
+        "episodes_per_task": data.episodes_per_task,
+        "cameras": list(data.cameras),
+        "resolution": data.resolution,
+        "max_episode_steps": data.max_episode_steps,
+        "seed": data.seed,
+        "fps": data.fps,
+        "heldout_fraction": data.heldout_fraction,
+        "split_seed": data.split_seed,
+    }
+
+
+def _optional_list(value: Any) -> list | None:
+    return None if value is None else list(value)
+
+
 def _collect_metaworld_cfg(cfg: DictConfig, **run: Any) -> Path:
     data = cfg.data
     return collect_metaworld(
         data.path,
-        tasks=None if data.tasks is None else list(data.tasks),
-        episodes_per_task=data.episodes_per_task,
-        cameras=list(data.cameras),
-        resolution=data.resolution,
-        max_episode_steps=data.max_episode_steps,
+        tasks=_optional_list(data.tasks),
         action_noise_std=data.action_noise_std,
         terminate_on_success=data.terminate_on_success,
-        seed=data.seed,
-        fps=data.fps,
-        heldout_fraction=data.heldout_fraction,
-        split_seed=data.split_seed,
+        **_rollout_options(data),
         **run,
     )
 
@@ -499,16 +510,9 @@ def _collect_robosuite_cfg(cfg: DictConfig, **run: Any) -> Path:
     data = cfg.data
     return collect_robosuite(
         data.path,
-        tasks=None if data.tasks is None else list(data.tasks),
-        episodes_per_task=data.episodes_per_task,
-        cameras=list(data.cameras),
-        resolution=data.resolution,
-        max_episode_steps=data.max_episode_steps,
+        tasks=_optional_list(data.tasks),
         terminate_on_success=data.terminate_on_success,
-        seed=data.seed,
-        fps=data.fps,
-        heldout_fraction=data.heldout_fraction,
-        split_seed=data.split_seed,
+        **_rollout_options(data),
         **run,
     )
 
@@ -518,17 +522,10 @@ def _collect_libero_cfg(cfg: DictConfig, **run: Any) -> Path:
     return collect_libero(
         data.path,
         suite=data.suite,
-        task_ids=None if data.task_ids is None else list(data.task_ids),
-        episodes_per_task=data.episodes_per_task,
-        cameras=list(data.cameras),
-        resolution=data.resolution,
+        task_ids=_optional_list(data.task_ids),
         render_size=data.render_size,
         preset=data.preset,
-        max_episode_steps=data.max_episode_steps,
-        seed=data.seed,
-        fps=data.fps,
-        heldout_fraction=data.heldout_fraction,
-        split_seed=data.split_seed,
+        **_rollout_options(data),
         **run,
     )
 
