@@ -229,6 +229,19 @@ def evaluate_policy(
     return report
 
 
+def _run_options(config: dict[str, Any]) -> dict[str, Any]:
+    """How episodes run (workers, timeout, precision, compile, videos, progress): the keyword
+    arguments both benchmarks' evaluations take from the config."""
+    return {
+        "num_videos": config["num_videos"],
+        "num_workers": config["num_workers"],
+        "episode_timeout_s": config["episode_timeout_s"],
+        "precision": config["precision"],
+        "compile_actor": config["compile"],
+        "progress": config["progress"],
+    }
+
+
 def _evaluate_metaworld(config: dict[str, Any]) -> dict[str, Any]:
     return evaluate_policy(
         config["checkpoint"],
@@ -239,12 +252,7 @@ def _evaluate_metaworld(config: dict[str, Any]) -> dict[str, Any]:
         episodes_per_task=config["episodes_per_task"],
         max_episode_steps=config["max_episode_steps"],
         replan_every=config["replan_every"],
-        num_videos=config["num_videos"],
-        num_workers=config["num_workers"],
-        episode_timeout_s=config["episode_timeout_s"],
-        precision=config["precision"],
-        compile_actor=config["compile"],
-        progress=config["progress"],
+        **_run_options(config),
     )
 
 
@@ -261,12 +269,7 @@ def _evaluate_libero(config: dict[str, Any]) -> dict[str, Any]:
         max_episode_steps=config["max_episode_steps"],
         replan_every=config["replan_every"],
         env_overrides=config["env_overrides"],
-        num_videos=config["num_videos"],
-        num_workers=config["num_workers"],
-        episode_timeout_s=config["episode_timeout_s"],
-        precision=config["precision"],
-        compile_actor=config["compile"],
-        progress=config["progress"],
+        **_run_options(config),
     )
 
 
