@@ -3,6 +3,9 @@
 #   timed DIR CMD...           runs CMD unless DIR/done exists; DIR/wall_s gets its wall time
 #   synthetic_protocol STEPS FUSION   sets the arrays synthetic_train and synthetic_evaluation:
 #                              the synthetic benchmark's pretraining and evaluation overrides
+#   pretrain_and_compare       pretrains every VARIANTS on the arrays train / evaluation into
+#                              $out/seed$seed/<variant> (one seed, one thread each), then compares
+#                              them in $out/seed$seed/compare (the simulator benchmarks' loop)
 VARIANTS=${VARIANTS:-"lam alam dlam_no_relations dlam_mean_only dlam_rho0 dlam"}
 py=${PYTHON:-.venv/bin/python}
 export OMP_NUM_THREADS=1 PYTHONUNBUFFERED=1
@@ -51,4 +54,19 @@ synthetic_protocol() {
     trainer.steps="$1" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
   synthetic_evaluation=(synthetic=true synthetic_data.video=translation gap=4 num_windows=128
     autocast_bf16=true)
+}
+
+pretrain_and_compare() {
+  local ckpts=() variant dir list
+  for variant in $VARIANTS; do
+    dir=$out/seed$seed/$variant
+    timed "$dir" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
+      trainer.seed="$seed" trainer.num_threads=1 trainer.checkpoint_every=250 \
+      trainer.log_every=50 trainer.progress=false output_dir="$dir" resume=true
+    ckpts+=("$dir")
+  done
+  list=$(IFS=,; echo "${ckpts[*]}")
+  timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare checkpoints="[$list]" \
+    names="[$(echo "$VARIANTS" | tr ' ' ',')]" "${evaluation[@]}" plots=true \
+    out_dir="$out/seed$seed/compare"
 }

@@ -29,15 +29,4 @@ evaluation=(data_path="$data" camera="$camera" gap=10 num_windows=128 autocast_b
 run_info "$out" steps="$steps" seed="$seed" variants="$VARIANTS" collect="${collect[*]}" \
   pretrain="${train[*]}" evaluate="${evaluation[*]}"
 timed "$out/collect" "$py" -m dlam.recipes.collect "${collect[@]}" progress=false
-ckpts=()
-for variant in $VARIANTS; do
-  dir=$out/seed$seed/$variant
-  timed "$dir" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
-    trainer.seed="$seed" trainer.num_threads=1 trainer.checkpoint_every=250 \
-    trainer.log_every=50 trainer.progress=false output_dir="$dir" resume=true
-  ckpts+=("$dir")
-done
-list=$(IFS=,; echo "${ckpts[*]}")
-timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare checkpoints="[$list]" \
-  names="[$(echo "$VARIANTS" | tr ' ' ',')]" "${evaluation[@]}" plots=true \
-  out_dir="$out/seed$seed/compare"
+pretrain_and_compare
