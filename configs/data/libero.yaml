@@ -1,7 +1,9 @@
 # LIBERO scripted-expert rollouts (action-labelled robot video; needs the libero extra): the
 # pick-and-place expert (dlam.envs.LiberoPickPlaceExpert) on LIBERO-Object or LIBERO-Spatial.
 # Tasks are named "<suite>/<task_id>"; each episode stores its task's language instruction.
-# Episode e of a task starts from its fixed init state e % 50. Every episode is kept, its outcome
+# Episode e of a task starts from its fixed init state e % 50 (init_states: fixed) or from a
+# placement LIBERO samples from the task's BDDL regions with the episode's seed (sampled: policy
+# demonstrations that leave the 50 evaluation init states unseen). Every episode is kept, its outcome
 # in the episode table (success); LIBERO ends an episode at its first success.
 source: libero
 path: data/libero_object
@@ -9,6 +11,7 @@ suite: libero_object      # libero_object or libero_spatial (the suites with an 
 task_ids: null            # null: all 10 tasks; or a list of task ids
 episodes_per_task: 10
 preset: default           # dlam.envs.LIBERO_PRESETS: render switches, wait, step limits
+init_states: fixed        # fixed | sampled
 max_episode_steps: null   # null: the preset's limit for the suite (default: object 280, spatial 220)
 cameras: [agentview, robot0_eye_in_hand]
 resolution: 64

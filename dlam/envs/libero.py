@@ -235,8 +235,12 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
 
     Reset: robosuite reset (soft unless ``hard_reset``), render flags, init state number
     ``init_state_id`` (mode ``"fixed"``) or the next one in order (``"cycle"``: 50 resets
-    walk the 50 fixed init states, the protocols' trials) or a random one (``"random"``),
-    then ``num_steps_wait`` dummy steps. The step limit counts policy steps only.
+    walk the 50 fixed init states, the protocols' trials) or a random one (``"random"``), or
+    no fixed init state at all (``"sampled"``: the objects keep the placement that LIBERO's
+    reset draws from the task's BDDL regions with numpy's global generator, which
+    ``set_seed`` seeds; ``init_state_id`` is then ``-1``). Demonstrations made from sampled
+    placements leave the 50 evaluation init states unseen. Then ``num_steps_wait`` dummy
+    steps. The step limit counts policy steps only.
 
     LIBERO reads its config folder from ``$LIBERO_CONFIG_PATH`` when first imported; unless it
     is set, building an env sets it to the folder :mod:`dlam.envs.libero_setup` writes
@@ -252,7 +256,8 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         resolution: output frame size. Defaults to ``128``.
         render_size: rendered frame size (resized to ``resolution``). Defaults to
             ``resolution``.
-        init_state_mode: ``"fixed"``, ``"cycle"`` or ``"random"``. Defaults to ``"fixed"``.
+        init_state_mode: ``"fixed"``, ``"cycle"``, ``"random"`` or ``"sampled"``. Defaults
+            to ``"fixed"``.
         init_state_id: the init state of ``"fixed"`` mode. Defaults to ``0``.
         num_steps_wait: dummy-action steps after each reset. Defaults to ``10``.
         max_episode_steps: policy steps before truncation. Defaults to ``220``.
@@ -277,7 +282,7 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         cameras: Sequence[str] = LIBERO_CAMERAS,
         resolution: int = 128,
         render_size: int | None = None,
-        init_state_mode: Literal["fixed", "cycle", "random"] = "fixed",
+        init_state_mode: Literal["fixed", "cycle", "random", "sampled"] = "fixed",
         init_state_id: int = 0,
         num_steps_wait: int = 10,
         max_episode_steps: int = 220,
@@ -325,13 +330,15 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
                 # robosuite's own horizon must not end an episode before ours does
                 "horizon": max_episode_steps + num_steps_wait + 1,
             },
-            init_state_mode=init_state_mode,
+            # TorchRL's LiberoEnv knows no "sampled" mode; _select_init_state handles it
+            init_state_mode="random" if init_state_mode == "sampled" else init_state_mode,
             init_state_id=init_state_id,
             camera=(cameras or LIBERO_CAMERAS)[0],
             max_episode_steps=max_episode_steps,
             settle_steps=num_steps_wait,
             device=device,
         )
+        self.init_state_mode = init_state_mode
         if not 0 <= self.init_state_id < len(self.init_states):
             raise ValueError(
                 f"init_state_id must be in [0, {len(self.init_states)}) for {suite!r} task "
@@ -419,6 +426,12 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         self.init_state_mode = "fixed"
         self.init_state_id = int(index)
 
+    def _select_init_state(self) -> np.ndarray | None:
+        if self.init_state_mode == "sampled":
+            self._current_init_state_index = None
+            return None
+        return super()._select_init_state()
+
     def _make_specs(self, env: Any) -> None:
         low, high = env.env.action_spec
         self._action_dim = len(low)
@@ -499,7 +512,10 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         make_render_context_current(self._env.sim)  # a hard reset built a new one
         reset_gripper_actions(self.robosuite_env)
         apply_render_flags(self._env.sim, shadows=self.shadows, reflections=self.reflections)
-        obs = self._env.set_init_state(self._select_init_state())
+        init_state = self._select_init_state()
+        if init_state is None:  # "sampled": keep the reset's placement (re-read after the flags)
+            init_state = self._env.get_sim_state()
+        obs = self._env.set_init_state(init_state)
         dummy = np.asarray(DUMMY_ACTION[: self._action_dim], dtype=np.float64)
         for _ in range(self.settle_steps):
             obs, _, _, _ = self._env.step(dummy)

@@ -13,11 +13,12 @@ from __future__ import annotations
 import json
 import math
 import statistics
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dlam.eval.libero_protocol import SUITE_LABELS
 from dlam.eval.stats import band_mean
 from dlam.eval.tables import fmt, markdown_table
 
@@ -483,9 +484,32 @@ def _percent_cell(values: Sequence[float | None]) -> str:
     return seed_cell([100 * v for v in values if v is not None], 1)
 
 
+def _protocol_line(result: Mapping[str, Any], seed: int) -> str:
+    """What the evaluation of ``result`` (a results.json) ran, in words."""
+    head = f"Protocol `{result['protocol']}` (env preset `{result['env_preset']}`): "
+    if result.get("benchmark") == "libero":
+        states = result["init_states"]
+        limits = ", ".join(f"{k} {v}" for k, v in result["max_episode_steps"].items())
+        head += (
+            f"{result['trials_per_task']} trials per task from init states {states[0]}-"
+            f"{states[-1]}, at most {limits} steps after a {result['num_steps_wait']}-step "
+            f"wait"
+        )
+    else:
+        head += (
+            f"{result['episodes_per_task']} episodes per task, at most "
+            f"{result['max_episode_steps']} steps"
+        )
+    return (
+        f"{head}, re-planning every {result['replan_every']} steps. Per task (seed {seed}): "
+        "success % [Wilson 95 % interval] (successes/episodes)."
+    )
+
+
 def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]) -> str:
-    """The paper's Table 1 layout (success % per tier and their macro average) for every policy,
-    then per-task success with the Wilson 95 % interval of the first seed.
+    """The paper's Table 1 layout (MetaWorld: success % per tier and their macro average) or
+    Table 2 layout (LIBERO: per suite and their average; suites not evaluated are ``n/a``) for
+    every policy, then per-task success with the Wilson 95 % interval of the first seed.
 
     Args:
         seeds: ``{seed: {"results": {policy: results.json}, "runs": {policy: facts}}}``.
@@ -493,13 +517,19 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
     """
     first = seeds[min(seeds)]
     policies = list(first["results"])
-    header = ["policy", "encoder latent"] + [t for _, t in _TIERS] + ["Avg (tiers)", "task mean"]
+    r0 = first["results"][policies[0]]
+    if r0.get("benchmark") == "libero":
+        group_key, average = "suites", "Avg"
+        groups = [(suite, SUITE_LABELS.get(suite, suite)) for suite in r0["suites"]]
+    else:
+        group_key, average, groups = "tiers", "Avg (tiers)", list(_TIERS)
+    header = ["policy", "encoder latent"] + [t for _, t in groups] + [average, "task mean"]
     rows = []
     for p in policies:
         per_seed = [s["results"][p] for s in seeds.values() if p in s["results"]]
         rows.append(
             [p, collapsed.get(p, "none" if p == "action_only" else "n/a")]
-            + [_percent_cell([r["tiers"][key]["mean"] for r in per_seed]) for key, _ in _TIERS]
+            + [_percent_cell([r[group_key][key]["mean"] for r in per_seed]) for key, _ in groups]
             + [
                 _percent_cell([r["average"] for r in per_seed]),
                 _percent_cell([r["task_mean"] for r in per_seed]),
@@ -539,14 +569,10 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
                 fmt(episodes / (eval_s / 60), 1) if eval_s else "n/a",
             ]
         )
-    r0 = first["results"][policies[0]]
     return "\n\n".join(
         [
             markdown_table(header, rows),
-            f"Protocol `{r0['protocol']}` (env preset `{r0['env_preset']}`): "
-            f"{r0['episodes_per_task']} episodes per task, at most {r0['max_episode_steps']} "
-            f"steps, re-planning every {r0['replan_every']} steps. Per task (seed {min(seeds)}): "
-            "success % [Wilson 95 % interval] (successes/episodes).",
+            _protocol_line(r0, min(seeds)),
             markdown_table(["task"] + policies, task_rows),
             markdown_table(
                 [

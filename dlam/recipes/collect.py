@@ -333,6 +333,7 @@ def collect_libero(
     resolution: int = 64,
     render_size: int | None = None,
     preset: str = "default",
+    init_states: str = "fixed",
     max_episode_steps: int | None = None,
     seed: int = 0,
     fps: float = LIBERO_FPS,
@@ -351,8 +352,10 @@ def collect_libero(
     ``default`` preset: fast rendering, soft resets, the 10-step dummy-action wait), seeded
     with ``episode_seed(seed, task, e)`` and started from the task's fixed init state
     ``e % num_init_states`` (50 per task: episodes ``0 .. 49`` are the 50 init states of the
-    evaluation protocols), driven by :class:`~dlam.envs.LiberoPickPlaceExpert`. LIBERO ends an
-    episode at its first success (``terminated``; as ``collect_robosuite``'s default
+    evaluation protocols) or, with ``init_states="sampled"``, from a placement that LIBERO
+    draws from the task's BDDL regions with that seed (policy demonstrations that leave the
+    evaluation's init states unseen), driven by :class:`~dlam.envs.LiberoPickPlaceExpert`.
+    LIBERO ends an episode at its first success (``terminated``; as ``collect_robosuite``'s default
     ``terminate_on_success=True``) or at the step limit (``truncated``).
 
     Tasks are named ``"<suite>/<task_id>"`` (:func:`libero_task_name`, the key of the LIBERO
@@ -380,6 +383,9 @@ def collect_libero(
             ``None``: render at ``resolution`` (fastest).
         preset (str, optional): the :data:`dlam.envs.LIBERO_PRESETS` entry giving the render
             switches, the wait and the step limits. Defaults to ``"default"``.
+        init_states (str, optional): ``"fixed"`` (episode ``e`` from init state
+            ``e % num_init_states``) or ``"sampled"`` (a fresh seeded placement per episode).
+            Defaults to ``"fixed"``.
         max_episode_steps (int, optional): policy steps per episode; ``None``: the preset's
             limit for the suite (``default``: 280 for Object, 220 for Spatial; the expert
             needs 110-170 on average).
@@ -399,8 +405,8 @@ def collect_libero(
         The dataset path.
 
     Raises:
-        ValueError: on an unknown suite or preset, a suite without an expert, or a task id
-            outside the suite (the messages list the valid values).
+        ValueError: on an unknown suite, preset or ``init_states``, a suite without an expert,
+            or a task id outside the suite (the messages list the valid values).
         ImportError: without the ``libero`` extra, with the install command (raised before
             anything is written). LiberoSetupError: if its set-up step has not been run.
     """
@@ -416,6 +422,8 @@ def collect_libero(
             f"No LIBERO expert for suite {suite!r} (its tasks are not all one pick-and-place); "
             f"suites with an expert: {list(LIBERO_EXPERT_SUITES)}."
         )
+    if init_states not in ("fixed", "sampled"):
+        raise ValueError(f"init_states must be 'fixed' or 'sampled', got {init_states!r}.")
     n_tasks = LIBERO_SUITES[suite]
     ids = list(range(n_tasks)) if task_ids is None else [int(t) for t in task_ids]
     bad = [t for t in ids if not 0 <= t < n_tasks]
@@ -434,7 +442,7 @@ def collect_libero(
         cameras=tuple(cameras),
         resolution=resolution,
         render_size=resolution if render_size is None else render_size,
-        init_state_mode="fixed",
+        init_state_mode=init_states,
         privileged=True,
     )
     settings.pop("init_state_id", None)
@@ -445,7 +453,8 @@ def collect_libero(
 
     def env_for(task: str, episode: int, rollout_seed: int) -> Any:
         env = make_env(suite, task_of[task], max_episode_steps=steps, seed=rollout_seed, **settings)
-        env.set_init_state_id(episode % env.num_init_states)
+        if init_states == "fixed":
+            env.set_init_state_id(episode % env.num_init_states)
         return env
 
     def expert_for(task: str, env: Any, rollout_seed: int) -> Any:
@@ -470,7 +479,9 @@ def collect_libero(
             "suite": suite,
             "preset": preset,
             "render_size": settings["render_size"],
-            "init_state": "episode % num_init_states",
+            "init_state": (
+                "episode % num_init_states" if init_states == "fixed" else "sampled (seeded)"
+            ),
             "instructions": {name: languages[t] for name, t in task_of.items()},
         },
     )
@@ -525,6 +536,7 @@ def _collect_libero_cfg(cfg: DictConfig, **run: Any) -> Path:
         task_ids=_optional_list(data.task_ids),
         render_size=data.render_size,
         preset=data.preset,
+        init_states=data.init_states,
         **_rollout_options(data),
         **run,
     )

@@ -6,6 +6,11 @@
 #   pretrain_and_compare       pretrains every VARIANTS on the arrays train / evaluation into
 #                              $out/seed$seed/<variant> (one seed, one thread each), then compares
 #                              them in $out/seed$seed/compare (the simulator benchmarks' loop)
+#   train_and_evaluate_policies  for every POLICIES (action_only, or a variant whose encoder is
+#                              $pre/seed$seed/<variant>): labels $data with that encoder, trains
+#                              a policy on the array policy_train into $policy_out/seed$seed/
+#                              <policy> (policy_out defaults to $out) and evaluates it with the
+#                              array policy_evaluation (WORKERS processes)
 VARIANTS=${VARIANTS:-"lam alam dlam_no_relations dlam_mean_only dlam_rho0 dlam"}
 py=${PYTHON:-.venv/bin/python}
 export OMP_NUM_THREADS=1 PYTHONUNBUFFERED=1
@@ -69,4 +74,26 @@ pretrain_and_compare() {
   timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare checkpoints="[$list]" \
     names="[$(echo "$VARIANTS" | tr ' ' ',')]" "${evaluation[@]}" plots=true \
     out_dir="$out/seed$seed/compare"
+}
+
+train_and_evaluate_policies() {
+  local policy dir labels latent root=${policy_out:-$out}
+  for policy in $policies; do
+    dir=$root/seed$seed/$policy
+    if [ "$policy" = action_only ]; then
+      latent=(policy=action_only)
+    else
+      # labels of this encoder, computed once next to the policy runs
+      labels=$root/labels/$policy
+      timed "$labels" "$py" -m dlam.recipes.label checkpoint="$pre/seed$seed/$policy" \
+        data_path="$data" out_path="$labels/latents" num_threads=1 progress=false
+      latent=(policy=dlam policy.name="$policy" labels_path="$labels/latents")
+    fi
+    timed "$dir" "$py" -m dlam.recipes.train_policy "${latent[@]}" "${policy_train[@]}" \
+      trainer.seed="$seed" trainer.num_threads=1 trainer.checkpoint_every=500 \
+      trainer.progress=false output_dir="$dir" resume=true
+    timed "$dir/eval" "$py" -m dlam.recipes.evaluate_policy checkpoint="$dir" \
+      "${policy_evaluation[@]}" num_workers="${WORKERS:-2}" num_threads=1 progress=false \
+      num_videos=1 output_dir="$dir/eval"
+  done
 }

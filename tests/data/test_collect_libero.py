@@ -130,6 +130,15 @@ class TestCollectLibero:
             differ = stored[image_key(camera)] != rollout[image_key(camera)]
             assert differ.flatten(1).float().mean(1).max() < 0.02
 
+    def test_sampled_init_states(self, collected, tmp_path):
+        """init_states="sampled": a seeded placement instead of init state 0, recorded."""
+        dataset, _ = collected
+        sampled = load_dataset(_collect(tmp_path / "sampled", init_states="sampled"))
+        assert sampled.metadata["info"]["init_state"] == "sampled (seeded)"
+        assert dataset.metadata["info"]["init_state"] == "episode % num_init_states"
+        fixed_frame, sampled_frame = (d.frames(CAMERAS[0])[0].float() for d in (dataset, sampled))
+        assert (fixed_frame - sampled_frame).abs().mean() > 1.0  # the objects stand elsewhere
+
     def test_finished_dataset_is_left_alone(self, collected):
         dataset, _ = collected
         expert = _RecordingExpert()
@@ -160,6 +169,7 @@ class TestLiberoConfigAndErrors:
             ({"task_ids": [10]}, r"\[0, 10\)"),
             ({"task_ids": [1, 1]}, "distinct"),
             ({"preset": "nope"}, "valid presets"),
+            ({"init_states": "random"}, "'fixed' or 'sampled'"),
         ],
     )
     def test_bad_arguments(self, tmp_path, kwargs, match):

@@ -257,6 +257,31 @@ class TestLiberoEnv:
             env.set_init_state_id(50)
         env.set_init_state_id(0)
 
+    def test_sampled_placements(self) -> None:
+        """"sampled": the placement LIBERO's reset draws, reproducible per seed, no init state."""
+
+        def object_poses(seed: int, mode: str = "sampled") -> tuple[torch.Tensor, int]:
+            env = make_libero_env(
+                SUITE, TASK, cameras=(), init_state_mode=mode, privileged=True, seed=seed,
+                num_steps_wait=0,
+            )
+            try:
+                td = env.reset()
+                poses = torch.stack(list(td["observation", "object_pose"].values()))
+                return poses, int(td["init_state_id"])
+            finally:
+                env.close()
+
+        first, first_id = object_poses(3)
+        again, _ = object_poses(3)
+        other, _ = object_poses(4)
+        fixed, fixed_id = object_poses(3, mode="fixed")
+        assert (first_id, fixed_id) == (-1, 0)
+        torch.testing.assert_close(first, again)
+        # positions of the objects (not the fixtures) move by centimetres between draws
+        assert (first[:, :3] - other[:, :3]).abs().max() > 1e-3
+        assert (first[:, :3] - fixed[:, :3]).abs().max() > 1e-3
+
     def test_frames_not_blank_and_right_way_up(self, env, reset_td: TensorDictBase) -> None:
         for camera in LIBERO_CAMERAS:
             assert reset_td[image_key(camera)].float().std() > 10

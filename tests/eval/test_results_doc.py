@@ -258,3 +258,41 @@ def test_policy_cost_rates() -> None:
     text = policy_tables({0: {"results": results, "runs": runs}}, collapsed={})
     # 300 · 32 samples in 120 s = 80 /s; 12 episodes in 1.5 min = 8.0 /min
     assert "| dlam | 300 | 32 | 2.0 | 80 | 1.5 | 8.0 |" in text
+
+
+def test_policy_tables_libero_suites() -> None:
+    """The Table 2 layout from what evaluate_libero writes: suite means, n/a for suites that
+    were not evaluated, their average, and the trials in the protocol line."""
+    from dlam.eval.libero_protocol import summarize_libero_results
+    from dlam.eval.policy_protocol import TaskResult
+    from dlam.eval.results_doc import policy_tables
+
+    def results(successes: dict[str, list[bool]]) -> dict:
+        summary = summarize_libero_results(
+            {
+                "libero_object": [
+                    TaskResult(task, outcomes)
+                    for task, outcomes in successes.items()
+                ]
+            }
+        )
+        limits = {"libero_object": 280}
+        return {
+            "benchmark": "libero", "protocol": "openpi", "env_preset": "openpi",
+            "trials_per_task": 3, "init_states": [0, 1, 2], "max_episode_steps": limits,
+            "num_steps_wait": 10, "replan_every": 5, **summary,
+        }
+
+    policies = {
+        "action_only": results({"libero_object/0": [True, False, False],
+                                "libero_object/1": [False, False, False]}),
+        "lam": results({"libero_object/0": [True, True, False],
+                        "libero_object/1": [True, False, False]}),
+    }
+    text = policy_tables({0: {"results": policies, "runs": {}}}, collapsed={"lam": "informative"})
+    assert "| policy | encoder latent | Spatial | Object | Goal | Long | Avg | task mean |" in text
+    # action_only: object (1/3 + 0) / 2 = 16.7; lam: (2/3 + 1/3) / 2 = 50
+    assert "| action_only | none | n/a | 16.7 | n/a | n/a | 16.7 | 16.7 |" in text
+    assert "| lam | informative | n/a | 50.0 | n/a | n/a | 50.0 | 50.0 |" in text
+    assert "3 trials per task from init states 0-2, at most libero_object 280 steps" in text
+    assert "| libero_object/0 | 33 [6, 79] (1/3) | 67 [21, 94] (2/3) |" in text
