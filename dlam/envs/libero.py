@@ -242,6 +242,12 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
     placements leave the 50 evaluation init states unseen. Then ``num_steps_wait`` dummy
     steps. The step limit counts policy steps only.
 
+    An init state holds the movable objects and the robot (the simulator's ``qpos``/``qvel``),
+    not the fixtures (a stove, a cabinet...): LIBERO places those at every reset, within a
+    few centimetres, with numpy's global generator. Seed the env (``set_seed``) before a reset
+    whose outcome must not depend on the episodes before it; the evaluation and the collection
+    seed every episode.
+
     LIBERO reads its config folder from ``$LIBERO_CONFIG_PATH`` when first imported; unless it
     is set, building an env sets it to the folder :mod:`dlam.envs.libero_setup` writes
     (``<venv>/libero``).

@@ -636,9 +636,13 @@ def _parse_range(text: str) -> list[int]:
 
 
 def measure(
-    suite: str, tasks: Sequence[int], init_states: Sequence[int], max_steps: int
+    suite: str, tasks: Sequence[int], init_states: Sequence[int], max_steps: int, seed: int = 7
 ) -> list[float]:
     """Runs the expert on each task over fixed init states and prints one line per task.
+
+    The episode from init state ``i`` is seeded with ``seed + i`` (the fixtures' placement is
+    drawn at every reset and is not part of the init state), so its outcome does not depend on
+    the episodes run before it in the same env.
 
     Each line gives the success rate, the mean episode length over all episodes and over the
     successful ones, the wall time, and the failed init states with the phase each ended in.
@@ -648,6 +652,7 @@ def measure(
         tasks: task ids.
         init_states: fixed init state ids (one episode each).
         max_steps: the step limit of an episode (after the 10-step dummy-action wait).
+        seed: the base seed. Defaults to ``7`` (the openpi protocol's).
 
     Returns:
         The success rate of every task, in ``tasks`` order.
@@ -662,6 +667,7 @@ def measure(
         outcomes, steps, failures = [], [], []
         for init in init_states:
             env.set_init_state_id(init)
+            env.set_seed(seed + init)
             rollout = env.rollout(max_steps, expert, break_when_any_done=True)
             success = bool(rollout["next", SUCCESS_KEY].any())
             outcomes.append(success)

@@ -257,6 +257,29 @@ class TestLiberoEnv:
             env.set_init_state_id(50)
         env.set_init_state_id(0)
 
+    def test_fixtures_follow_the_seed_not_the_init_state(self) -> None:
+        """The init state fixes the objects; LIBERO re-places the fixtures at every reset."""
+        env = make_libero_env(SUITE, 7, cameras=(), privileged=True, num_steps_wait=0)
+        try:
+            names = list(env.robosuite_env.fixtures_dict)
+            objects = list(env.robosuite_env.objects_dict)
+
+            def poses(names: list[str], td: TensorDictBase) -> torch.Tensor:
+                return torch.stack([td["observation", "object_pose", n] for n in names])
+
+            env.set_init_state_id(3)
+            env.set_seed(11)
+            first = env.reset()
+            unseeded = env.reset()
+            env.set_seed(11)
+            seeded = env.reset()
+        finally:
+            env.close()
+        assert "flat_stove_1" in names
+        torch.testing.assert_close(poses(objects, first), poses(objects, unseeded))
+        assert (poses(names, first) - poses(names, unseeded)).abs().max() > 1e-3
+        torch.testing.assert_close(poses(names, first), poses(names, seeded))
+
     def test_sampled_placements(self) -> None:
         """"sampled": the placement LIBERO's reset draws, reproducible per seed, no init state."""
 
