@@ -18,9 +18,9 @@
 # Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+VARIANTS=${VARIANTS:-"lam dlam"}  # before common.sh, which defaults to all six
 source scripts/results/common.sh
 export MUJOCO_GL=${MUJOCO_GL:-osmesa}
-VARIANTS=${VARIANTS:-"lam dlam"}
 suite=${SUITE:-libero_object}
 out=${OUT:-runs/results/libero_policy}
 data=$out/data
