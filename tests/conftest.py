@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
 import pytest
@@ -10,6 +11,7 @@ import torch
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
+from dlam.envs.libero_config import check_libero_setup  # noqa: E402
 from dlam.modules import ModelConfig  # noqa: E402
 
 
@@ -30,3 +32,14 @@ def tiny_config() -> ModelConfig:
         num_latents=2,
         latent_dim=4,
     )
+
+
+@pytest.fixture(scope="session")
+def libero_extra() -> None:
+    """Skips the requesting test unless the ``libero`` extra is installed and set up."""
+    for name in ("robosuite", "bddl", "libero"):
+        if importlib.util.find_spec(name) is None:
+            pytest.skip("the libero extra is not installed")
+    problems = check_libero_setup()
+    if problems:
+        pytest.skip(f"LIBERO not set up ({'; '.join(problems)}); run dlam.envs.libero_setup")

@@ -16,13 +16,9 @@ def test_registered() -> None:
     assert SUBCOMMANDS["libero-env"] == "dlam.bench.libero_env"
 
 
-def test_libero_env_bench_prints_ratios(capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("robosuite")
-    pytest.importorskip("libero")
-    from dlam.envs.libero_config import check_libero_setup
-
-    if check_libero_setup():
-        pytest.skip("LIBERO not set up; run python -m dlam.envs.libero_setup")
+def test_libero_env_bench_prints_ratios(
+    capsys: pytest.CaptureFixture[str], libero_extra: None
+) -> None:
     bench_main(["libero-env", "--resolution", "32", "--steps", "2", "--chunk", "1"])
     lines = capsys.readouterr().out.strip().splitlines()
     assert re.fullmatch(r"ratio=\d+\.\d\d", lines[-1])

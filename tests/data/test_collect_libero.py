@@ -8,14 +8,11 @@ collected episode and one direct rollout of it: about 30 s on 2 busy cores (a LI
 
 from __future__ import annotations
 
-import importlib.util
-
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
 from dlam.data import episode_seed, load_dataset
-from dlam.envs.libero_config import check_libero_setup
 from dlam.keys import ACTION_KEY, STATE_KEY, image_key
 from dlam.recipes import collect
 
@@ -27,16 +24,6 @@ CAMERAS = ("agentview", "robot0_eye_in_hand")
 RES = 32
 STEPS = 12
 SEED = 3
-
-
-def _require_extra() -> None:
-    pytest.importorskip("robosuite")
-    pytest.importorskip("bddl")
-    if importlib.util.find_spec("libero") is None:
-        pytest.skip("the libero extra is not installed")
-    problems = check_libero_setup()
-    if problems:
-        pytest.skip(f"LIBERO not set up ({'; '.join(problems)}); run dlam.envs.libero_setup")
 
 
 def _collect(path, **kwargs):
@@ -83,9 +70,8 @@ def _direct_rollout():
 
 
 @pytest.fixture(scope="module")
-def collected(tmp_path_factory):
+def collected(tmp_path_factory, libero_extra):
     """``(dataset, expert factory)`` of a one-episode LIBERO-Object task-0 collection."""
-    _require_extra()
     expert = _RecordingExpert()
     path = _collect(tmp_path_factory.mktemp("libero") / "object", make_expert=expert)
     return load_dataset(path), expert

@@ -42,19 +42,8 @@ PRESET_CONFIGS = {
 }
 
 
-def _require_extra() -> None:
-    pytest.importorskip("robosuite")
-    pytest.importorskip("bddl")
-    if importlib.util.find_spec("libero") is None:
-        pytest.skip("the libero extra is not installed")
-    problems = check_libero_setup()
-    if problems:
-        pytest.skip(f"LIBERO not set up ({'; '.join(problems)}); run dlam.envs.libero_setup")
-
-
 @pytest.fixture(scope="module")
-def env() -> Iterator[libero_module.LiberoTaskEnv]:
-    _require_extra()
+def env(libero_extra: None) -> Iterator[libero_module.LiberoTaskEnv]:
     env = make_libero_env(
         SUITE, TASK, resolution=RES, num_steps_wait=WAIT, max_episode_steps=MAX_STEPS
     )
@@ -187,9 +176,8 @@ class TestSetup:
             assert 'pip install -e ".[libero]"' in capsys.readouterr().out
 
     def test_setup_writes_config_idempotently(
-        self, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+        self, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, libero_extra: None
     ) -> None:
-        _require_extra()
         from dlam.envs.libero_config import setup_libero
 
         monkeypatch.setenv("LIBERO_CONFIG_PATH", str(tmp_path / "cfg"))
@@ -257,7 +245,7 @@ class TestLiberoEnv:
             env.set_init_state_id(50)
         env.set_init_state_id(0)
 
-    def test_fixtures_follow_the_seed_not_the_init_state(self) -> None:
+    def test_fixtures_follow_the_seed_not_the_init_state(self, libero_extra: None) -> None:
         """The init state fixes the objects; LIBERO re-places the fixtures at every reset."""
         env = make_libero_env(SUITE, 7, cameras=(), privileged=True, num_steps_wait=0)
         try:
@@ -280,7 +268,7 @@ class TestLiberoEnv:
         assert (poses(names, first) - poses(names, unseeded)).abs().max() > 1e-3
         torch.testing.assert_close(poses(names, first), poses(names, seeded))
 
-    def test_sampled_placements(self) -> None:
+    def test_sampled_placements(self, libero_extra: None) -> None:
         """"sampled": the placement LIBERO's reset draws, reproducible per seed, no init state."""
 
         def object_poses(seed: int, mode: str = "sampled") -> tuple[torch.Tensor, int]:

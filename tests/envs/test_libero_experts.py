@@ -7,7 +7,6 @@ only), so an episode takes ~3-8 s on 2 busy cores.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 
 import pytest
@@ -17,7 +16,6 @@ from torchrl.envs.utils import check_env_specs
 
 from dlam.envs import make_libero_env
 from dlam.envs.libero import OBJECT_GRASPED_KEY, OBJECT_POSE_KEY
-from dlam.envs.libero_config import check_libero_setup
 from dlam.envs.libero_experts import (
     PICK_PLACE_PHASES,
     LiberoPickPlaceExpert,
@@ -40,24 +38,13 @@ SUCCESS_INITS = (0, 1)
 MAX_STEPS = {"libero_object": 280, "libero_spatial": 220}
 
 
-def _require_extra() -> None:
-    pytest.importorskip("robosuite")
-    pytest.importorskip("bddl")
-    if importlib.util.find_spec("libero") is None:
-        pytest.skip("the libero extra is not installed")
-    problems = check_libero_setup()
-    if problems:
-        pytest.skip(f"LIBERO not set up ({'; '.join(problems)}); run dlam.envs.libero_setup")
-
-
 def _words(name: str) -> list[str]:
     """``"akita_black_bowl_1"`` -> ``["akita", "black", "bowl"]`` (no instance number)."""
     return [part for part in name.split("_") if not part.isdigit()]
 
 
 @pytest.fixture(scope="module", params=TASKS, ids=[f"{t[0]}-{t[1]}" for t in TASKS])
-def task_env(request: pytest.FixtureRequest):
-    _require_extra()
+def task_env(request: pytest.FixtureRequest, libero_extra: None):
     suite, task = request.param[:2]
     env = make_libero_env(
         suite, task, cameras=(), privileged=True, max_episode_steps=MAX_STEPS[suite]

@@ -240,20 +240,9 @@ class TestRecipeConfig:
             run_evaluation({"benchmark": "robocasa", "num_threads": None})
 
 
-def _require_libero():
-    from dlam.envs.libero_config import check_libero_setup
-
-    for name in ("robosuite", "bddl", "libero"):
-        if importlib.util.find_spec(name) is None:
-            pytest.skip("the libero extra is not installed")
-    if check_libero_setup():
-        pytest.skip("the libero extra is not set up")
-
-
 @pytest.mark.mujoco
-def test_one_real_libero_trial(tmp_path):
+def test_one_real_libero_trial(tmp_path, libero_extra):
     """libero_spatial task 0, init state 0: the wait, 3 policy steps, in one worker process."""
-    _require_libero()
     from dlam.envs import libero_suite_tasks
 
     instruction = libero_suite_tasks("libero_spatial")[0]
