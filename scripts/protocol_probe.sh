@@ -4,8 +4,14 @@
 #
 #   DATA=runs/demo/data scripts/protocol_probe.sh NAME VARIANT STEPS [hydra overrides...]
 #   DATA=runs/demo/data scripts/protocol_probe.sh nr_early dlam_no_relations 1500 \
-#       model_size.fusion=early model.rec_change_weight=10 optim.lr=1e-3
+#       model_size.fusion=early model.rec_change_weight=10
+#   DATA=runs/results/metaworld_gripper/data CAMERA=gripperPOV LR=1e-3 \
+#       scripts/protocol_probe.sh si_dlam dlam 1500 model_size.fusion=early \
+#       model.scale_invariant_relations=true
 #
+# CAMERA (default corner2) is the evaluated view, LR (default 5e-4) the peak learning rate,
+# BATCH (default 16) the batch size. The evaluation is that of the results scripts (gap 10,
+# 128 held-out windows), so a probe's line compares with their tables.
 # Runs on one thread (two spin against any other job on a 2-core machine); outputs go to
 # ${OUT:-runs/probe}/NAME (checkpoints, CSV logs, metrics.json, report.md).
 set -euo pipefail
@@ -19,9 +25,9 @@ export OMP_NUM_THREADS=1 MUJOCO_GL=${MUJOCO_GL:-osmesa}
 "$py" -m dlam.recipes.pretrain model="$variant" data=metaworld data.path="$data" sampler.gaps=10 \
   trainer.steps="$steps" trainer.batch_size="${BATCH:-16}" trainer.num_threads=1 \
   trainer.checkpoint_every="$steps" trainer.log_every=50 trainer.progress=false \
-  optim.warmup_steps=40 optim.lr=5e-4 output_dir="$out/pretrain" "$@"
-"$py" -m dlam.recipes.evaluate checkpoint="$out/pretrain" data_path="$data" camera=corner2 \
-  num_windows=64 autocast_bf16=true plots=false out_dir="$out/eval"
+  optim.warmup_steps=40 optim.lr="${LR:-5e-4}" output_dir="$out/pretrain" "$@"
+"$py" -m dlam.recipes.evaluate checkpoint="$out/pretrain" data_path="$data" camera="${CAMERA:-corner2}" \
+  gap=10 num_windows=128 autocast_bf16=true plots=false out_dir="$out/eval"
 "$py" - "$out/eval/metrics.json" "$name" <<'PY'
 import json, sys
 metrics, name = json.load(open(sys.argv[1])), sys.argv[2]

@@ -229,11 +229,14 @@ def _time_embedding(tau: torch.Tensor, width: int) -> torch.Tensor:
 
 
 def _compiled_frozen(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """``torch.compile(fn)`` with inductor's ``freezing`` on whenever it (re)compiles.
+    """``torch.compile(fn)`` with inductor's ``freezing`` and ``cpp_wrapper`` on whenever it
+    (re)compiles.
 
-    Freezing folds the weights into the graph as constants and pre-packs them for oneDNN; it
-    is read from the inductor config when a call compiles (``torch.compile``'s ``options`` do
-    not switch it on), hence the patch around every call.
+    Freezing folds the weights into the graph as constants and pre-packs them for oneDNN; the
+    C++ wrapper launches the graph's kernels from C++ instead of Python, whose per-kernel cost
+    is most of a batch-1 chunk's time (a few hundred small GEMMs). Both are read from the
+    inductor config when a call compiles (``torch.compile``'s ``options`` do not switch
+    freezing on), hence the patch around every call.
     """
     from torch._inductor import config as inductor_config
 
@@ -241,7 +244,7 @@ def _compiled_frozen(fn: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(fn)
     def call(*args: Any, **kwargs: Any) -> Any:
-        with inductor_config.patch(freezing=True):
+        with inductor_config.patch(freezing=True, cpp_wrapper=True):
             return compiled(*args, **kwargs)
 
     return call
@@ -485,20 +488,21 @@ class FlowMatchingActor(TensorDictModuleBase):
     def compile_for_inference(self) -> FlowMatchingActor:
         """Compile chunk generation with ``torch.compile`` and inductor's weight freezing.
 
-        The image encoders, :meth:`condition_cache` and :meth:`velocity_cached` (where the
-        time goes: one pass per Euler step) of this instance are replaced by compiled versions
-        whose weights are folded in as constants, which removes the per-op overhead that
-        dominates at batch 1. An evaluation switch: weights changed afterwards are not seen,
-        so load the checkpoint first. Each new input shape or autocast state compiles once
-        (tens of seconds on a CPU); outputs match the eager ones within float tolerance.
+        The image encoders and :meth:`denoise` (where the time goes: the conditioning's keys
+        and values, then every Euler step, unrolled into one graph) of this instance are
+        replaced by compiled versions whose weights are folded in as constants and whose
+        kernels are launched from C++, which removes the per-op overhead that dominates at
+        batch 1. An evaluation switch: weights changed afterwards are not seen, so load the
+        checkpoint first. Each new input shape or autocast state compiles once
+        (one to two minutes on a CPU: the Euler loop is unrolled); outputs match the eager ones
+        within float tolerance.
 
         Returns:
             ``self``.
         """
         for encoder in self.image_encoders.values():
             encoder.forward = _compiled_frozen(encoder.forward)
-        self.condition_cache = _compiled_frozen(self.condition_cache)
-        self.velocity_cached = _compiled_frozen(self.velocity_cached)
+        self.denoise = _compiled_frozen(self.denoise)
         return self
 
     def generate(
@@ -517,11 +521,11 @@ class FlowMatchingActor(TensorDictModuleBase):
         cfg = self.config
         condition = self.condition(tensordict)
         batch, device = condition.shape[0], condition.device
-        cache = self.condition_cache(condition)
         noise = torch.randn(
             batch, cfg.horizon, sum(self._stream_sizes), device=device, generator=generator
         )
-        action, latents = self._unpack(self.integrate(cache, noise, num_steps or cfg.num_steps))
+        chunk = self.denoise(condition, noise, num_steps or cfg.num_steps)
+        action, latents = self._unpack(chunk)
         if cfg.action_clip is not None:
             action = action.clamp(-cfg.action_clip, cfg.action_clip)
         return action, latents
@@ -542,6 +546,12 @@ class FlowMatchingActor(TensorDictModuleBase):
         }
         return parts[0], latents
 
+    def denoise(self, condition: torch.Tensor, noise: torch.Tensor, num_steps: int) -> torch.Tensor:
+        """The flat chunk ``[B, H, Σ]`` generated from ``noise`` given the conditioning tokens
+        ``[B, Nc, width]``: :meth:`condition_cache`, then :meth:`integrate` (the part
+        :meth:`compile_for_inference` compiles, one graph per ``num_steps``)."""
+        return self.integrate(self.condition_cache(condition), noise, num_steps)
+
     def integrate(
         self,
         cache: Sequence[tuple[torch.Tensor, torch.Tensor]],
@@ -549,7 +559,7 @@ class FlowMatchingActor(TensorDictModuleBase):
         num_steps: int,
     ) -> torch.Tensor:
         """Euler-integrate the flat chunk ``[B, H, Σ]`` from ``noise`` (τ = 1) to τ = 0 with the
-        velocity of :meth:`velocity_cached` (the part :meth:`compile_for_inference` compiles)."""
+        velocity of :meth:`velocity_cached`."""
         from dlam.objectives.flow_matching import euler_integrate
 
         def velocity(x: torch.Tensor, tau: torch.Tensor) -> torch.Tensor:

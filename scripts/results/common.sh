@@ -8,9 +8,11 @@
 #                              them in $out/seed$seed/compare (the simulator benchmarks' loop)
 #   train_and_evaluate_policies  for every POLICIES (action_only, or a variant whose encoder is
 #                              $pre/seed$seed/<variant>): labels $data with that encoder, trains
-#                              a policy on the array policy_train into $policy_out/seed$seed/
-#                              <policy> (policy_out defaults to $out) and evaluates it with the
-#                              array policy_evaluation (WORKERS processes)
+#                              a policy on the array policy_train into $trained_root/seed$seed/
+#                              <policy> and evaluates it with the array policy_evaluation (WORKERS
+#                              processes) into $policy_out/seed$seed/<policy>/eval (policy_out
+#                              defaults to $out, trained_root to policy_out: a trained_root whose
+#                              policies are done re-evaluates them under another protocol)
 VARIANTS=${VARIANTS:-"lam alam dlam_no_relations dlam_mean_only dlam_rho0 dlam"}
 py=${PYTHON:-.venv/bin/python}
 export OMP_NUM_THREADS=1 PYTHONUNBUFFERED=1
@@ -77,22 +79,23 @@ pretrain_and_compare() {
 }
 
 train_and_evaluate_policies() {
-  local policy dir labels latent root=${policy_out:-$out}
+  local policy dir trained labels latent root=${policy_out:-$out} from=${trained_root:-${policy_out:-$out}}
   for policy in $policies; do
     dir=$root/seed$seed/$policy
+    trained=$from/seed$seed/$policy
     if [ "$policy" = action_only ]; then
       latent=(policy=action_only)
     else
       # labels of this encoder, computed once next to the policy runs
-      labels=$root/labels/$policy
+      labels=$from/labels/$policy
       timed "$labels" "$py" -m dlam.recipes.label checkpoint="$pre/seed$seed/$policy" \
         data_path="$data" out_path="$labels/latents" num_threads=1 progress=false
       latent=(policy=dlam policy.name="$policy" labels_path="$labels/latents")
     fi
-    timed "$dir" "$py" -m dlam.recipes.train_policy "${latent[@]}" "${policy_train[@]}" \
+    timed "$trained" "$py" -m dlam.recipes.train_policy "${latent[@]}" "${policy_train[@]}" \
       trainer.seed="$seed" trainer.num_threads=1 trainer.checkpoint_every=500 \
-      trainer.progress=false output_dir="$dir" resume=true
-    timed "$dir/eval" "$py" -m dlam.recipes.evaluate_policy checkpoint="$dir" \
+      trainer.progress=false output_dir="$trained" resume=true
+    timed "$dir/eval" "$py" -m dlam.recipes.evaluate_policy checkpoint="$trained" \
       "${policy_evaluation[@]}" num_workers="${WORKERS:-2}" num_threads=1 progress=false \
       num_videos=1 output_dir="$dir/eval"
   done

@@ -6,6 +6,8 @@
 #
 #   scripts/results/policy.sh                     # ~25 min on two cores
 #   POLICIES="action_only dlam alam" STEPS=2000 TASKS=[reach,door-open] scripts/results/policy.sh
+#   TRAINED=runs/results/policy SUITE=mt50 EPISODES=2 OUT=runs/results/policy_mt50 \
+#       scripts/results/policy.sh                 # those policies on all four tiers (no training)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/results/common.sh
@@ -23,6 +25,8 @@ seed=${SEED:-0}
 policy_train=(data_path="$data" split=null trainer.steps="$steps" trainer.batch_size=32
   optim.warmup_steps=100)
 policy_evaluation=(protocol=alam suite="$suite" episodes_per_task="$episodes" ${TASKS:+tasks=$TASKS})
+trained_root=${TRAINED:-$out}
 run_info "$out" steps="$steps" seed="$seed" policies="$policies" pretrained="$pre" \
-  train_policy="${policy_train[*]}" evaluate_policy="${policy_evaluation[*]}"
+  trained="$trained_root" train_policy="${policy_train[*]}" \
+  evaluate_policy="${policy_evaluation[*]}"
 train_and_evaluate_policies
