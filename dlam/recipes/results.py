@@ -129,6 +129,15 @@ POLICY_BENCHMARKS: dict[str, tuple[str, str, str, str]] = {
         "benchmark's frozen encoders as extra targets; only actions are executed. Made by "
         "`scripts/results/policy.sh`.",
     ),
+    "policy_mt50": (
+        "policy_mt50",
+        "metaworld",
+        "Policy transfer on MetaWorld: all four tiers (MT50)",
+        "The policies of the section above, not retrained, evaluated on all 50 MT50 tasks "
+        "(fewer episodes per task), so that every tier of the paper's Table 1 has a value. "
+        "Made by `TRAINED=runs/results/policy SUITE=mt50 EPISODES=2 "
+        "OUT=runs/results/policy_mt50 scripts/results/policy.sh`.",
+    ),
     "libero_policy_eval": (
         "libero_policy/policies",
         "libero_policy",
@@ -205,7 +214,9 @@ def gather_benchmark(source: Path, store: Path) -> int:
 
 
 def gather_policies(source: Path, store: Path) -> int:
-    """Copy the policy evaluations (``seed<s>/<policy>/eval/results.json``) into the store."""
+    """Copy the policy evaluations (``seed<s>/<policy>/eval/results.json``) into the store,
+    with the training facts of the run whose checkpoint each evaluation names (which may live
+    under another folder: a re-evaluation of trained policies)."""
     results = sorted(source.glob("seed*/*/eval/results.json"))
     if not results:
         return 0
@@ -217,8 +228,10 @@ def gather_policies(source: Path, store: Path) -> int:
     for path in results:
         run_dir = path.parent.parent
         seed = by_seed.setdefault(run_dir.parent.name, {"results": {}, "runs": {}})
-        seed["results"][run_dir.name] = json.loads(path.read_text())
-        facts = _run_facts(run_dir)
+        result = seed["results"][run_dir.name] = json.loads(path.read_text())
+        checkpoint = Path(result["checkpoint"])
+        facts = _run_facts(checkpoint.parents[1] if checkpoint.parent.name == "checkpoints"
+                           else checkpoint)
         facts.pop("loc_abs_mean")
         if (path.parent / "wall_s").is_file():
             facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())

@@ -296,3 +296,29 @@ def test_policy_tables_libero_suites() -> None:
     assert "| lam | informative | n/a | 50.0 | n/a | n/a | 50.0 | 50.0 |" in text
     assert "3 trials per task from init states 0-2, at most libero_object 280 steps" in text
     assert "| libero_object/0 | 33 [6, 79] (1/3) | 67 [21, 94] (2/3) |" in text
+
+
+def test_gather_policies_reads_training_facts_from_the_named_checkpoint(tmp_path) -> None:
+    """A re-evaluation folder holds only evaluations; the steps, batch and training time come
+    from the run whose checkpoint its results.json names."""
+    from dlam.recipes.results import gather_policies
+
+    trained = tmp_path / "trained" / "seed0" / "dlam"
+    (trained / ".hydra").mkdir(parents=True)
+    (trained / ".hydra" / "config.yaml").write_text("trainer:\n  steps: 300\n  batch_size: 32\n")
+    (trained / "wall_s").write_text("120\n")
+    source = tmp_path / "mt50"
+    evaluation = source / "seed0" / "dlam" / "eval"
+    evaluation.mkdir(parents=True)
+    (source / "run_info.json").write_text("{}")
+    result = fake_policy_results({"reach": (1, 2), "door-open": (0, 2), "basketball": (0, 2)})
+    result["checkpoint"] = str(trained / "checkpoints" / "step_00000300")
+    (evaluation / "results.json").write_text(json.dumps(result))
+    (evaluation / "wall_s").write_text("90\n")
+
+    assert gather_policies(source, tmp_path / "store") == 1
+    stored = json.loads((tmp_path / "store" / "seed0.json").read_text())
+    assert stored["runs"]["dlam"] == {
+        "steps": 300, "batch_size": 32, "wall_s": 120.0, "eval_wall_s": 90.0
+    }
+    assert stored["results"]["dlam"]["tasks"]["reach"]["successes"] == 1

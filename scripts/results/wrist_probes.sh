@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# The wrist-camera protocol probes of docs/RESULTS.md (issue 7): on the gripperPOV video of
+# `CAMERA=gripperPOV ... scripts/results/metaworld.sh` (which must have run: its data are reused),
+# dlam with scale-invariant relations at 1500, 3000 and 6000 steps (the budget trend, everything
+# else fixed), at 1500 steps with decoder source masking and with twice the learning rate, and
+# dlam_no_relations with the KL prior switched off (is the prior what collapses it?). One seed,
+# one thread per run, all compared on the same held-out windows.
+# Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
+#
+#   scripts/results/wrist_probes.sh               # ~2.5 h on one core
+#
+# Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+source scripts/results/common.sh
+export MUJOCO_GL=${MUJOCO_GL:-osmesa}
+out=${OUT:-runs/results/metaworld_gripper_probes}
+data=${DATA:-runs/results/metaworld_gripper/data}
+seed=0
+si=model.scale_invariant_relations=true
+# name variant steps lr overrides (in comparison order)
+probes=(
+  "dlam_1500 dlam 1500 1e-3 $si"
+  "dlam_3000 dlam 3000 1e-3 $si"
+  "dlam_6000 dlam 6000 1e-3 $si"
+  "dlam_mask50 dlam 1500 1e-3 $si model_size.decoder_source_mask_ratio=0.5"
+  "dlam_lr2e-3 dlam 1500 2e-3 $si"
+  "dlam_no_relations_1500 dlam_no_relations 1500 1e-3"
+  "dlam_no_relations_prior0 dlam_no_relations 1500 1e-3 model.prior_coef=0"
+)
+train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
+  trainer.batch_size=16 optim.warmup_steps=40)
+evaluation=(data_path="$data" camera=gripperPOV gap=10 num_windows=128 autocast_bf16=true)
+run_info "$out" seed="$seed" probes="$(printf '%s; ' "${probes[@]}")" pretrain="${train[*]}" \
+  evaluate="${evaluation[*]}"
+names=() ckpts=()
+for line in "${probes[@]}"; do
+  read -r name variant steps lr overrides <<<"$line"
+  names+=("$name") ckpts+=("$out/seed$seed/$name")
+  [ -n "${PROBES:-}" ] && [[ " $PROBES " != *" $name "* ]] && continue
+  # shellcheck disable=SC2086  # overrides: several words
+  timed "$out/seed$seed/$name" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
+    trainer.steps="$steps" optim.lr="$lr" $overrides trainer.seed="$seed" trainer.num_threads=1 \
+    trainer.checkpoint_every=250 trainer.log_every=50 trainer.progress=false \
+    output_dir="$out/seed$seed/$name" resume=true
+done
+[ -n "${PROBES:-}" ] && exit 0
+timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare \
+  checkpoints="[$(IFS=,; echo "${ckpts[*]}")]" names="[$(IFS=,; echo "${names[*]}")]" \
+  "${evaluation[@]}" plots=false out_dir="$out/seed$seed/compare"
