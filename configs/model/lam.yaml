@@ -4,6 +4,7 @@ rec_coef: 1.0
 vq_coef: 1.0
 # Departures from the paper (issue 7), off by default:
 relation_warmup_steps: 0     # ramp comp/rev weights from 0 over this many steps
+prior_warmup_steps: 0        # ramp the prior weight from 0 (KL annealing)
 rec_change_weight: 0.0       # extra weight on pixels that change between source and target
 rec_change_threshold: 0.05
 scale_invariant_relations: false  # comp/rev errors relative to |mu| (shrinking does not satisfy them)

@@ -50,6 +50,9 @@ class DLAMLoss(LossModule):
             N training-mode calls, so that z = 0 (which satisfies both relations exactly) is not
             the first minimum the encoder reaches. The count is the non-persistent buffer
             ``train_calls`` (a trainer that resumes sets it to the resumed step).
+        prior_warmup_steps (int): a departure from the paper, off (0) by default: the prior
+            weight ramps the same way (KL annealing), so that the prior does not shrink the
+            means to nothing before the decoder has learned to read them (posterior collapse).
         rec_change_weight, rec_change_threshold (float): see :class:`ReconstructionLoss`
             (``change_weight``, ``change_threshold``; a departure, off by default).
         scale_invariant_relations (bool): a departure, off by default: the composition and
@@ -105,6 +108,7 @@ class DLAMLoss(LossModule):
         rho_max: float = 0.9,
         vq_coef: float = 1.0,
         relation_warmup_steps: int = 0,
+        prior_warmup_steps: int = 0,
         rec_change_weight: float = 0.0,
         rec_change_threshold: float = 0.05,
         scale_invariant_relations: bool = False,
@@ -129,9 +133,14 @@ class DLAMLoss(LossModule):
         self.triplet_encoder = TripletEncoder(encoder, pairs=self.pairs)
         self.triplet_decoder = TripletDecoder(decoder)
         self.model = TensorDictSequential(self.triplet_encoder, self.triplet_decoder)
-        if relation_warmup_steps < 0:
-            raise ValueError(f"relation_warmup_steps must be >= 0, got {relation_warmup_steps}")
+        for name, steps in (
+            ("relation_warmup_steps", relation_warmup_steps),
+            ("prior_warmup_steps", prior_warmup_steps),
+        ):
+            if steps < 0:
+                raise ValueError(f"{name} must be >= 0, got {steps}")
         self.relation_warmup_steps = relation_warmup_steps
+        self.prior_warmup_steps = prior_warmup_steps
         self.register_buffer("train_calls", torch.zeros((), dtype=torch.long), persistent=False)
         self.reconstruction = ReconstructionLoss(
             coef=rec_coef, change_weight=rec_change_weight, change_threshold=rec_change_threshold
@@ -193,27 +202,40 @@ class DLAMLoss(LossModule):
             if m is not None
         ]
 
+    def _ramp(self, warmup_steps: int) -> float:
+        return min(1.0, self.train_calls.item() / warmup_steps) if warmup_steps else 1.0
+
     @property
     def relation_scale(self) -> float:
         """The current factor on the composition and reversal weights (1 without warm-up)."""
-        if not self.relation_warmup_steps:
-            return 1.0
-        return min(1.0, self.train_calls.item() / self.relation_warmup_steps)
+        return self._ramp(self.relation_warmup_steps)
+
+    @property
+    def prior_scale(self) -> float:
+        """The current factor on the prior weight (1 without warm-up)."""
+        return self._ramp(self.prior_warmup_steps)
 
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
         if self.training:
             self.train_calls += 1
         td = self.model(tensordict.copy())
         out = TensorDict()
-        scale = self.relation_scale
+        scales = {
+            self.composition: self.relation_scale,
+            self.reversal: self.relation_scale,
+            self.prior: self.prior_scale,
+        }
         for component in self.components():
             terms = component(td)
-            if scale != 1.0 and component in (self.composition, self.reversal):
+            scale = scales.get(component, 1.0)
+            if scale != 1.0:
                 for key in [k for k in terms.keys() if k.startswith("loss_")]:
                     terms.set(key, terms.get(key) * scale)
             out.update(terms)
         if self.relation_warmup_steps:
-            out.set("relation_scale", torch.tensor(scale))
+            out.set("relation_scale", torch.tensor(self.relation_scale))
+        if self.prior_warmup_steps and self.prior is not None:
+            out.set("prior_scale", torch.tensor(self.prior_scale))
         if self.composition is None:
             out.set("rho", self.rho.detach())
         if self.encoder.quantizer is not None:

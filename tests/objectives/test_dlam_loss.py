@@ -133,6 +133,27 @@ def test_relation_warmup_ramps_the_relation_weights(tiny_config):
     assert loss.train_calls.item() == 6  # evaluation calls do not advance the ramp
 
 
+def test_prior_warmup_ramps_the_prior_weight(tiny_config):
+    """KL annealing: loss_prior is the un-ramped one times min(1, step / N); the rest is equal."""
+    encoder, decoder = build_model(tiny_config, "dlam_no_relations")
+    ramped = DLAMLoss(encoder, decoder, variant="dlam_no_relations", prior_warmup_steps=4)
+    plain = DLAMLoss(encoder, decoder, variant="dlam_no_relations")
+    data = batch()
+    for step in range(1, 7):
+        out, ref = ramped(data), plain(data)
+        expected = min(1.0, step / 4)
+        assert out["prior_scale"].item() == pytest.approx(expected)
+        prior = expected * ref["loss_prior"].item()
+        assert out["loss_prior"].item() == pytest.approx(prior, rel=1e-5)
+        assert out["loss_rec"].item() == pytest.approx(ref["loss_rec"].item(), rel=1e-6)
+    assert "prior_scale" not in plain(data).keys()
+
+
+def test_negative_warmup_is_refused(tiny_config):
+    with pytest.raises(ValueError, match="prior_warmup_steps must be >= 0"):
+        DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam", prior_warmup_steps=-1)
+
+
 def test_decoder_source_masking_only_in_training(tiny_config):
     tiny_config.decoder_source_mask_ratio = 0.5
     _, decoder = build_model(tiny_config, "dlam")
