@@ -114,6 +114,22 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "runs/results/metaworld_gripper/seed0).",
         True,
     ),
+    "metaworld_gripper_probes": (
+        "Wrist-camera protocol probes: budget, source masking, learning rate, the prior",
+        "One knob at a time on the wrist-camera video, seed 0, everything else as in the "
+        "scale-invariant probe above, all compared on the same held-out windows: dlam with "
+        "`model.scale_invariant_relations=true` at 1500 (that probe's run, linked), 3000 and "
+        "6000 steps (the learning-rate schedule spans each run), at 1500 steps with half the "
+        "decoder's source tokens masked in training (`model_size.decoder_source_mask_ratio="
+        "0.5`) and with twice the learning rate; dlam_no_relations at 1500 steps (the "
+        "wrist-camera probe's run, linked) and with the KL prior switched off "
+        "(`model.prior_coef=0`), which asks whether the prior is what collapses it. Made by "
+        "`scripts/results/wrist_probes.sh`; the 3000-step, masked and learning-rate runs were "
+        "made first by `scripts/protocol_probe.sh` with the same overrides and moved in. The "
+        "masked run was paused while the chunk-latency benchmark ran, so it has no cost row; "
+        "the other wall times were measured next to one other job.",
+        False,
+    ),
 }
 
 #: ``{store folder: (source folder under runs/results, encoder benchmark, title, description)}``:
