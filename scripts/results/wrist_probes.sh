@@ -3,7 +3,8 @@
 # `CAMERA=gripperPOV ... scripts/results/metaworld.sh` (which must have run: its data are reused),
 # dlam with scale-invariant relations at 1500, 3000 and 6000 steps (the budget trend, everything
 # else fixed), at 1500 steps with decoder source masking and with twice the learning rate, and
-# dlam_no_relations with the KL prior switched off (is the prior what collapses it?). One seed,
+# dlam_no_relations with the KL prior switched off (is the prior what collapses it?) and with the
+# prior weight ramped in over the first half of the run (KL annealing). One seed,
 # one thread per run, all compared on the same held-out windows.
 # Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
 #
@@ -27,6 +28,7 @@ probes=(
   "dlam_lr2e-3 dlam 1500 2e-3 $si"
   "dlam_no_relations_1500 dlam_no_relations 1500 1e-3"
   "dlam_no_relations_prior0 dlam_no_relations 1500 1e-3 model.prior_coef=0"
+  "dlam_no_relations_prior_warmup dlam_no_relations 1500 1e-3 model.prior_warmup_steps=750"
 )
 train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.batch_size=16 optim.warmup_steps=40)
