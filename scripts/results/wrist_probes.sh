@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The wrist-camera protocol probes of docs/RESULTS.md (issue 7): on the gripperPOV video of
 # `CAMERA=gripperPOV ... scripts/results/metaworld.sh` (which must have run: its data are reused),
-# dlam with scale-invariant relations at 1500, 3000 and 6000 steps (the budget trend, everything
-# else fixed), at 1500 steps with decoder source masking and with twice the learning rate, and
+# dlam with scale-invariant relations at 1500 (two training seeds), 3000 and 6000 steps (the budget
+# trend, everything else fixed), at 1500 steps with decoder source masking and with twice the learning rate, and
 # dlam_no_relations with the KL prior switched off (is the prior what collapses it?) and with the
 # prior weight ramped in over the first half of the run (KL annealing). One seed,
 # one thread per run, all compared on the same held-out windows.
@@ -19,9 +19,10 @@ out=${OUT:-runs/results/metaworld_gripper_probes}
 data=${DATA:-runs/results/metaworld_gripper/data}
 seed=0
 si=model.scale_invariant_relations=true
-# name variant steps lr overrides (in comparison order)
+# name variant steps lr overrides (in comparison order; the overrides come last and win)
 probes=(
   "dlam_1500 dlam 1500 1e-3 $si"
+  "dlam_1500_seed1 dlam 1500 1e-3 $si trainer.seed=1"
   "dlam_3000 dlam 3000 1e-3 $si"
   "dlam_6000 dlam 6000 1e-3 $si"
   "dlam_mask50 dlam 1500 1e-3 $si model_size.decoder_source_mask_ratio=0.5"
@@ -42,7 +43,7 @@ for line in "${probes[@]}"; do
   [ -n "${PROBES:-}" ] && [[ " $PROBES " != *" $name "* ]] && continue
   # shellcheck disable=SC2086  # overrides: several words
   timed "$out/seed$seed/$name" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
-    trainer.steps="$steps" optim.lr="$lr" $overrides trainer.seed="$seed" trainer.num_threads=1 \
+    trainer.steps="$steps" optim.lr="$lr" trainer.seed="$seed" $overrides trainer.num_threads=1 \
     trainer.checkpoint_every=250 trainer.log_every=50 trainer.progress=false \
     output_dir="$out/seed$seed/$name" resume=true
 done
