@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The wrist-camera protocol probes of docs/RESULTS.md (issue 7): on the gripperPOV video of
 # `CAMERA=gripperPOV ... scripts/results/metaworld.sh` (which must have run: its data are reused),
-# dlam with scale-invariant relations at 1500 (two training seeds), 3000 and 6000 steps (the budget
-# trend, everything else fixed), at 1500 steps with decoder source masking and with twice the learning rate, and
-# dlam_no_relations with the KL prior switched off (is the prior what collapses it?) and with the
-# prior weight ramped in over the first half of the run (KL annealing). One seed,
-# one thread per run, all compared on the same held-out windows.
+# dlam with scale-invariant relations at 1500 (two training seeds), 3000 and 6000 steps (the
+# budget trend, everything else fixed), at 1500 steps with decoder source masking and with twice
+# the learning rate, and dlam_no_relations with the KL prior switched off (is the prior what
+# collapses it?) and with the prior weight ramped in over the first half of the run (KL
+# annealing). One thread per run, all compared on the same held-out windows.
 # Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
 #
 #   scripts/results/wrist_probes.sh               # ~2.5 h on one core
