@@ -116,14 +116,16 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
     ),
     "metaworld_gripper_probes": (
         "Wrist-camera protocol probes: budget, source masking, learning rate, the prior",
-        "One knob at a time on the wrist-camera video, seed 0, everything else as in the "
+        "One knob at a time on the wrist-camera video, everything else as in the "
         "scale-invariant probe above, all compared on the same held-out windows: dlam with "
-        "`model.scale_invariant_relations=true` at 1500 (that probe's run, linked), 3000 and "
-        "6000 steps (the learning-rate schedule spans each run), at 1500 steps with half the "
-        "decoder's source tokens masked in training (`model_size.decoder_source_mask_ratio="
-        "0.5`) and with twice the learning rate; dlam_no_relations at 1500 steps (the "
-        "wrist-camera probe's run, linked) and with the KL prior switched off "
-        "(`model.prior_coef=0`), which asks whether the prior is what collapses it. Made by "
+        "`model.scale_invariant_relations=true` at 1500 steps (that probe's run, linked, and "
+        "a second run with training seed 1), 3000 and 6000 steps (the learning-rate schedule "
+        "spans each run), at 1500 steps with half the decoder's source tokens masked in "
+        "training (`model_size.decoder_source_mask_ratio=0.5`) and with twice the learning "
+        "rate; dlam_no_relations at 1500 steps (the wrist-camera probe's run, linked), with "
+        "the KL prior switched off (`model.prior_coef=0`), which asks whether the prior is "
+        "what collapses it, and with the prior weight ramped in over the first 750 steps "
+        "(`model.prior_warmup_steps=750`, KL annealing, a departure). Made by "
         "`scripts/results/wrist_probes.sh`; the 3000-step, masked and learning-rate runs were "
         "made first by `scripts/protocol_probe.sh` with the same overrides and moved in. The "
         "masked run was paused while the chunk-latency benchmark ran, so it has no cost row; "
