@@ -129,7 +129,8 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "`scripts/results/wrist_probes.sh`; the 3000-step, masked and learning-rate runs were "
         "made first by `scripts/protocol_probe.sh` with the same overrides and moved in. The "
         "masked run was paused while the chunk-latency benchmark ran, so it has no cost row; "
-        "the other wall times were measured next to one other job.",
+        "the others ran next to one other job, except the linked 1500-step dlam run, which "
+        "shared the two cores with several.",
         False,
     ),
 }
