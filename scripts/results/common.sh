@@ -79,7 +79,8 @@ pretrain_and_compare() {
 }
 
 train_and_evaluate_policies() {
-  local policy dir trained labels latent root=${policy_out:-$out} from=${trained_root:-${policy_out:-$out}}
+  local policy dir trained labels latent root=${policy_out:-$out}
+  local from=${trained_root:-$root}
   for policy in $policies; do
     dir=$root/seed$seed/$policy
     trained=$from/seed$seed/$policy
