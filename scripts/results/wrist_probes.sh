@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The wrist-camera protocol probes of docs/RESULTS.md (issue 7): on the gripperPOV video of
 # `CAMERA=gripperPOV ... scripts/results/metaworld.sh` (which must have run: its data are reused),
-# dlam with scale-invariant relations at 1500 (two training seeds), 3000 and 6000 steps (the
-# budget trend, everything else fixed), at 1500 steps with decoder source masking and with twice
-# the learning rate, and dlam_no_relations with the KL prior switched off (is the prior what
+# dlam with scale-invariant relations at 1500 (three training seeds), 3000 and 6000 steps (the
+# budget trend, everything else fixed), at 1500 steps with decoder source masking, with twice
+# the learning rate and with the prior ramped in, and dlam_no_relations with the KL prior switched off (is the prior what
 # collapses it?) and with the prior weight ramped in over the first half of the run (KL
 # annealing). One thread per run, all compared on the same held-out windows.
 # Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
@@ -23,10 +23,12 @@ si=model.scale_invariant_relations=true
 probes=(
   "dlam_1500 dlam 1500 1e-3 $si"
   "dlam_1500_seed1 dlam 1500 1e-3 $si trainer.seed=1"
+  "dlam_1500_seed2 dlam 1500 1e-3 $si trainer.seed=2"
   "dlam_3000 dlam 3000 1e-3 $si"
   "dlam_6000 dlam 6000 1e-3 $si"
   "dlam_mask50 dlam 1500 1e-3 $si model_size.decoder_source_mask_ratio=0.5"
   "dlam_lr2e-3 dlam 1500 2e-3 $si"
+  "dlam_prior_warmup dlam 1500 1e-3 $si model.prior_warmup_steps=750"
   "dlam_no_relations_1500 dlam_no_relations 1500 1e-3"
   "dlam_no_relations_prior0 dlam_no_relations 1500 1e-3 model.prior_coef=0"
   "dlam_no_relations_prior_warmup dlam_no_relations 1500 1e-3 model.prior_warmup_steps=750"
