@@ -26,6 +26,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from dlam.eval.results_doc import load_benchmark, policy_tables, render_benchmark
+from dlam.training.checkpoint import CHECKPOINTS_DIR
 
 __all__ = [
     "BENCHMARKS",
@@ -250,8 +251,8 @@ def gather_policies(source: Path, store: Path) -> int:
         seed = by_seed.setdefault(run_dir.parent.name, {"results": {}, "runs": {}})
         result = seed["results"][run_dir.name] = json.loads(path.read_text())
         checkpoint = Path(result["checkpoint"])
-        facts = _run_facts(checkpoint.parents[1] if checkpoint.parent.name == "checkpoints"
-                           else checkpoint)
+        in_run = checkpoint.parent.name == CHECKPOINTS_DIR
+        facts = _run_facts(checkpoint.parents[1] if in_run else checkpoint)
         facts.pop("loc_abs_mean")
         if (path.parent / "wall_s").is_file():
             facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())

@@ -3,6 +3,8 @@
 #   timed DIR CMD...           runs CMD unless DIR/done exists; DIR/wall_s gets its wall time
 #   synthetic_protocol STEPS FUSION   sets the arrays synthetic_train and synthetic_evaluation:
 #                              the synthetic benchmark's pretraining and evaluation overrides
+#   pretrain_run DIR VARIANT OVERRIDE...  pretrains VARIANT into DIR on the array train with
+#                              seed $seed and OVERRIDE... (one thread, resumable, skipped if done)
 #   pretrain_and_compare       pretrains every VARIANTS on the arrays train / evaluation into
 #                              $out/seed$seed/<variant> (one seed, one thread each), then compares
 #                              them in $out/seed$seed/compare (the simulator benchmarks' loop)
@@ -63,13 +65,19 @@ synthetic_protocol() {
     autocast_bf16=true)
 }
 
+pretrain_run() {
+  local dir=$1 variant=$2
+  shift 2
+  timed "$dir" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
+    trainer.seed="$seed" "$@" trainer.num_threads=1 trainer.checkpoint_every=250 \
+    trainer.log_every=50 trainer.progress=false output_dir="$dir" resume=true
+}
+
 pretrain_and_compare() {
   local ckpts=() variant dir list
   for variant in $VARIANTS; do
     dir=$out/seed$seed/$variant
-    timed "$dir" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
-      trainer.seed="$seed" trainer.num_threads=1 trainer.checkpoint_every=250 \
-      trainer.log_every=50 trainer.progress=false output_dir="$dir" resume=true
+    pretrain_run "$dir" "$variant"
     ckpts+=("$dir")
   done
   list=$(IFS=,; echo "${ckpts[*]}")

@@ -3,9 +3,10 @@
 # `CAMERA=gripperPOV ... scripts/results/metaworld.sh` (which must have run: its data are reused),
 # dlam with scale-invariant relations at 1500 (three training seeds), 3000 and 6000 steps (the
 # budget trend, everything else fixed), at 1500 steps with decoder source masking, with twice
-# the learning rate and with the prior ramped in, and dlam_no_relations with the KL prior switched off (is the prior what
-# collapses it?) and with the prior weight ramped in over the first half of the run (KL
-# annealing). One thread per run, all compared on the same held-out windows.
+# the learning rate and with the prior ramped in, and dlam_no_relations with the KL prior
+# switched off (is the prior what collapses it?) and with the prior weight ramped in over the
+# first half of the run (KL annealing). One thread per run, all compared on the same held-out
+# windows.
 # Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
 #
 #   scripts/results/wrist_probes.sh               # ~2.5 h on one core
@@ -44,10 +45,7 @@ for line in "${probes[@]}"; do
   names+=("$name") ckpts+=("$out/seed$seed/$name")
   [ -n "${PROBES:-}" ] && [[ " $PROBES " != *" $name "* ]] && continue
   # shellcheck disable=SC2086  # overrides: several words
-  timed "$out/seed$seed/$name" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
-    trainer.steps="$steps" optim.lr="$lr" trainer.seed="$seed" $overrides trainer.num_threads=1 \
-    trainer.checkpoint_every=250 trainer.log_every=50 trainer.progress=false \
-    output_dir="$out/seed$seed/$name" resume=true
+  pretrain_run "$out/seed$seed/$name" "$variant" trainer.steps="$steps" optim.lr="$lr" $overrides
 done
 [ -n "${PROBES:-}" ] && exit 0
 timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare \
