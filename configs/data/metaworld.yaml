@@ -8,6 +8,7 @@ terminate_on_success: false
 cameras: [corner2, gripperPOV]
 resolution: 64
 action_noise_std: 0.0
+action_noise_hold_steps: 1   # steps each noise draw is held (1: white noise)
 seed: 10
 fps: 80                   # MetaWorld steps at 80 Hz (frame_skip 5 x 2.5 ms)
 heldout_fraction: 0.1

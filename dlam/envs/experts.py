@@ -23,7 +23,10 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
 
     Usable as ``env.rollout(policy=...)`` and in TorchRL collectors. The expert is
     deterministic; optional Gaussian noise (own seeded generator, so runs repeat) is added
-    before the action is clipped to ``[-1, 1]``.
+    before the action is clipped to ``[-1, 1]``. Each noise draw can be held for several steps:
+    white noise averages out over a frame gap of k steps (its sum grows like √k, the expert's
+    motion like k), held noise moves the arm off the expert's path in a direction the current
+    frame does not reveal.
 
     Keys (any batch shape ``*B``)::
 
@@ -35,13 +38,15 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
 
     Keyword Args:
         noise_std: standard deviation of the Gaussian action noise. Defaults to ``0.0``.
+        noise_hold_steps: how many consecutive calls reuse one noise draw (1: white noise;
+            the draw is also renewed when the batch shape changes). Defaults to ``1``.
         seed: seed of the noise generator. Defaults to ``0``.
         in_key: observation key. Defaults to ``("observation", "full_state")``.
         out_key: action key. Defaults to :data:`dlam.keys.ACTION_KEY`.
 
     Raises:
         ValueError: on an unknown task (the message lists the valid ones) or a negative
-            ``noise_std``.
+            ``noise_std`` or a ``noise_hold_steps`` below 1.
 
     Examples:
         >>> env = make_metaworld_env("reach", render=False)
@@ -55,6 +60,7 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
         task: str,
         *,
         noise_std: float = 0.0,
+        noise_hold_steps: int = 1,
         seed: int = 0,
         in_key: NestedKey = FULL_STATE_KEY,
         out_key: NestedKey = ACTION_KEY,
@@ -63,7 +69,12 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
         self.task = canonical_task(task)
         if noise_std < 0:
             raise ValueError(f"noise_std must be non-negative, got {noise_std}.")
+        if noise_hold_steps < 1:
+            raise ValueError(f"noise_hold_steps must be at least 1, got {noise_hold_steps}.")
         self.noise_std = float(noise_std)
+        self.noise_hold_steps = int(noise_hold_steps)
+        self._noise: torch.Tensor | None = None
+        self._noise_age = 0
         self.seed = int(seed)
         self.in_keys = [in_key]
         self.out_keys = [out_key]
@@ -73,6 +84,18 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
     def reset_noise(self, seed: int | None = None) -> None:
         """Restarts the noise generator (from ``seed``, else from the constructor's seed)."""
         self._generator.manual_seed(self.seed if seed is None else int(seed))
+        self._noise = None
+
+    def _next_noise(self, shape: torch.Size) -> torch.Tensor:
+        if (
+            self._noise is None
+            or self._noise.shape != shape
+            or self._noise_age >= self.noise_hold_steps
+        ):
+            self._noise = torch.randn(shape, generator=self._generator)
+            self._noise_age = 0
+        self._noise_age += 1
+        return self._noise
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         obs = tensordict.get(self.in_keys[0])
@@ -84,10 +107,12 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
             actions = np.stack([self._expert.get_action(row) for row in flat])
         action = torch.as_tensor(actions, dtype=torch.float32).reshape(*obs.shape[:-1], -1)
         if self.noise_std > 0:
-            noise = torch.randn(action.shape, generator=self._generator, dtype=action.dtype)
-            action = action + self.noise_std * noise
+            action = action + self.noise_std * self._next_noise(action.shape)
         tensordict.set(self.out_keys[0], action.clamp_(-1.0, 1.0).to(obs.device))
         return tensordict
 
     def extra_repr(self) -> str:
-        return f"task={self.task!r}, noise_std={self.noise_std}, seed={self.seed}"
+        return (
+            f"task={self.task!r}, noise_std={self.noise_std}, "
+            f"noise_hold_steps={self.noise_hold_steps}, seed={self.seed}"
+        )

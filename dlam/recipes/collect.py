@@ -98,6 +98,7 @@ def collect_metaworld(
     resolution: int = 64,
     max_episode_steps: int = 200,
     action_noise_std: float = 0.0,
+    action_noise_hold_steps: int = 1,
     terminate_on_success: bool = False,
     seed: int = 0,
     fps: float = 80.0,
@@ -124,6 +125,8 @@ def collect_metaworld(
         resolution (int, optional): square frame size. Defaults to ``64``.
         max_episode_steps (int, optional): steps per episode. Defaults to ``200``.
         action_noise_std (float, optional): Gaussian noise on the expert's actions.
+        action_noise_hold_steps (int, optional): steps each noise draw is held for (1: white
+            noise; see :class:`dlam.envs.MetaWorldExpertPolicy`).
         terminate_on_success (bool, optional): end an episode at its first success.
         seed (int, optional): base seed. Defaults to ``0``.
         fps (float, optional): frame rate written to the metadata (MetaWorld steps at 80 Hz).
@@ -162,7 +165,12 @@ def collect_metaworld(
         )
 
     def policy_for(task: str, env: Any, rollout_seed: int) -> Any:
-        return make_policy(task, noise_std=action_noise_std, seed=rollout_seed)
+        return make_policy(
+            task,
+            noise_std=action_noise_std,
+            noise_hold_steps=action_noise_hold_steps,
+            seed=rollout_seed,
+        )
 
     return collect_expert_rollouts(
         path,
@@ -179,7 +187,11 @@ def collect_metaworld(
         resume=resume,
         overwrite=overwrite,
         progress=progress,
-        info={"action_noise_std": action_noise_std, "terminate_on_success": terminate_on_success},
+        info={
+            "action_noise_std": action_noise_std,
+            "action_noise_hold_steps": action_noise_hold_steps,
+            "terminate_on_success": terminate_on_success,
+        },
     )
 
 
@@ -511,6 +523,7 @@ def _collect_metaworld_cfg(cfg: DictConfig, **run: Any) -> Path:
         data.path,
         tasks=_optional_list(data.tasks),
         action_noise_std=data.action_noise_std,
+        action_noise_hold_steps=data.action_noise_hold_steps,
         terminate_on_success=data.terminate_on_success,
         **_rollout_options(data),
         **run,

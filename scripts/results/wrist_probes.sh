@@ -1,39 +1,64 @@
 #!/usr/bin/env bash
-# The wrist-camera protocol probes of docs/RESULTS.md (issue 7): on the gripperPOV video of
-# `CAMERA=gripperPOV ... scripts/results/metaworld.sh` (which must have run: its data are reused),
-# dlam with scale-invariant relations at 1500 (three training seeds), 3000 and 6000 steps (the
-# budget trend, everything else fixed), at 1500 steps with decoder source masking, with twice
-# the learning rate and with the prior ramped in, and dlam_no_relations with the KL prior
-# switched off (is the prior what collapses it?) and with the prior weight ramped in over the
-# first half of the run (KL annealing). One thread per run, all compared on the same held-out
-# windows.
+# The wrist-camera protocol probes of docs/RESULTS.md (issue 7), one knob at a time on the
+# gripperPOV video of `CAMERA=gripperPOV ... scripts/results/metaworld.sh` (which must have run:
+# its data are reused), all compared on the same held-out windows, one thread per run.
+#   ROUND=1 (default): dlam with scale-invariant relations at 1500 (three training seeds), 3000
+#     and 6000 steps (the budget trend, everything else fixed), at 1500 steps with decoder
+#     source masking, with twice the learning rate and with the prior ramped in, and
+#     dlam_no_relations with the KL prior switched off (is the prior what collapses it?) and
+#     with the prior weight ramped in over the first half of the run (KL annealing).
+#   ROUND=2: the decoder's access to the latent (the means broadcast to every source token) for
+#     lam and dlam, a set of gaps, a loss weighted towards changing pixels, twice the batch.
 # Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
 #
 #   scripts/results/wrist_probes.sh               # ~2.5 h on one core
+#   ROUND=2 scripts/results/wrist_probes.sh       # ~1.5 h on one core
 #
 # Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/results/common.sh
 export MUJOCO_GL=${MUJOCO_GL:-osmesa}
-out=${OUT:-runs/results/metaworld_gripper_probes}
-data=${DATA:-runs/results/metaworld_gripper/data}
+round=${ROUND:-1}
 seed=0
 si=model.scale_invariant_relations=true
 # name variant steps lr overrides (in comparison order; the overrides come last and win)
-probes=(
-  "dlam_1500 dlam 1500 1e-3 $si"
-  "dlam_1500_seed1 dlam 1500 1e-3 $si trainer.seed=1"
-  "dlam_1500_seed2 dlam 1500 1e-3 $si trainer.seed=2"
-  "dlam_3000 dlam 3000 1e-3 $si"
-  "dlam_6000 dlam 6000 1e-3 $si"
-  "dlam_mask50 dlam 1500 1e-3 $si model_size.decoder_source_mask_ratio=0.5"
-  "dlam_lr2e-3 dlam 1500 2e-3 $si"
-  "dlam_prior_warmup dlam 1500 1e-3 $si model.prior_warmup_steps=750"
-  "dlam_no_relations_1500 dlam_no_relations 1500 1e-3"
-  "dlam_no_relations_prior0 dlam_no_relations 1500 1e-3 model.prior_coef=0"
-  "dlam_no_relations_prior_warmup dlam_no_relations 1500 1e-3 model.prior_warmup_steps=750"
-)
+case $round in
+1)
+  out=${OUT:-runs/results/metaworld_gripper_probes}
+  probes=(
+    "dlam_1500 dlam 1500 1e-3 $si"
+    "dlam_1500_seed1 dlam 1500 1e-3 $si trainer.seed=1"
+    "dlam_1500_seed2 dlam 1500 1e-3 $si trainer.seed=2"
+    "dlam_3000 dlam 3000 1e-3 $si"
+    "dlam_6000 dlam 6000 1e-3 $si"
+    "dlam_mask50 dlam 1500 1e-3 $si model_size.decoder_source_mask_ratio=0.5"
+    "dlam_lr2e-3 dlam 1500 2e-3 $si"
+    "dlam_prior_warmup dlam 1500 1e-3 $si model.prior_warmup_steps=750"
+    "dlam_no_relations_1500 dlam_no_relations 1500 1e-3"
+    "dlam_no_relations_prior0 dlam_no_relations 1500 1e-3 model.prior_coef=0"
+    "dlam_no_relations_prior_warmup dlam_no_relations 1500 1e-3 model.prior_warmup_steps=750"
+  )
+  ;;
+2)
+  out=${OUT:-runs/results/metaworld_gripper_probes2}
+  broadcast=model_size.decoder_latent_broadcast=true
+  probes=(
+    "lam_1500 lam 1500 1e-3"
+    "lam_broadcast lam 1500 1e-3 $broadcast"
+    "dlam_1500 dlam 1500 1e-3 $si"
+    "dlam_broadcast dlam 1500 1e-3 $si $broadcast"
+    "dlam_gaps_10_20 dlam 1500 1e-3 $si sampler.gaps=[10,20]"
+    "dlam_change_weight dlam 1500 1e-3 $si model.rec_change_weight=3"
+    "dlam_batch32 dlam 1500 1e-3 $si trainer.batch_size=32"
+  )
+  ;;
+*)
+  echo "ROUND must be 1 or 2, got $round" >&2
+  exit 2
+  ;;
+esac
+data=${DATA:-runs/results/metaworld_gripper/data}
 train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.batch_size=16 optim.warmup_steps=40)
 evaluation=(data_path="$data" camera=gripperPOV gap=10 num_windows=128 autocast_bf16=true)

@@ -53,7 +53,7 @@ class FakePolicy:
     calls = 0
     fail_at: int | None = None
 
-    def __init__(self, task, *, noise_std, seed):
+    def __init__(self, task, *, noise_std, noise_hold_steps, seed):
         self.task = task
 
     def __call__(self):

@@ -55,6 +55,23 @@ class TestMetaWorldExpertPolicy:
         noisy[0].reset_noise()
         torch.testing.assert_close(noisy[0](observations(64))[ACTION_KEY], actions[0])
 
+    def test_held_noise_is_renewed_every_hold_steps(self) -> None:
+        obs = observations(64)
+        clean = MetaWorldExpertPolicy("reach")(obs.clone())[ACTION_KEY]
+        held = MetaWorldExpertPolicy("reach", noise_std=0.05, noise_hold_steps=3, seed=7)
+        actions = [held(obs.clone())[ACTION_KEY] for _ in range(7)]
+        # one draw per block of three calls: equal inside a block, different across blocks
+        for block in (actions[0:3], actions[3:6]):
+            for action in block[1:]:
+                torch.testing.assert_close(action, block[0])
+        assert not torch.equal(actions[2], actions[3]) and not torch.equal(actions[5], actions[6])
+        # the first draw is the white-noise policy's first draw, from the same generator
+        white = MetaWorldExpertPolicy("reach", noise_std=0.05, seed=7)(obs.clone())[ACTION_KEY]
+        torch.testing.assert_close(actions[0], white)
+        assert not torch.equal(actions[0], clean)
+        held.reset_noise()
+        torch.testing.assert_close(held(obs.clone())[ACTION_KEY], actions[0])
+
     def test_any_batch_shape(self) -> None:
         policy = MetaWorldExpertPolicy("reach-v3")
         assert isinstance(policy, TensorDictModuleBase)
@@ -82,3 +99,5 @@ class TestMetaWorldExpertPolicy:
             MetaWorldExpertPolicy("reech")
         with pytest.raises(ValueError, match="noise_std must be non-negative"):
             MetaWorldExpertPolicy("reach", noise_std=-1.0)
+        with pytest.raises(ValueError, match="noise_hold_steps must be at least 1"):
+            MetaWorldExpertPolicy("reach", noise_std=0.1, noise_hold_steps=0)
