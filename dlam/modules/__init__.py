@@ -7,7 +7,7 @@ from dlam.modules.config import (
     build_encoder,
     build_model,
 )
-from dlam.modules.decoder import SourceConditionedDecoder
+from dlam.modules.decoder import LatentScaleNorm, SourceConditionedDecoder
 from dlam.modules.encoder import RelationalEncoder, TransitionEncoder, TransitionOutput
 from dlam.modules.flow_actor import (
     ChunkExecutor,
@@ -36,6 +36,7 @@ __all__ = [
     "MODEL_PRESETS",
     "Attention",
     "GaussianHead",
+    "LatentScaleNorm",
     "ModelConfig",
     "PatchTokenizer",
     "RelationalEncoder",

@@ -35,6 +35,8 @@ class ModelConfig:
             (a departure from the paper; 0 = off).
         decoder_latent_broadcast: also add a linear map of all means to every source token in
             the decoder (a departure from the paper; off).
+        decoder_latent_norm: the decoder reads the means divided by their root mean square
+            (:class:`dlam.modules.LatentScaleNorm`; a departure from the paper; off).
         log_var_min, log_var_max: the clip bounds ℓ_min, ℓ_max.
         quantize: VQ the means (``lam`` only, the Genie/LAPA-style baseline).
         num_codes: VQ codebook size.
@@ -56,6 +58,7 @@ class ModelConfig:
     fusion: str = "late"
     decoder_source_mask_ratio: float = 0.0
     decoder_latent_broadcast: bool = False
+    decoder_latent_norm: bool = False
     log_var_min: float = -10.0
     log_var_max: float = 2.0
     quantize: bool = False
@@ -134,6 +137,7 @@ def build_decoder(config: ModelConfig) -> SourceConditionedDecoder:
         **_trunk_kwargs(config, config.decoder_depth),
         source_mask_ratio=config.decoder_source_mask_ratio,
         latent_broadcast=config.decoder_latent_broadcast,
+        latent_norm=config.decoder_latent_norm,
     )
 
 

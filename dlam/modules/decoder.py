@@ -8,7 +8,42 @@ from torch import nn
 from dlam.modules.tokenizer import PatchTokenizer, StemKind, unpatchify
 from dlam.modules.transformer import AttentionImpl, Transformer
 
-__all__ = ["SourceConditionedDecoder"]
+__all__ = ["LatentScaleNorm", "SourceConditionedDecoder"]
+
+
+class LatentScaleNorm(nn.Module):
+    """Divides the means by one scalar, their root mean square, so the decoder reads them at
+    unit scale however small the KL prior has made them.
+
+    In training the scale is that of the batch (over ``B, K, d``, not differentiated) and a
+    running average of it is kept; in evaluation the running average is used, as
+    :class:`torch.nn.BatchNorm1d` does. One scalar for all tokens and dimensions keeps the
+    geometry of the latent space (sums, negation, ratios of lengths) and maps z = 0 to 0.
+
+    Args:
+        momentum (float): weight of each new batch in the running average. Defaults to 0.01.
+        eps (float): added to the scale. Defaults to 1e-8.
+
+    Shape:
+        - loc: ``[B, K, d]``; output: same.
+    """
+
+    def __init__(self, momentum: float = 0.01, eps: float = 1e-8) -> None:
+        super().__init__()
+        if not 0 < momentum <= 1:
+            raise ValueError(f"momentum must lie in (0, 1], got {momentum}")
+        self.momentum = momentum
+        self.eps = eps
+        self.register_buffer("running_rms", torch.ones(()))
+
+    def forward(self, loc: torch.Tensor) -> torch.Tensor:
+        if self.training:
+            rms = loc.detach().float().square().mean().sqrt()
+            with torch.no_grad():
+                self.running_rms.lerp_(rms, self.momentum)
+        else:
+            rms = self.running_rms
+        return loc / (rms + self.eps).to(loc.dtype)
 
 
 class SourceConditionedDecoder(nn.Module):
@@ -35,6 +70,9 @@ class SourceConditionedDecoder(nn.Module):
             tokens, a linear map of all K·d means is added to every source token, a direct
             conditioning path that does not depend on attention learning to read the latent
             tokens first.
+        latent_norm (bool): a departure from the paper, off by default: the decoder reads the
+            means divided by their root mean square (:class:`LatentScaleNorm`), so that the
+            scale to which the KL prior shrinks them does not set how strongly it can use them.
 
     Shape:
         - source: float ``[B, C, H, W]`` in [0, 1]; loc: ``[B, K, d]``.
@@ -57,6 +95,7 @@ class SourceConditionedDecoder(nn.Module):
         attn_impl: AttentionImpl = "math",
         source_mask_ratio: float = 0.0,
         latent_broadcast: bool = False,
+        latent_norm: bool = False,
     ) -> None:
         super().__init__()
         if not 0 <= source_mask_ratio < 1:
@@ -67,6 +106,7 @@ class SourceConditionedDecoder(nn.Module):
         self.latent_dim = latent_dim
         self.patch_size = patch_size
         self.tokenizer = PatchTokenizer(image_size, patch_size, width, channels=channels, stem=stem)
+        self.latent_norm = LatentScaleNorm() if latent_norm else None
         self.latent_proj = nn.Linear(latent_dim, width)
         self.broadcast_proj = (
             nn.Linear(num_latents * latent_dim, width) if latent_broadcast else None
@@ -89,6 +129,8 @@ class SourceConditionedDecoder(nn.Module):
         if self.training and self.mask_token is not None:
             masked = torch.rand(tokens.shape[:2], device=tokens.device) < self.source_mask_ratio
             tokens = torch.where(masked[..., None], self.mask_token.to(tokens.dtype), tokens)
+        if self.latent_norm is not None:
+            loc = self.latent_norm(loc)
         loc = loc.to(tokens.dtype)
         if self.broadcast_proj is not None:
             tokens = tokens + self.broadcast_proj(loc.flatten(1))[:, None]

@@ -7,7 +7,9 @@
 #                              seed $seed and OVERRIDE... (one thread, resumable, skipped if done)
 #   pretrain_and_compare       pretrains every VARIANTS on the arrays train / evaluation into
 #                              $out/seed$seed/<variant> (one seed, one thread each), then compares
-#                              them in $out/seed$seed/compare (the simulator benchmarks' loop)
+#                              them in $out/seed$seed/compare (the simulator benchmarks' loop;
+#                              PRETRAIN_ONLY=1 stops before the comparison, for a second job that
+#                              pretrains other VARIANTS of the same benchmark next to this one)
 #   train_and_evaluate_policies  for every POLICIES (action_only, or a variant whose encoder is
 #                              $pre/seed$seed/<variant>): labels $data with that encoder, trains
 #                              a policy on the array policy_train into $trained_root/seed$seed/
@@ -80,6 +82,7 @@ pretrain_and_compare() {
     pretrain_run "$dir" "$variant"
     ckpts+=("$dir")
   done
+  [ -n "${PRETRAIN_ONLY:-}" ] && return 0
   list=$(IFS=,; echo "${ckpts[*]}")
   timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare checkpoints="[$list]" \
     names="[$(echo "$VARIANTS" | tr ' ' ',')]" "${evaluation[@]}" plots=true \

@@ -5,6 +5,8 @@
 # episodes).
 # Resumable: rerunning skips what is finished. TASKS=[reach,door-open] narrows the task set.
 # EXTRA="model.scale_invariant_relations=true" appends pretraining overrides (recorded in run_info).
+# NOISE=0.5 adds Gaussian noise of that std to the experts' actions, each draw held for
+# NOISE_HOLD (default 10) steps.
 #
 #   scripts/results/metaworld.sh                  # ~60 min on one core
 #   CAMERA=gripperPOV STEPS=1500 OUT=runs/results/metaworld_gripper \
@@ -22,7 +24,8 @@ episodes=${EPISODES:-2}
 seed=${SEED:-0}
 camera=${CAMERA:-corner2}
 collect=(data.path="$data" data.episodes_per_task="$episodes" data.max_episode_steps=150
-  "data.cameras=[$camera]" data.heldout_fraction=0.1 ${TASKS:+data.tasks=$TASKS})
+  "data.cameras=[$camera]" data.heldout_fraction=0.1 ${TASKS:+data.tasks=$TASKS}
+  ${NOISE:+data.action_noise_std=$NOISE data.action_noise_hold_steps=${NOISE_HOLD:-10}})
 train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40 ${EXTRA:-})
 evaluation=(data_path="$data" camera="$camera" gap=10 num_windows=128 autocast_bf16=true)

@@ -9,6 +9,9 @@
 #     with the prior weight ramped in over the first half of the run (KL annealing).
 #   ROUND=2: the decoder's access to the latent (the means broadcast to every source token) for
 #     lam and dlam, a set of gaps, a loss weighted towards changing pixels, twice the batch.
+#   ROUND=3: on the video of `NOISE=0.5 CAMERA=gripperPOV ... metaworld.sh` (experts with held
+#     action noise): dlam without its KL prior, and with the decoder reading the means at
+#     unit scale (model_size.decoder_latent_norm).
 # Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
 #
 #   scripts/results/wrist_probes.sh               # ~2.5 h on one core
@@ -23,6 +26,7 @@ round=${ROUND:-1}
 seed=0
 si=model.scale_invariant_relations=true
 # name variant steps lr overrides (in comparison order; the overrides come last and win)
+video=runs/results/metaworld_gripper/data  # whose held-out windows every probe is compared on
 case $round in
 1)
   out=${OUT:-runs/results/metaworld_gripper_probes}
@@ -53,12 +57,22 @@ case $round in
     "dlam_batch32 dlam 1500 1e-3 $si trainer.batch_size=32"
   )
   ;;
+3)
+  out=${OUT:-runs/results/metaworld_gripper_noisy_probes}
+  video=runs/results/metaworld_gripper_noisy/data
+  probes=(
+    "lam lam 1500 1e-3"
+    "dlam dlam 1500 1e-3 $si"
+    "dlam_prior0 dlam 1500 1e-3 $si model.prior_coef=0"
+    "dlam_latent_norm dlam 1500 1e-3 $si model_size.decoder_latent_norm=true"
+  )
+  ;;
 *)
-  echo "ROUND must be 1 or 2, got $round" >&2
+  echo "ROUND must be 1, 2 or 3, got $round" >&2
   exit 2
   ;;
 esac
-data=${DATA:-runs/results/metaworld_gripper/data}
+data=${DATA:-$video}
 train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.batch_size=16 optim.warmup_steps=40)
 evaluation=(data_path="$data" camera=gripperPOV gap=10 num_windows=128 autocast_bf16=true)

@@ -8,6 +8,7 @@ from dlam.modules import (
     MODEL_PRESETS,
     Attention,
     GaussianHead,
+    LatentScaleNorm,
     PatchTokenizer,
     TripletDecoder,
     TripletEncoder,
@@ -184,3 +185,32 @@ def test_decoder_latent_broadcast_reaches_every_source_token(tiny_config):
     tiny_config.decoder_latent_broadcast = False
     _, plain = build_model(tiny_config, "dlam")
     assert plain.broadcast_proj is None
+
+
+class TestLatentScaleNorm:
+    def test_batch_scale_in_training_running_scale_in_evaluation(self):
+        norm = LatentScaleNorm(momentum=0.5)
+        loc = torch.tensor([[[3.0, -4.0]], [[0.0, 0.0]]], requires_grad=True)  # [B=2, K=1, d=2]
+        rms = (25.0 / 4) ** 0.5  # sqrt(mean of 9, 16, 0, 0)
+        out = norm(loc)
+        torch.testing.assert_close(out, loc.detach() / (rms + 1e-8))
+        torch.testing.assert_close(norm.running_rms, torch.tensor(0.5 * 1.0 + 0.5 * rms))
+        # the scale is not differentiated: the gradient of sum(out) is 1 / rms everywhere
+        (grad,) = torch.autograd.grad(out.sum(), loc)
+        torch.testing.assert_close(grad, torch.full_like(loc, 1 / (rms + 1e-8)))
+        norm.eval()
+        small = 1e-3 * torch.ones(2, 1, 2)
+        torch.testing.assert_close(norm(small), small / (norm.running_rms + 1e-8))
+        torch.testing.assert_close(norm(torch.zeros(2, 1, 2)), torch.zeros(2, 1, 2))
+
+    def test_decoder_reads_the_means_whatever_their_scale(self, tiny_config):
+        tiny_config.decoder_latent_norm = True
+        _, decoder = build_model(tiny_config, "dlam")
+        torch.nn.init.normal_(decoder.to_pixels.weight)  # a decoder whose output depends on z
+        source, loc = torch.rand(2, 3, 16, 16), torch.randn(2, 2, 4)
+        decoder.train()
+        torch.testing.assert_close(
+            decoder(source, loc), decoder(source, 0.01 * loc), rtol=1e-4, atol=1e-5
+        )
+        with pytest.raises(ValueError, match="momentum"):
+            LatentScaleNorm(momentum=0.0)
