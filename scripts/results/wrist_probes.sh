@@ -7,15 +7,17 @@
 #     source masking, with twice the learning rate and with the prior ramped in, and
 #     dlam_no_relations with the KL prior switched off (is the prior what collapses it?) and
 #     with the prior weight ramped in over the first half of the run (KL annealing).
-#   ROUND=2: the decoder's access to the latent (the means broadcast to every source token) for
-#     lam and dlam, a set of gaps, a loss weighted towards changing pixels, twice the batch.
+#   ROUND=2: the decoder's access to the latent (the means broadcast to every source token),
+#     for lam and dlam.
 #   ROUND=3: on the video of `NOISE=0.5 CAMERA=gripperPOV ... metaworld.sh` (experts with held
 #     action noise): dlam without its KL prior, and with the decoder reading the means at
-#     unit scale (model_size.decoder_latent_norm).
+#     unit scale (model_size.decoder_latent_norm), also at 3000 steps and with the relation
+#     weights ramped in.
 # Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
 #
 #   scripts/results/wrist_probes.sh               # ~2.5 h on one core
-#   ROUND=2 scripts/results/wrist_probes.sh       # ~1.5 h on one core
+#   ROUND=2 scripts/results/wrist_probes.sh       # ~30 min on one core
+#   ROUND=3 scripts/results/wrist_probes.sh       # ~1 h on one core
 #
 # Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md).
 set -euo pipefail
@@ -52,19 +54,19 @@ case $round in
     "lam_broadcast lam 1500 1e-3 $broadcast"
     "dlam_1500 dlam 1500 1e-3 $si"
     "dlam_broadcast dlam 1500 1e-3 $si $broadcast"
-    "dlam_gaps_10_20 dlam 1500 1e-3 $si sampler.gaps=[10,20]"
-    "dlam_change_weight dlam 1500 1e-3 $si model.rec_change_weight=3"
-    "dlam_batch32 dlam 1500 1e-3 $si trainer.batch_size=32"
   )
   ;;
 3)
   out=${OUT:-runs/results/metaworld_gripper_noisy_probes}
   video=runs/results/metaworld_gripper_noisy/data
+  norm=model_size.decoder_latent_norm=true
   probes=(
     "lam lam 1500 1e-3"
     "dlam dlam 1500 1e-3 $si"
     "dlam_prior0 dlam 1500 1e-3 $si model.prior_coef=0"
-    "dlam_latent_norm dlam 1500 1e-3 $si model_size.decoder_latent_norm=true"
+    "dlam_latent_norm dlam 1500 1e-3 $si $norm"
+    "dlam_latent_norm_3000 dlam 3000 1e-3 $si $norm"
+    "dlam_latent_norm_relation_warmup dlam 1500 1e-3 $si $norm model.relation_warmup_steps=750"
   )
   ;;
 *)
