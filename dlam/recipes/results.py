@@ -135,6 +135,59 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "shared the two cores with several.",
         False,
     ),
+    "metaworld_gripper_probes2": (
+        "Wrist-camera probes: the decoder's access to the latent",
+        "lam and dlam (with `model.scale_invariant_relations=true`) on the wrist-camera video at "
+        "1500 steps, each with `model_size.decoder_latent_broadcast=true` (a departure: a "
+        "linear map of all K·d means is added to every source token of the decoder, a path to "
+        "the latent that does not wait for attention to learn to read the K latent tokens) and "
+        "without it (the wrist-camera and scale-invariant probes' own runs, linked). Made by "
+        "`ROUND=2 scripts/results/wrist_probes.sh`.",
+        False,
+    ),
+    "metaworld_gripper_noisy": (
+        "MetaWorld with the wrist camera, experts with held action noise",
+        "The wrist-camera recipe (all 50 tasks, two episodes each, 150 steps, gripperPOV, "
+        "64 px, k = 10) with Gaussian noise of standard deviation 0.5 added to the scripted "
+        "experts' actions, each draw held for 10 steps (`data.action_noise_std=0.5 "
+        "data.action_noise_hold_steps=10`, a change of the data, not of the method). A "
+        "scripted expert is a function of the state, so on clean expert video the next frames "
+        "follow largely from the current one, and a clean episode ends in a robot that holds "
+        "still; held noise makes the motion over a gap something the source frame does not "
+        "reveal, as a human operator's is. The probe target is the executed (noisy) action. "
+        "lam, dlam_no_relations and dlam with scale-invariant relations, seed 0. Made by "
+        "`CAMERA=gripperPOV STEPS=1500 NOISE=0.5 OUT=runs/results/metaworld_gripper_noisy "
+        "EXTRA=model.scale_invariant_relations=true VARIANTS=\"lam dlam_no_relations dlam\" "
+        "scripts/results/metaworld.sh`.",
+        False,
+    ),
+    "metaworld_gripper_noisy_probes": (
+        "Noisy-expert probes: DLAM's prior, the decoder reading the means at unit scale, seeds",
+        "On the noisy-expert wrist-camera video above, against its lam and dlam runs (linked), "
+        "all dlam runs with scale-invariant relations, 1500 steps unless named: dlam with "
+        "training seed 1; dlam with its KL prior switched off (`model.prior_coef=0`); dlam with "
+        "`model_size.decoder_latent_norm=true` (a departure: the decoder divides the means by "
+        "one scalar, their root mean square over the batch in training and a running average "
+        "of it in evaluation, so that the scale to which the KL prior shrinks them does not set "
+        "how strongly the decoder can use them; z = 0 still decodes as z = 0) with training "
+        "seeds 0, 1 and 2, at 3000 steps, and with the composition and reversal weights ramped "
+        "in over the first 750 steps (`model.relation_warmup_steps=750`). Made by "
+        "`ROUND=3 scripts/results/wrist_probes.sh`.",
+        False,
+    ),
+    "metaworld_gripper_noisy_norm": (
+        "The six variants on the noisy-expert wrist-camera video, the decoder reading the means "
+        "at unit scale",
+        "The candidate protocol of issue 7, every variant with the same settings: the "
+        "noisy-expert wrist-camera video, early fusion, `model.scale_invariant_relations=true` "
+        "and `model_size.decoder_latent_norm=true` (both departures; the first changes only "
+        "variants with relation terms), 1500 steps, seed 0. The dlam row is the noisy-expert "
+        "probes' dlam_latent_norm run (linked: the same overrides). Made by "
+        "`CAMERA=gripperPOV STEPS=1500 NOISE=0.5 DATA=runs/results/metaworld_gripper_noisy/data "
+        "OUT=runs/results/metaworld_gripper_noisy_norm EXTRA=\"model.scale_invariant_relations="
+        "true model_size.decoder_latent_norm=true\" scripts/results/metaworld.sh`.",
+        True,
+    ),
 }
 
 #: ``{store folder: (source folder under runs/results, encoder benchmark, title, description)}``:

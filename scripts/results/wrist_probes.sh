@@ -10,14 +10,14 @@
 #   ROUND=2: the decoder's access to the latent (the means broadcast to every source token),
 #     for lam and dlam.
 #   ROUND=3: on the video of `NOISE=0.5 CAMERA=gripperPOV ... metaworld.sh` (experts with held
-#     action noise): dlam without its KL prior, and with the decoder reading the means at
-#     unit scale (model_size.decoder_latent_norm), also at 3000 steps and with the relation
-#     weights ramped in.
+#     action noise): dlam with a second training seed, without its KL prior, and with the
+#     decoder reading the means at unit scale (model_size.decoder_latent_norm; three training
+#     seeds, also at 3000 steps and with the relation weights ramped in).
 # Resumable: rerunning skips what is finished. PROBES="dlam_6000" runs a subset (no comparison).
 #
 #   scripts/results/wrist_probes.sh               # ~2.5 h on one core
 #   ROUND=2 scripts/results/wrist_probes.sh       # ~30 min on one core
-#   ROUND=3 scripts/results/wrist_probes.sh       # ~1 h on one core
+#   ROUND=3 scripts/results/wrist_probes.sh       # ~1.5 h on one core
 #
 # Then: python -m dlam.recipes.results (regenerates docs/RESULTS.md).
 set -euo pipefail
@@ -63,8 +63,11 @@ case $round in
   probes=(
     "lam lam 1500 1e-3"
     "dlam dlam 1500 1e-3 $si"
+    "dlam_seed1 dlam 1500 1e-3 $si trainer.seed=1"
     "dlam_prior0 dlam 1500 1e-3 $si model.prior_coef=0"
     "dlam_latent_norm dlam 1500 1e-3 $si $norm"
+    "dlam_latent_norm_seed1 dlam 1500 1e-3 $si $norm trainer.seed=1"
+    "dlam_latent_norm_seed2 dlam 1500 1e-3 $si $norm trainer.seed=2"
     "dlam_latent_norm_3000 dlam 3000 1e-3 $si $norm"
     "dlam_latent_norm_relation_warmup dlam 1500 1e-3 $si $norm model.relation_warmup_steps=750"
   )
