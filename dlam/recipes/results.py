@@ -142,7 +142,9 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "linear map of all K·d means is added to every source token of the decoder, a path to "
         "the latent that does not wait for attention to learn to read the K latent tokens) and "
         "without it (the wrist-camera and scale-invariant probes' own runs, linked). Made by "
-        "`ROUND=2 scripts/results/wrist_probes.sh`.",
+        "`ROUND=2 scripts/results/wrist_probes.sh`; the two broadcast runs were finished outside "
+        "the script (its job was stopped while they trained), so their wall times run from "
+        "their logs' first line to the end of the process.",
         False,
     ),
     "metaworld_gripper_noisy": (
@@ -158,7 +160,8 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "lam, dlam_no_relations and dlam with scale-invariant relations, seed 0. Made by "
         "`CAMERA=gripperPOV STEPS=1500 NOISE=0.5 OUT=runs/results/metaworld_gripper_noisy "
         "EXTRA=model.scale_invariant_relations=true VARIANTS=\"lam dlam_no_relations dlam\" "
-        "scripts/results/metaworld.sh`.",
+        "scripts/results/metaworld.sh`; the collection was run first by hand with the "
+        "script's collect overrides, and its wall time is the process's elapsed time.",
         False,
     ),
     "metaworld_gripper_noisy_probes": (
