@@ -5,8 +5,12 @@
 #                              the synthetic benchmark's pretraining and evaluation overrides
 #   pretrain_run DIR VARIANT OVERRIDE...  pretrains VARIANT into DIR on the array train with
 #                              seed $seed and OVERRIDE... (one thread, resumable, skipped if done)
+#   reuse_run DIR SOURCE VARIANT OVERRIDE...  links DIR to the finished run SOURCE instead of
+#                              pretraining it, once SOURCE's saved config is checked to equal the
+#                              one pretrain_run DIR VARIANT OVERRIDE... would use (output_dir aside)
 #   pretrain_and_compare       pretrains every VARIANTS on the arrays train / evaluation into
-#                              $out/seed$seed/<variant> (one seed, one thread each), then compares
+#                              $out/seed$seed/<variant> (one seed, one thread each; REUSE="seed0/dlam=DIR"
+#                              links that run to an identical finished run DIR), then compares
 #                              them in $out/seed$seed/compare (the simulator benchmarks' loop;
 #                              PRETRAIN_ONLY=1 stops before the comparison, for a second job that
 #                              pretrains other VARIANTS of the same benchmark next to this one)
@@ -67,19 +71,51 @@ synthetic_protocol() {
     autocast_bf16=true)
 }
 
-pretrain_run() {
+# sets the array pretrain_overrides: pretrain_run's command line for DIR VARIANT OVERRIDE...
+set_pretrain_overrides() {
   local dir=$1 variant=$2
   shift 2
-  timed "$dir" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
-    trainer.seed="$seed" "$@" trainer.num_threads=1 trainer.checkpoint_every=250 \
-    trainer.log_every=50 trainer.progress=false output_dir="$dir" resume=true
+  pretrain_overrides=(model="$variant" "${train[@]}" trainer.seed="$seed" "$@"
+    trainer.num_threads=1 trainer.checkpoint_every=250 trainer.log_every=50
+    trainer.progress=false output_dir="$dir" resume=true)
+}
+
+pretrain_run() {
+  set_pretrain_overrides "$@"
+  timed "$1" "$py" -m dlam.recipes.pretrain "${pretrain_overrides[@]}"
+}
+
+reuse_run() {
+  local dir=$1 source=$2
+  shift 2
+  [ -e "$dir" ] && return 0
+  [ -e "$source/done" ] || { echo "reuse_run: $source is not a finished run" >&2; return 1; }
+  set_pretrain_overrides "$dir" "$@"
+  "$py" -m dlam.recipes.pretrain "${pretrain_overrides[@]}" --cfg job |
+    "$py" -c '
+import sys
+from omegaconf import OmegaConf
+wanted = OmegaConf.to_container(OmegaConf.create(sys.stdin.read()))
+saved = OmegaConf.to_container(OmegaConf.load(sys.argv[1] + "/.hydra/config.yaml"))
+wanted.pop("output_dir"), saved.pop("output_dir")
+if wanted != saved:
+    keys = sorted(k for k in wanted.keys() | saved.keys() if wanted.get(k) != saved.get(k))
+    sys.exit(f"reuse_run: {sys.argv[1]} was trained with another config (differs in {keys})")
+' "$source" || return 1
+  mkdir -p "$(dirname "$dir")"
+  ln -s "$(realpath "$source")" "$dir"
 }
 
 pretrain_and_compare() {
-  local ckpts=() variant dir list
+  local ckpts=() variant dir list reused
   for variant in $VARIANTS; do
     dir=$out/seed$seed/$variant
-    pretrain_run "$dir" "$variant"
+    reused=$(printf '%s\n' ${REUSE:-} | sed -n "s|^seed$seed/$variant=||p")
+    if [ -n "$reused" ]; then
+      reuse_run "$dir" "$reused" "$variant"
+    else
+      pretrain_run "$dir" "$variant"
+    fi
     ckpts+=("$dir")
   done
   [ -n "${PRETRAIN_ONLY:-}" ] && return 0
