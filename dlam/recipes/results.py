@@ -38,6 +38,12 @@ __all__ = [
     "render_document",
 ]
 
+#: The candidate protocol's environment for scripts/results/metaworld.sh (issue 7).
+_NOISY_NORM_ENV = (
+    "NOISE=0.5 DATA=runs/results/metaworld_gripper_noisy/data "
+    'EXTRA="model.scale_invariant_relations=true model_size.decoder_latent_norm=true"'
+)
+
 #: ``{folder: (title, description, show the paper-style comparison)}``, in document order.
 BENCHMARKS: dict[str, tuple[str, str, bool]] = {
     "synthetic": (
@@ -185,10 +191,36 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "noisy-expert wrist-camera video, early fusion, `model.scale_invariant_relations=true` "
         "and `model_size.decoder_latent_norm=true` (both departures; the first changes only "
         "variants with relation terms), 1500 steps, seed 0. The dlam row is the noisy-expert "
-        "probes' dlam_latent_norm run (linked: the same overrides). Made by "
-        "`CAMERA=gripperPOV STEPS=1500 NOISE=0.5 DATA=runs/results/metaworld_gripper_noisy/data "
-        "OUT=runs/results/metaworld_gripper_noisy_norm EXTRA=\"model.scale_invariant_relations="
-        "true model_size.decoder_latent_norm=true\" scripts/results/metaworld.sh`.",
+        "probes' dlam_latent_norm run (linked: the same overrides; `REUSE=\"seed0/dlam=runs/"
+        "results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm\"` makes the link after "
+        "checking that its saved config is this run's). Made by "
+        f"`CAMERA=gripperPOV STEPS=1500 {_NOISY_NORM_ENV} "
+        "OUT=runs/results/metaworld_gripper_noisy_norm scripts/results/metaworld.sh`.",
+        True,
+    ),
+    "metaworld_gripper_noisy_norm_3000": (
+        "The six variants under the candidate protocol at 3000 steps",
+        "The section above with twice the steps: 3000 per variant, seed 0, each variant "
+        "trained anew except dlam, whose row is the noisy-expert probes' dlam_latent_norm_3000 "
+        "run (linked by the script after checking that its saved config is this run's). Made by "
+        f"`CAMERA=gripperPOV STEPS=3000 {_NOISY_NORM_ENV} "
+        "OUT=runs/results/metaworld_gripper_noisy_norm_3000 REUSE=\"seed0/dlam=runs/results/"
+        "metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000\" "
+        "scripts/results/metaworld.sh`.",
+        True,
+    ),
+    "metaworld_gripper_noisy_norm_3000_seeds": (
+        "LAM, ALAM and DLAM over three training seeds under the candidate protocol at 3000 steps",
+        "The section above for lam, alam and dlam (the paper's main comparison) with training "
+        "seeds 0, 1 and 2 (the data and the "
+        "held-out windows are the same in every seed; seed 0 is the section above's runs, "
+        "linked by the script after checking their saved configs). Made by "
+        f"`CAMERA=gripperPOV STEPS=3000 {_NOISY_NORM_ENV} "
+        "OUT=runs/results/metaworld_gripper_noisy_norm_3000_seeds VARIANTS=\"lam alam dlam\" "
+        "SEEDS=\"0 1 2\" REUSE=\"seed0/lam=runs/results/metaworld_gripper_noisy_norm_3000/"
+        "seed0/lam seed0/alam=runs/results/metaworld_gripper_noisy_norm_3000/seed0/alam "
+        "seed0/dlam=runs/results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000\" "
+        "scripts/results/metaworld.sh`.",
         True,
     ),
 }
