@@ -4,7 +4,8 @@
 # each on the same data for every training seed of SEEDS (default 0), and compare them per seed
 # on the same held-out windows (held-out episodes).
 # Resumable: rerunning skips what is finished. TASKS=[reach,door-open] narrows the task set.
-# EXTRA="model.scale_invariant_relations=true" appends pretraining overrides (recorded in run_info).
+# EXTRA="model.scale_invariant_relations=true" appends pretraining overrides (recorded in run_info);
+# REUSE="seed0/dlam=DIR" links that run to the identical finished run DIR (see common.sh).
 # NOISE=0.5 adds Gaussian noise of that std to the experts' actions, each draw held for
 # NOISE_HOLD (default 10) steps.
 #
@@ -30,7 +31,7 @@ train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40 ${EXTRA:-})
 evaluation=(data_path="$data" camera="$camera" gap=10 num_windows=128 autocast_bf16=true)
 run_info "$out" steps="$steps" seeds="$seeds" variants="$VARIANTS" collect="${collect[*]}" \
-  pretrain="${train[*]}" evaluate="${evaluation[*]}"
+  pretrain="${train[*]}" evaluate="${evaluation[*]}" ${REUSE:+"reuse=$REUSE"}
 timed "$out/collect" "$py" -m dlam.recipes.collect "${collect[@]}" progress=false
 for seed in $seeds; do
   pretrain_and_compare
