@@ -91,17 +91,21 @@ reuse_run() {
   [ -e "$dir" ] && return 0
   [ -e "$source/done" ] || { echo "reuse_run: $source is not a finished run" >&2; return 1; }
   set_pretrain_overrides "$dir" "$@"
-  "$py" -m dlam.recipes.pretrain "${pretrain_overrides[@]}" --cfg job |
-    "$py" -c '
-import sys
-from omegaconf import OmegaConf
-wanted = OmegaConf.to_container(OmegaConf.create(sys.stdin.read()))
-saved = OmegaConf.to_container(OmegaConf.load(sys.argv[1] + "/.hydra/config.yaml"))
-wanted.pop("output_dir"), saved.pop("output_dir")
-if wanted != saved:
-    keys = sorted(k for k in wanted.keys() | saved.keys() if wanted.get(k) != saved.get(k))
-    sys.exit(f"reuse_run: {sys.argv[1]} was trained with another config (differs in {keys})")
-' "$source" || return 1
+  local tmp override groups=()
+  tmp=$(mktemp -d)
+  # the same choices without value overrides (dotted keys): the defaults of later-added fields
+  for override in "${pretrain_overrides[@]}"; do
+    [[ ${override%%=*} == *.* ]] || groups+=("$override")
+  done
+  "$py" -m dlam.recipes.pretrain "${pretrain_overrides[@]}" --cfg job >"$tmp/wanted.yaml" &&
+    "$py" -m dlam.recipes.pretrain "${groups[@]}" --cfg job >"$tmp/defaults.yaml" &&
+    "$py" scripts/results/same_config.py "$tmp/wanted.yaml" "$source/.hydra/config.yaml" \
+      "$tmp/defaults.yaml" || {
+    echo "reuse_run: $source was trained with another config than $dir would be" >&2
+    rm -rf "$tmp"
+    return 1
+  }
+  rm -rf "$tmp"
   mkdir -p "$(dirname "$dir")"
   ln -s "$(realpath "$source")" "$dir"
 }

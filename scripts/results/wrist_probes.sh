@@ -27,7 +27,9 @@ export MUJOCO_GL=${MUJOCO_GL:-osmesa}
 round=${ROUND:-1}
 seed=0
 si=model.scale_invariant_relations=true
-# name variant steps lr overrides (in comparison order; the overrides come last and win)
+# name variant steps lr overrides (in comparison order; the overrides come last and win);
+# links: name=DIR, a probe that is the identical finished run DIR of another section (linked by
+# reuse_run after checking its saved config, not retrained)
 video=runs/results/metaworld_gripper/data  # whose held-out windows every probe is compared on
 case $round in
 1)
@@ -45,6 +47,8 @@ case $round in
     "dlam_no_relations_prior0 dlam_no_relations 1500 1e-3 model.prior_coef=0"
     "dlam_no_relations_prior_warmup dlam_no_relations 1500 1e-3 model.prior_warmup_steps=750"
   )
+  links=(dlam_1500=runs/results/metaworld_gripper_si/seed0/dlam
+    dlam_no_relations_1500=runs/results/metaworld_gripper/seed0/dlam_no_relations)
   ;;
 2)
   out=${OUT:-runs/results/metaworld_gripper_probes2}
@@ -55,13 +59,15 @@ case $round in
     "dlam_1500 dlam 1500 1e-3 $si"
     "dlam_broadcast dlam 1500 1e-3 $si $broadcast"
   )
+  links=(lam_1500=runs/results/metaworld_gripper/seed0/lam
+    dlam_1500=runs/results/metaworld_gripper_si/seed0/dlam)
   ;;
 3)
   out=${OUT:-runs/results/metaworld_gripper_noisy_probes}
   video=runs/results/metaworld_gripper_noisy/data
   norm=model_size.decoder_latent_norm=true
   probes=(
-    "lam lam 1500 1e-3"
+    "lam lam 1500 1e-3 $si"
     "dlam dlam 1500 1e-3 $si"
     "dlam_seed1 dlam 1500 1e-3 $si trainer.seed=1"
     "dlam_prior0 dlam 1500 1e-3 $si model.prior_coef=0"
@@ -71,6 +77,8 @@ case $round in
     "dlam_latent_norm_3000 dlam 3000 1e-3 $si $norm"
     "dlam_latent_norm_relation_warmup dlam 1500 1e-3 $si $norm model.relation_warmup_steps=750"
   )
+  links=(lam=runs/results/metaworld_gripper_noisy/seed0/lam
+    dlam=runs/results/metaworld_gripper_noisy/seed0/dlam)
   ;;
 *)
   echo "ROUND must be 1, 2 or 3, got $round" >&2
@@ -88,8 +96,14 @@ for line in "${probes[@]}"; do
   read -r name variant steps lr overrides <<<"$line"
   names+=("$name") ckpts+=("$out/seed$seed/$name")
   [ -n "${PROBES:-}" ] && [[ " $PROBES " != *" $name "* ]] && continue
+  reused=$(printf '%s\n' "${links[@]}" | sed -n "s|^$name=||p")
   # shellcheck disable=SC2086  # overrides: several words
-  pretrain_run "$out/seed$seed/$name" "$variant" trainer.steps="$steps" optim.lr="$lr" $overrides
+  if [ -n "$reused" ]; then
+    reuse_run "$out/seed$seed/$name" "$reused" "$variant" trainer.steps="$steps" optim.lr="$lr" \
+      $overrides
+  else
+    pretrain_run "$out/seed$seed/$name" "$variant" trainer.steps="$steps" optim.lr="$lr" $overrides
+  fi
 done
 [ -n "${PROBES:-}" ] && exit 0
 timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare \
