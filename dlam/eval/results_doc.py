@@ -467,8 +467,15 @@ def _comparison_parts(bench: Benchmark) -> list[str]:
             relations_table(bench),
             "### Reconstruction over 3k–5k",
             reconstruction_table(bench),
-            "### Ablation layout (paper Table 3): cumulative decoding, averaged over 3k–5k",
-            ablation_table(bench),
+            *(
+                [
+                    "### Ablation layout (paper Table 3): cumulative decoding, averaged over "
+                    "3k–5k",
+                    ablation_table(bench),
+                ]
+                if sum(v in bench.variants for v in ABLATION_VARIANTS) > 1
+                else []
+            ),
             "### The paper's claims, checked",
             markdown_table(["claim", "verdict"], [list(c) for c in claim_checks(bench)]),
             figures,

@@ -129,6 +129,16 @@ def test_collapsed_benchmark_shows_no_paper_comparison() -> None:
     assert "| dlam | 0/2 | +3.00 ± 0.71 |" in informative
 
 
+def test_ablation_layout_needs_two_ablation_rows() -> None:
+    bench = two_seed_benchmark()  # alam and dlam: one row of the ablation
+    assert "### Ablation layout" not in render_benchmark(bench, title="t", description="d")
+    for s in bench.seeds:
+        s.metrics["dlam_rho0"] = s.metrics["alam"]
+    rendered = render_benchmark(bench, title="t", description="d")
+    assert "### Ablation layout" in rendered
+    assert "| dlam_rho0 | 20.000 ± 0.000 |" in rendered
+
+
 def test_ablation_claim_reports_paired_difference() -> None:
     seeds = []
     for seed, full_psnr in ((0, 21.0), (1, 23.0)):
