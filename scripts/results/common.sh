@@ -8,6 +8,8 @@
 #   reuse_run DIR SOURCE VARIANT OVERRIDE...  links DIR to the finished run SOURCE instead of
 #                              pretraining it, once SOURCE's saved config is checked to equal the
 #                              one pretrain_run DIR VARIANT OVERRIDE... would use (output_dir aside)
+#   pretrain_or_reuse KEY DIR VARIANT OVERRIDE...  reuse_run DIR SOURCE VARIANT OVERRIDE... when
+#                              the array links holds KEY=SOURCE, else pretrain_run DIR VARIANT ...
 #   pretrain_and_compare       pretrains every VARIANTS on the arrays train / evaluation into
 #                              $out/seed$seed/<variant> (one seed, one thread each; REUSE="seed0/dlam=DIR"
 #                              links that run to an identical finished run DIR), then compares
@@ -91,7 +93,7 @@ reuse_run() {
   [ -e "$dir" ] && return 0
   [ -e "$source/done" ] || { echo "reuse_run: $source is not a finished run" >&2; return 1; }
   set_pretrain_overrides "$dir" "$@"
-  local tmp override groups=()
+  local tmp override groups=() same=true
   tmp=$(mktemp -d)
   # the same choices without value overrides (dotted keys): the defaults of later-added fields
   for override in "${pretrain_overrides[@]}"; do
@@ -100,26 +102,33 @@ reuse_run() {
   "$py" -m dlam.recipes.pretrain "${pretrain_overrides[@]}" --cfg job >"$tmp/wanted.yaml" &&
     "$py" -m dlam.recipes.pretrain "${groups[@]}" --cfg job >"$tmp/defaults.yaml" &&
     "$py" scripts/results/same_config.py "$tmp/wanted.yaml" "$source/.hydra/config.yaml" \
-      "$tmp/defaults.yaml" || {
-    echo "reuse_run: $source was trained with another config than $dir would be" >&2
-    rm -rf "$tmp"
-    return 1
-  }
+      "$tmp/defaults.yaml" || same=false
   rm -rf "$tmp"
+  if [ "$same" = false ]; then
+    echo "reuse_run: $source was trained with another config than $dir would be" >&2
+    return 1
+  fi
   mkdir -p "$(dirname "$dir")"
   ln -s "$(realpath "$source")" "$dir"
 }
 
+pretrain_or_reuse() {
+  local key=$1 source
+  shift
+  source=$(printf '%s\n' "${links[@]}" | sed -n "s|^$key=||p")
+  if [ -n "$source" ]; then
+    reuse_run "$1" "$source" "${@:2}"
+  else
+    pretrain_run "$@"
+  fi
+}
+
 pretrain_and_compare() {
-  local ckpts=() variant dir list reused
+  local ckpts=() variant dir list links
+  read -ra links <<<"${REUSE:-}"
   for variant in $VARIANTS; do
     dir=$out/seed$seed/$variant
-    reused=$(printf '%s\n' ${REUSE:-} | sed -n "s|^seed$seed/$variant=||p")
-    if [ -n "$reused" ]; then
-      reuse_run "$dir" "$reused" "$variant"
-    else
-      pretrain_run "$dir" "$variant"
-    fi
+    pretrain_or_reuse "seed$seed/$variant" "$dir" "$variant"
     ckpts+=("$dir")
   done
   [ -n "${PRETRAIN_ONLY:-}" ] && return 0

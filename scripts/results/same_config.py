@@ -40,7 +40,7 @@ def differences(
     lines = []
     for key in sorted((wanted.keys() | saved.keys()) - IGNORED):
         want = wanted.get(key, ABSENT)
-        have = saved.get(key, defaults.get(key, ABSENT) if key in wanted else ABSENT)
+        have = saved[key] if key in saved else defaults.get(key, ABSENT)
         if want == have:
             continue
         if key in saved:

@@ -96,14 +96,9 @@ for line in "${probes[@]}"; do
   read -r name variant steps lr overrides <<<"$line"
   names+=("$name") ckpts+=("$out/seed$seed/$name")
   [ -n "${PROBES:-}" ] && [[ " $PROBES " != *" $name "* ]] && continue
-  reused=$(printf '%s\n' "${links[@]}" | sed -n "s|^$name=||p")
   # shellcheck disable=SC2086  # overrides: several words
-  if [ -n "$reused" ]; then
-    reuse_run "$out/seed$seed/$name" "$reused" "$variant" trainer.steps="$steps" optim.lr="$lr" \
-      $overrides
-  else
-    pretrain_run "$out/seed$seed/$name" "$variant" trainer.steps="$steps" optim.lr="$lr" $overrides
-  fi
+  pretrain_or_reuse "$name" "$out/seed$seed/$name" "$variant" trainer.steps="$steps" \
+    optim.lr="$lr" $overrides
 done
 [ -n "${PROBES:-}" ] && exit 0
 timed "$out/seed$seed/compare" "$py" -m dlam.recipes.compare \
