@@ -4,7 +4,8 @@
 #   synthetic_protocol STEPS FUSION   sets the arrays synthetic_train and synthetic_evaluation:
 #                              the synthetic benchmark's pretraining and evaluation overrides
 #   pretrain_run DIR VARIANT OVERRIDE...  pretrains VARIANT into DIR on the array train with
-#                              seed $seed and OVERRIDE... (one thread, resumable, skipped if done)
+#                              seed $seed and OVERRIDE... (one thread, a checkpoint every 250
+#                              steps unless OVERRIDE says otherwise; resumable, skipped if done)
 #   reuse_run DIR SOURCE VARIANT OVERRIDE...  links DIR to the finished run SOURCE instead of
 #                              pretraining it, once SOURCE's saved config is checked to equal the
 #                              one pretrain_run DIR VARIANT OVERRIDE... would use (output_dir aside)
@@ -77,9 +78,9 @@ synthetic_protocol() {
 set_pretrain_overrides() {
   local dir=$1 variant=$2
   shift 2
-  pretrain_overrides=(model="$variant" "${train[@]}" trainer.seed="$seed" "$@"
-    trainer.num_threads=1 trainer.checkpoint_every=250 trainer.log_every=50
-    trainer.progress=false output_dir="$dir" resume=true)
+  pretrain_overrides=(model="$variant" "${train[@]}" trainer.seed="$seed" trainer.num_threads=1
+    trainer.checkpoint_every=250 trainer.log_every=50 trainer.progress=false "$@"
+    output_dir="$dir" resume=true)
 }
 
 pretrain_run() {

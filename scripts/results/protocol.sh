@@ -18,10 +18,9 @@ for variant in dlam_no_relations dlam; do
 done
 run_info "$out" steps="$steps" pretrain="${train[*]}" evaluate="${evaluation[*]}" \
   early_fusion_runs="$early"
+seed=0
 for variant in dlam_no_relations dlam; do
-  timed "$out/seed0/${variant}_late" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
-    trainer.seed=0 trainer.num_threads=1 trainer.checkpoint_every=200 trainer.log_every=50 \
-    trainer.progress=false output_dir="$out/seed0/${variant}_late" resume=true
+  pretrain_run "$out/seed0/${variant}_late" "$variant" trainer.checkpoint_every=200
 done
 timed "$out/seed0/compare" "$py" -m dlam.recipes.compare \
   checkpoints="[$early/dlam_no_relations,$out/seed0/dlam_no_relations_late,$early/dlam,$out/seed0/dlam_late]" \

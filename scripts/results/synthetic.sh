@@ -25,9 +25,7 @@ for seed in $seeds; do
   ckpts=()
   for variant in $VARIANTS; do
     dir=$out/seed$seed/$variant
-    timed "$dir" "$py" -m dlam.recipes.pretrain model="$variant" "${train[@]}" \
-      trainer.seed="$seed" trainer.num_threads=1 trainer.checkpoint_every=200 \
-      trainer.log_every=50 trainer.progress=false output_dir="$dir" resume=true
+    pretrain_run "$dir" "$variant" trainer.checkpoint_every=200
     ckpts+=("$dir")
   done
   list=$(IFS=,; echo "${ckpts[*]}")
