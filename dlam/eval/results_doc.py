@@ -204,6 +204,26 @@ def informativeness_table(bench: Benchmark) -> str:
     return markdown_table(header, rows)
 
 
+def gap_by_span_table(bench: Benchmark) -> str:
+    """Per span: the true z's gain over z = 0 (dB) and, in brackets, the PSNR of z = 0 decoding,
+    across seeds (a gap can be small because z = 0 decodes well, not only because z is unused)."""
+    spans = bench.seeds[0].metrics[bench.variants[0]]["informativeness"]["spans"]
+
+    def at(key: str, j: int) -> Callable[[Metrics], float]:
+        return lambda m: m["informativeness"][key]["mean"][j]
+
+    rows = [
+        [v]
+        + [
+            f"{seed_cell(bench.values(v, at('gap_zero_db', j)), 2, signed=True)} "
+            f"({seed_cell(bench.values(v, at('psnr_zero_z', j)), 2)})"
+            for j in range(len(spans))
+        ]
+        for v in bench.variants
+    ]
+    return markdown_table(["variant"] + [f"{s}k" for s in spans], rows)
+
+
 def relations_table(bench: Benchmark) -> str:
     """R_comp and R_rev per span band (length-aware probe), across seeds."""
     bands = list(bench.seeds[0].metrics[bench.variants[0]]["bands"])
@@ -435,6 +455,10 @@ def render_benchmark(
         "transitions). Probe R²: ridge probe from the k-gap means to the true summed action "
         "(MetaWorld) or displacement (synthetic), held-out episodes."
     )
+    parts += [
+        "True z − z = 0 by span (dB; in brackets the PSNR of decoding with z = 0):",
+        gap_by_span_table(bench),
+    ]
     if comparison:
         parts += _comparison_parts(bench)
     parts += ["### Cost", cost_table(bench)]

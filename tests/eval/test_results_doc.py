@@ -45,6 +45,7 @@ def fake_metrics(
         }
         for b in BANDS
     }
+    gap_curve = [gap - 0.5, gap, gap, gap + 0.5]  # its span mean is ``gap``
     return {
         "settings": {"bands": BANDS},
         "bands": bands,
@@ -56,6 +57,9 @@ def fake_metrics(
         "informativeness": {
             "collapsed": collapsed,
             "gap_zero_db_mean": gap,
+            "spans": SPANS,
+            "gap_zero_db": {"mean": gap_curve},
+            "psnr_zero_z": {"mean": [p + 1.0 - g for p, g in zip(psnr, gap_curve, strict=True)]},
             "gap_shuffled_db_mean": gap / 2,
             "mean_norm": 1.0,
             "active_fraction": 0.5,
@@ -332,3 +336,12 @@ def test_gather_policies_reads_training_facts_from_the_named_checkpoint(tmp_path
         "steps": 300, "batch_size": 32, "wall_s": 120.0, "eval_wall_s": 90.0
     }
     assert stored["results"]["dlam"]["tasks"]["reach"]["successes"] == 1
+
+
+def test_gap_by_span_shows_the_gap_and_the_zero_z_psnr_per_span() -> None:
+    rendered = render_benchmark(two_seed_benchmark(), title="t", description="d")
+    # dlam, span 1: gaps 3.5 - 0.5 and 2.5 - 0.5 dB, z = 0 PSNR 22 - 3 and 23 - 2 dB; span 2:
+    # gaps 3.5 and 2.5 dB, z = 0 PSNR 22 - 3.5 and 23 - 2.5 dB
+    assert "| dlam | +2.50 ± 0.71 (20.00 ± 1.41) | +3.00 ± 0.71 (19.50 ± 1.41) |" in rendered
+    # alam, span 4: gap 4.5 dB in both seeds, z = 0 PSNR 21 - 4.5
+    assert "| +4.50 ± 0.00 (16.50 ± 0.00) |" in rendered
