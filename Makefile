@@ -52,7 +52,8 @@ bench-libero: libero
 	$(PY) -m dlam.bench libero-env
 
 lint: install
-	$(VENV)/bin/ruff check dlam tests
+	$(VENV)/bin/ruff check dlam tests scripts
+	$(VENV)/bin/ruff format --check dlam tests scripts
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -30,8 +30,11 @@ SUBCOMMANDS: dict[str, str] = {
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Parses the subcommand and hands the remaining arguments to its ``main``."""
-    parser = argparse.ArgumentParser(prog="python -m dlam.bench", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m dlam.bench",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("subcommand", choices=sorted(SUBCOMMANDS))
     parser.add_argument("args", nargs=argparse.REMAINDER, help="options of the subcommand")
     parsed = parser.parse_args(sys.argv[1:] if argv is None else argv)

@@ -111,8 +111,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--dataset", default=None, help="dataset for the triplet sampler")
     args = parser.parse_args(argv)
     task, cameras = canonical_task(args.task), validate_cameras(args.cameras)
-    print(f"task={task} cameras={','.join(cameras)} resolution={args.resolution} "
-          f"steps={args.steps}")
+    print(
+        f"task={task} cameras={','.join(cameras)} resolution={args.resolution} steps={args.steps}"
+    )
 
     raw = RawMetaWorld(task, cameras, args.resolution, args.seed)
     env = make_metaworld_env(task, cameras=cameras, resolution=args.resolution, seed=args.seed)
@@ -152,8 +153,10 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     raw_fps, ours_fps = args.steps / seconds["raw"], args.steps / seconds["ours"]
     for name, fps in (("raw  metaworld", raw_fps), ("ours torchrl  ", ours_fps)):
-        print(f"{name} step+render: {fps:.1f} steps/s ({fps * len(cameras):.1f} frames/s over "
-              f"{len(cameras)} camera(s))")
+        print(
+            f"{name} step+render: {fps:.1f} steps/s ({fps * len(cameras):.1f} frames/s over "
+            f"{len(cameras)} camera(s))"
+        )
     for who in ("raw", "ours"):
         rates = " ".join(
             f"{camera}={args.steps / render_seconds[f'{who} {camera}']:.1f}"
@@ -161,8 +164,10 @@ def main(argv: Sequence[str] | None = None) -> None:
             for camera in cameras
         )
         print(f"per-camera render frames/s, {who:4s}: {rates}")
-    print(f"cpu cores busy in the step loops (process time / wall): {cores:.2f}; "
-          "below 1 means the machine is shared")
+    print(
+        f"cpu cores busy in the step loops (process time / wall): {cores:.2f}; "
+        "below 1 means the machine is shared"
+    )
     print(_sampling_line(args.dataset))
     print(f"ratio={ours_fps / raw_fps:.2f}")
 

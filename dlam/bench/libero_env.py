@@ -56,8 +56,9 @@ class RawLibero:
             camera_widths=resolution,
             hard_reset=hard_reset,
         )
-        path = os.path.join(get_libero_path("init_states"), task.problem_folder,
-                            task.init_states_file)
+        path = os.path.join(
+            get_libero_path("init_states"), task.problem_folder, task.init_states_file
+        )
         self.init_state = torch.load(path, weights_only=False)[0]
         self.reset()
 
@@ -93,12 +94,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--chunk", type=int, default=10, help="steps per alternation")
     parser.add_argument("--seed", type=int, default=7)
     args = parser.parse_args(argv)
-    print(f"suite={args.suite} task_id={args.task_id} cameras={','.join(LIBERO_CAMERAS)} "
-          f"resolution={args.resolution} steps={args.steps}")
+    print(
+        f"suite={args.suite} task_id={args.task_id} cameras={','.join(LIBERO_CAMERAS)} "
+        f"resolution={args.resolution} steps={args.steps}"
+    )
 
     start = time.perf_counter()
     ours = make_libero_env(
-        args.suite, args.task_id, resolution=args.resolution, seed=args.seed,
+        args.suite,
+        args.task_id,
+        resolution=args.resolution,
+        seed=args.seed,
         max_episode_steps=4 * args.steps + 50,
     )
     build_ours = time.perf_counter() - start
@@ -128,6 +134,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             for _ in range(n):
                 raw.step(actions[counters["raw"] % args.steps].astype(np.float64))
                 counters["raw"] += 1
+
         return run
 
     def ours_loop(fast: bool):
@@ -139,11 +146,14 @@ def main(argv: Sequence[str] | None = None) -> None:
                 _, td = ours.step_and_maybe_reset(td)
                 counters["ours"] += 1
             state["td"] = td
+
         return run
 
     loops = {
-        "raw default": raw_loop(False), "ours default": ours_loop(False),
-        "raw fast": raw_loop(True), "ours fast": ours_loop(True),
+        "raw default": raw_loop(False),
+        "ours default": ours_loop(False),
+        "raw fast": raw_loop(True),
+        "ours fast": ours_loop(True),
     }
     for loop in loops.values():  # warm-up
         loop(2)
@@ -153,16 +163,24 @@ def main(argv: Sequence[str] | None = None) -> None:
     ours.close()
 
     rate = {name: args.steps / value for name, value in seconds.items()}
-    print(f"build: ours {build_ours:.1f} s, raw {build_raw:.1f} s; reset + init state + 10-step "
-          f"wait: soft (ours) {soft_reset:.2f} s, hard (raw default) {hard_reset:.2f} s")
+    print(
+        f"build: ours {build_ours:.1f} s, raw {build_raw:.1f} s; reset + init state + 10-step "
+        f"wait: soft (ours) {soft_reset:.2f} s, hard (raw default) {hard_reset:.2f} s"
+    )
     for name, value in rate.items():
         print(f"{name:12s} step + 2 cameras: {value:.2f} steps/s ({1000 / value:.0f} ms/step)")
-    print(f"fast / default: raw {rate['raw fast'] / rate['raw default']:.2f}, "
-          f"ours {rate['ours fast'] / rate['ours default']:.2f}")
-    print(f"ours / raw: default {rate['ours default'] / rate['raw default']:.2f}, "
-          f"fast {rate['ours fast'] / rate['raw fast']:.2f}")
-    print(f"cpu cores busy in the step loops (process time / wall): {cores:.2f}; "
-          "below 1 means the machine is shared")
+    print(
+        f"fast / default: raw {rate['raw fast'] / rate['raw default']:.2f}, "
+        f"ours {rate['ours fast'] / rate['ours default']:.2f}"
+    )
+    print(
+        f"ours / raw: default {rate['ours default'] / rate['raw default']:.2f}, "
+        f"fast {rate['ours fast'] / rate['raw fast']:.2f}"
+    )
+    print(
+        f"cpu cores busy in the step loops (process time / wall): {cores:.2f}; "
+        "below 1 means the machine is shared"
+    )
     print(f"ratio={rate['ours fast'] / rate['raw fast']:.2f}")
 
 

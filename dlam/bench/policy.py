@@ -44,8 +44,10 @@ def time_chunk_generation(
         actors[mode] = actor.compile_for_inference() if mode == "compiled" else actor
     size = config.image_size
     obs = TensorDict(
-        {image_key(v): torch.randint(0, 256, (3, size, size), dtype=torch.uint8)
-         for v in config.views},
+        {
+            image_key(v): torch.randint(0, 256, (3, size, size), dtype=torch.uint8)
+            for v in config.views
+        },
         [],
     )
     if config.state_dim:
@@ -72,8 +74,11 @@ def time_chunk_generation(
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse options, time, print ``key=value`` lines."""
-    parser = argparse.ArgumentParser(prog="python -m dlam.bench policy", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m dlam.bench policy",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--views", nargs="+", default=["corner2", "gripperPOV"])
     parser.add_argument("--image-size", type=int, default=64)
     parser.add_argument("--width", type=int, default=128)
@@ -90,17 +95,27 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     threads = set_threads(args.threads)
     config = FlowActorConfig(
-        action_dim=4, horizon=args.horizon, views=tuple(args.views), image_size=args.image_size,
+        action_dim=4,
+        horizon=args.horizon,
+        views=tuple(args.views),
+        image_size=args.image_size,
         instructions=("reach the goal",),
         latent_views=() if args.action_only else tuple(args.views),
-        num_latents=args.num_latents, latent_dim=args.latent_dim, state_dim=4,
-        width=args.width, depth=args.depth, num_heads=args.heads, num_steps=args.num_steps,
+        num_latents=args.num_latents,
+        latent_dim=args.latent_dim,
+        state_dim=4,
+        width=args.width,
+        depth=args.depth,
+        num_heads=args.heads,
+        num_steps=args.num_steps,
     )
     medians = time_chunk_generation(config, repeats=args.repeats, compiled=not args.no_compile)
     print(f"threads={threads}")
-    print(f"views={len(config.views)} latent_streams={len(config.latent_views)} "
-          f"horizon={config.horizon} euler_steps={config.num_steps} width={config.width} "
-          f"depth={config.depth}")
+    print(
+        f"views={len(config.views)} latent_streams={len(config.latent_views)} "
+        f"horizon={config.horizon} euler_steps={config.num_steps} width={config.width} "
+        f"depth={config.depth}"
+    )
     if "compile_s" in medians:
         print(f"compile_s={medians.pop('compile_s'):.1f}")
     for name, seconds in medians.items():

@@ -147,7 +147,9 @@ def _episodes_v3(src: Path, info: dict[str, Any], video_keys: Sequence[str]) -> 
                     file_index=row[prefix + "file_index"],
                 )
                 episode.videos[key] = (
-                    src / path, row[prefix + "from_timestamp"], row[prefix + "to_timestamp"]
+                    src / path,
+                    row[prefix + "from_timestamp"],
+                    row[prefix + "to_timestamp"],
                 )
             episode.data_file = src / info["data_path"].format(
                 chunk_index=row["data/chunk_index"], file_index=row["data/file_index"]
@@ -257,7 +259,9 @@ def import_lerobot(
         if columns and not with_actions:
             logger.warning(
                 "pyarrow is not installed: importing %s frames only, without %s "
-                "(pip install pyarrow to import them).", src, list(columns),
+                "(pip install pyarrow to import them).",
+                src,
+                list(columns),
             )
     elif with_actions:
         _pyarrow("actions and states")
@@ -275,14 +279,20 @@ def import_lerobot(
         split_seed=split_seed,
         resume=resume and incomplete_path(dst).exists(),
         overwrite=overwrite,
-        info={"source": "lerobot", "src": str(src), "codebase_version": info.get(
-            "codebase_version"), "video_keys": video_keys, "crop": crop},
+        info={
+            "source": "lerobot",
+            "src": str(src),
+            "codebase_version": info.get("codebase_version"),
+            "video_keys": video_keys,
+            "crop": crop,
+        },
     )
     done = writer.sources
     report.resumed = len(writer.episodes)
     try:
-        for episode in tqdm(episodes, desc=f"import {src.name}", unit="episode",
-                            disable=not progress):
+        for episode in tqdm(
+            episodes, desc=f"import {src.name}", unit="episode", disable=not progress
+        ):
             source = f"episode_{episode.index:06d}"
             if source in done:
                 continue

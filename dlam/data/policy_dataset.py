@@ -221,8 +221,9 @@ class PolicyChunkSampler:
         self.horizon = horizon
         self.views = tuple(dataset.check_camera(v) for v in views)
         self.labels = labels
-        self.latent_views = tuple(latent_views if latent_views is not None else
-                                  (self.views if labels is not None else ()))
+        self.latent_views = tuple(
+            latent_views if latent_views is not None else (self.views if labels is not None else ())
+        )
         if self.latent_views and labels is None:
             raise ValueError(f"latent_views {list(self.latent_views)} need labels")
         if labels is not None:
@@ -236,7 +237,8 @@ class PolicyChunkSampler:
         self.frame_windows = frame_windows
         self.use_state = use_state and dataset.states is not None
         episodes = (
-            dataset.episodes if split is None
+            dataset.episodes
+            if split is None
             else [dataset.episodes[int(i)] for i in dataset.split(split)]
         )
         starts, stops, ids = [], [], []
@@ -286,7 +288,8 @@ class PolicyChunkSampler:
         out = TensorDict(
             {
                 ACTION_CHUNK_KEY: self.dataset.actions[action_rows.flatten()]
-                .view(batch, self.horizon, -1).float(),
+                .view(batch, self.horizon, -1)
+                .float(),
                 ACTION_IS_PAD_KEY: is_pad,
                 EPISODE_KEY: self._episode[rows],
                 INDEX_KEY: t,
@@ -311,9 +314,12 @@ class PolicyChunkSampler:
             out.set(latent_target_key(view), z.masked_fill(is_pad[..., None, None], 0.0))
         if self.use_state:
             out.set(STATE_KEY, self.dataset.states[t].float())
-        out.set(INSTRUCTION_KEY, NonTensorStack(
-            *(self._instruction[int(e)] for e in out[EPISODE_KEY]), batch_size=[batch]
-        ))
+        out.set(
+            INSTRUCTION_KEY,
+            NonTensorStack(
+                *(self._instruction[int(e)] for e in out[EPISODE_KEY]), batch_size=[batch]
+            ),
+        )
         return out
 
     def sample(self, batch_size: int) -> TensorDict:

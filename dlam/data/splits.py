@@ -22,9 +22,7 @@ def check_heldout_fraction(heldout_fraction: float) -> float:
     return float(heldout_fraction)
 
 
-def assign_splits(
-    tasks: Sequence[str], *, heldout_fraction: float, seed: int = 0
-) -> list[str]:
+def assign_splits(tasks: Sequence[str], *, heldout_fraction: float, seed: int = 0) -> list[str]:
     """Assigns each episode to ``"train"`` or ``"heldout"``.
 
     Each task holds out ``round(n_task * heldout_fraction)`` of its episodes, chosen at random;

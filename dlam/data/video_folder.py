@@ -83,8 +83,10 @@ def import_video_folder(
         raise FileNotFoundError(f"No video files ({', '.join(sorted(suffixes))}) under {src}.")
     report = ImportReport(dst)
     settings = {
-        "resolution": resolution, "heldout_fraction": heldout_fraction,
-        "split_seed": split_seed, "overwrite": overwrite,
+        "resolution": resolution,
+        "heldout_fraction": heldout_fraction,
+        "split_seed": split_seed,
+        "overwrite": overwrite,
         "info": {"source": "video_folder", "src": str(src), "crop": crop},
     }
     writer = None
@@ -115,7 +117,9 @@ def import_video_folder(
             elif video.fps is not None and video.fps < writer.fps - 1e-3:
                 logger.warning(
                     "%s runs at %.3g fps, below the dataset's %.3g fps: stored as is.",
-                    source, video.fps, writer.fps,
+                    source,
+                    video.fps,
+                    writer.fps,
                 )
             writer.add_episode({camera: video.frames}, task=_task(file, src), source=source)
             report.imported += 1

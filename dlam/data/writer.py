@@ -192,7 +192,9 @@ class EpisodeDatasetWriter:
             os.truncate(file, num_frames * row_bytes)
         meta["complete"] = False
         logger.info(
-            "Resuming %s after %d episodes (%d frames).", self._dir, len(meta["episodes"]),
+            "Resuming %s after %d episodes (%d frames).",
+            self._dir,
+            len(meta["episodes"]),
             num_frames,
         )
         return meta
@@ -254,9 +256,7 @@ class EpisodeDatasetWriter:
         for camera in self.cameras:
             value = frames[camera]
             if getattr(value, "dtype", None) not in (torch.uint8, np.uint8):
-                raise TypeError(
-                    f"Frames of camera {camera!r} must be uint8, got {value.dtype}."
-                )
+                raise TypeError(f"Frames of camera {camera!r} must be uint8, got {value.dtype}.")
             value = _as_tensor(value, torch.uint8, f"frames[{camera!r}]")
             if value.ndim != 4 or tuple(value.shape[1:]) != (3, height, width):
                 raise ValueError(
@@ -285,8 +285,11 @@ class EpisodeDatasetWriter:
 
     def _check_keys(self, columns: dict[NestedKey, torch.Tensor]) -> None:
         specs = [
-            {"key": _key_list(k), "dtype": str(v.dtype).removeprefix("torch."),
-             "shape": list(v.shape[1:])}
+            {
+                "key": _key_list(k),
+                "dtype": str(v.dtype).removeprefix("torch."),
+                "shape": list(v.shape[1:]),
+            }
             for k, v in columns.items()
         ]
         specs += [
@@ -436,8 +439,11 @@ class EpisodeDatasetWriter:
         os.replace(self._dir, self.path)
         self._closed = True
         logger.info(
-            "Wrote %s: %d episodes, %d frames (%d held out).", self.path, len(episodes),
-            num_frames, names.count("heldout"),
+            "Wrote %s: %d episodes, %d frames (%d held out).",
+            self.path,
+            len(episodes),
+            num_frames,
+            names.count("heldout"),
         )
         return self.path
 
@@ -452,7 +458,10 @@ class EpisodeDatasetWriter:
         self._closed = True
         logger.warning(
             "Writer of %s stopped by %s after %d episodes; %s is left for resume=True.",
-            self.path, reason, len(self._meta["episodes"]), self._dir,
+            self.path,
+            reason,
+            len(self._meta["episodes"]),
+            self._dir,
         )
 
     def __exit__(self, exc_type, exc, tb) -> None:

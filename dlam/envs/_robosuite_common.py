@@ -138,7 +138,10 @@ def read_camera(
     if resolution is None or image.shape[-2:] == (resolution, resolution):
         return image
     resized = F.interpolate(
-        image[None].float(), size=(resolution, resolution), mode="bilinear", antialias=True,
+        image[None].float(),
+        size=(resolution, resolution),
+        mode="bilinear",
+        antialias=True,
         align_corners=False,
     )
     return resized[0].round_().clamp_(0, 255).to(torch.uint8)

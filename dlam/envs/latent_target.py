@@ -62,7 +62,7 @@ def encode_latent_targets(
     chunks = []
     step = batch_size or max(window.shape[0], 1)
     for start in range(0, window.shape[0], step):
-        part = frames_to_float(window[start: start + step])
+        part = frames_to_float(window[start : start + step])
         loc = encoder.encode_pairs(part, pairs).loc  # [H, b, K, d]
         chunks.append(loc.float().transpose(0, 1))
     loc = torch.cat(chunks, dim=0)
@@ -124,9 +124,7 @@ class LatentTargetTransform(Transform):
         return self
 
     def _apply_transform(self, frames: torch.Tensor) -> torch.Tensor:
-        return encode_latent_targets(
-            self.encoder, frames, self.horizon, batch_size=self.batch_size
-        )
+        return encode_latent_targets(self.encoder, frames, self.horizon, batch_size=self.batch_size)
 
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         raise RuntimeError(

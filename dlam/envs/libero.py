@@ -107,8 +107,11 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
         "render_size": 128,
         "resolution": 128,
         "max_episode_steps": {
-            "libero_spatial": 220, "libero_object": 280, "libero_goal": 300,
-            "libero_10": 520, "libero_90": 400,
+            "libero_spatial": 220,
+            "libero_object": 280,
+            "libero_goal": 300,
+            "libero_10": 520,
+            "libero_90": 400,
         },
         "num_steps_wait": 10,
         "seed": 7,
@@ -123,8 +126,11 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
         **_EVALUATION,
         "resolution": 224,
         "max_episode_steps": {
-            "libero_spatial": 220, "libero_object": 280, "libero_goal": 300,
-            "libero_10": 520, "libero_90": 400,
+            "libero_spatial": 220,
+            "libero_object": 280,
+            "libero_goal": 300,
+            "libero_10": 520,
+            "libero_90": 400,
         },
     },
     # UniVLA: longer step limits (its release gives none for libero_90)
@@ -132,7 +138,10 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
         **_EVALUATION,
         "resolution": 224,
         "max_episode_steps": {
-            "libero_spatial": 240, "libero_object": 300, "libero_goal": 320, "libero_10": 550,
+            "libero_spatial": 240,
+            "libero_object": 300,
+            "libero_goal": 320,
+            "libero_10": 550,
         },
     },
     # LeRobot: 280 steps for spatial, 10 episodes per task (evaluation setting)
@@ -140,8 +149,11 @@ LIBERO_PRESETS: dict[str, dict[str, Any]] = {
         **_EVALUATION,
         "resolution": 256,
         "max_episode_steps": {
-            "libero_spatial": 280, "libero_object": 280, "libero_goal": 300,
-            "libero_10": 520, "libero_90": 400,
+            "libero_spatial": 280,
+            "libero_object": 280,
+            "libero_goal": 300,
+            "libero_10": 520,
+            "libero_90": 400,
         },
     },
 }
@@ -308,7 +320,8 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
             )
         render_size = resolution if render_size is None else render_size
         for name, value in (
-            ("resolution", resolution), ("render_size", render_size),
+            ("resolution", resolution),
+            ("render_size", render_size),
             ("max_episode_steps", max_episode_steps),
         ):
             if value <= 0:
@@ -442,7 +455,10 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         low, high = env.env.action_spec
         self._action_dim = len(low)
         pixels = Bounded(
-            low=0, high=255, shape=(3, self.resolution, self.resolution), dtype=torch.uint8,
+            low=0,
+            high=255,
+            shape=(3, self.resolution, self.resolution),
+            dtype=torch.uint8,
             device=self.device,
         )
         observation = {
@@ -475,7 +491,9 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         self.action_spec = Bounded(
             low=torch.as_tensor(low, dtype=torch.float32),
             high=torch.as_tensor(high, dtype=torch.float32),
-            shape=(self._action_dim,), dtype=torch.float32, device=self.device,
+            shape=(self._action_dim,),
+            dtype=torch.float32,
+            device=self.device,
         )
         self.reward_spec = Bounded(low=0.0, high=1.0, shape=(1,), device=self.device)
         self.done_spec = Composite(
@@ -494,8 +512,7 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
                 INSTRUCTION_KEY: self.instruction,
                 SUCCESS_KEY: torch.tensor([success], dtype=torch.bool),
                 "init_state_id": torch.tensor(
-                    -1 if self._current_init_state_index is None
-                    else self._current_init_state_index
+                    -1 if self._current_init_state_index is None else self._current_init_state_index
                 ),
             },
             batch_size=[],
@@ -599,9 +616,7 @@ def make_libero_env(
     _check_suite_task(suite, task_id)
     if isinstance(max_episode_steps, Mapping):
         if suite not in max_episode_steps:
-            raise ValueError(
-                f"The step limits {dict(max_episode_steps)} have none for {suite!r}."
-            )
+            raise ValueError(f"The step limits {dict(max_episode_steps)} have none for {suite!r}.")
         max_episode_steps = max_episode_steps[suite]
     env = LiberoTaskEnv(suite, task_id, max_episode_steps=int(max_episode_steps), **kwargs)
     if seed is not None:

@@ -54,7 +54,11 @@ ROBOSUITE_INSTRUCTIONS: dict[str, str] = {
 }
 #: Cameras of the single-arm Panda scenes.
 ROBOSUITE_CAMERAS: tuple[str, ...] = (
-    "agentview", "robot0_eye_in_hand", "frontview", "birdview", "sideview",
+    "agentview",
+    "robot0_eye_in_hand",
+    "frontview",
+    "birdview",
+    "sideview",
 )
 
 
@@ -170,7 +174,10 @@ class RobosuiteTaskEnv(EnvBase):
     def _make_specs(self, obs: dict[str, np.ndarray]) -> None:
         low, high = self._env.action_spec
         pixels = Bounded(
-            low=0, high=255, shape=(3, self.resolution, self.resolution), dtype=torch.uint8,
+            low=0,
+            high=255,
+            shape=(3, self.resolution, self.resolution),
+            dtype=torch.uint8,
             device=self.device,
         )
         observation = Composite(
@@ -198,7 +205,9 @@ class RobosuiteTaskEnv(EnvBase):
         self.action_spec = Bounded(
             low=torch.as_tensor(low, dtype=torch.float32),
             high=torch.as_tensor(high, dtype=torch.float32),
-            shape=(len(low),), dtype=torch.float32, device=self.device,
+            shape=(len(low),),
+            dtype=torch.float32,
+            device=self.device,
         )
         self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32, device=self.device)
         self.done_spec = Composite(

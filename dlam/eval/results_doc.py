@@ -493,8 +493,7 @@ def _comparison_parts(bench: Benchmark) -> list[str]:
             reconstruction_table(bench),
             *(
                 [
-                    "### Ablation layout (paper Table 3): cumulative decoding, averaged over "
-                    "3k–5k",
+                    "### Ablation layout (paper Table 3): cumulative decoding, averaged over 3k–5k",
                     ablation_table(bench),
                 ]
                 if sum(v in bench.variants for v in ABLATION_VARIANTS) > 1

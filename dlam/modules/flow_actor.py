@@ -344,8 +344,9 @@ class FlowMatchingActor(TensorDictModuleBase):
         for i, (view, encoder) in enumerate(self.image_encoders.items()):
             frames = tensordict.get(image_key(view), default=None)
             if frames is None:
-                raise KeyError(f"FlowMatchingActor needs the image of view {view!r} at "
-                               f"{image_key(view)!r}")
+                raise KeyError(
+                    f"FlowMatchingActor needs the image of view {view!r} at {image_key(view)!r}"
+                )
             if frames.ndim != 4 or frames.shape[-2:] != (self.config.image_size,) * 2:
                 raise ValueError(
                     f"{image_key(view)!r} has shape {tuple(frames.shape)}; expected "
@@ -361,9 +362,7 @@ class FlowMatchingActor(TensorDictModuleBase):
             state = tensordict.get(STATE_KEY, default=None)
             if state is None or state.shape[-1] != self.config.state_dim:
                 got = None if state is None else tuple(state.shape)
-                raise ValueError(
-                    f"{STATE_KEY!r} must be [B, {self.config.state_dim}]; got {got}"
-                )
+                raise ValueError(f"{STATE_KEY!r} must be [B, {self.config.state_dim}]; got {got}")
             tokens.append(self.state_proj(state.float()).unsqueeze(1))
         dtype = tokens[0].dtype
         return torch.cat([t.to(dtype) for t in tokens], dim=1)
@@ -406,7 +405,7 @@ class FlowMatchingActor(TensorDictModuleBase):
         v_action = self.action_out(out[:, :, -1]).float()
         v_latents = {}
         for i, view in enumerate(cfg.latent_views):
-            slots = out[:, :, i * self.latent_slots:(i + 1) * self.latent_slots]
+            slots = out[:, :, i * self.latent_slots : (i + 1) * self.latent_slots]
             v = self.latent_out[view](slots).float()
             v_latents[view] = v.reshape(batch, cfg.horizon, cfg.num_latents, cfg.latent_dim)
         return v_action, v_latents
@@ -441,7 +440,7 @@ class FlowMatchingActor(TensorDictModuleBase):
         x = self._embed_chunk(action, latents, tau)
         x = torch.cat([condition.to(x.dtype), x], dim=1)
         out = self.transformer(x, self._mask(condition.shape[1], x.device))
-        return self._read_chunk(out[:, condition.shape[1]:])
+        return self._read_chunk(out[:, condition.shape[1] :])
 
     def condition_cache(self, condition: torch.Tensor) -> list[tuple[torch.Tensor, torch.Tensor]]:
         """Per block, the keys and values of the conditioning tokens ``[B, heads, Nc, hd]``.

@@ -82,7 +82,7 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "All 10 LIBERO-Object tasks, the pick-and-place expert's rollouts from fixed init "
         "states (three per task, all successful), agent-view camera, 64 px, frame gap k = 10, "
         "the paper's presets; held-out windows come from held-out episodes. Two variants "
-        "(lam, dlam) for the budget of one session. Made by `VARIANTS=\"lam dlam\" "
+        '(lam, dlam) for the budget of one session. Made by `VARIANTS="lam dlam" '
         "scripts/results/libero.sh`.",
         True,
     ),
@@ -104,7 +104,7 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "the means, so that shrinking the latent towards 0 no longer satisfies them. The "
         "variants with relation terms that the issue-7 acceptance names (alam, dlam), seed 0, "
         "otherwise the synthetic benchmark's exact protocol and budget; compare with seed 0 of "
-        "the synthetic tables. Made by `VARIANTS=\"alam dlam\" SEEDS=0 "
+        'the synthetic tables. Made by `VARIANTS="alam dlam" SEEDS=0 '
         "EXTRA=model.scale_invariant_relations=true OUT=runs/results/synthetic_scale_invariant "
         "scripts/results/synthetic.sh`.",
         True,
@@ -165,7 +165,7 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "reveal, as a human operator's is. The probe target is the executed (noisy) action. "
         "lam, dlam_no_relations and dlam with scale-invariant relations, seed 0. Made by "
         "`CAMERA=gripperPOV STEPS=1500 NOISE=0.5 OUT=runs/results/metaworld_gripper_noisy "
-        "EXTRA=model.scale_invariant_relations=true VARIANTS=\"lam dlam_no_relations dlam\" "
+        'EXTRA=model.scale_invariant_relations=true VARIANTS="lam dlam_no_relations dlam" '
         "scripts/results/metaworld.sh`; the collection was run first by hand with the "
         "script's collect overrides, and its wall time is the process's elapsed time.",
         False,
@@ -192,7 +192,7 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "and `model_size.decoder_latent_norm=true` (both departures; the first changes only "
         "variants with relation terms), 1500 steps, seed 0. The dlam row is the noisy-expert "
         "probes' dlam_latent_norm run (linked: the same overrides; `REUSE=\"seed0/dlam=runs/"
-        "results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm\"` makes the link after "
+        'results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm"` makes the link after '
         "checking that its saved config is this run's). Made by "
         f"`CAMERA=gripperPOV STEPS=1500 {_NOISY_NORM_ENV} "
         "OUT=runs/results/metaworld_gripper_noisy_norm scripts/results/metaworld.sh`.",
@@ -204,8 +204,8 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "trained anew except dlam, whose row is the noisy-expert probes' dlam_latent_norm_3000 "
         "run (linked by the script after checking that its saved config is this run's). Made by "
         f"`CAMERA=gripperPOV STEPS=3000 {_NOISY_NORM_ENV} "
-        "OUT=runs/results/metaworld_gripper_noisy_norm_3000 REUSE=\"seed0/dlam=runs/results/"
-        "metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000\" "
+        'OUT=runs/results/metaworld_gripper_noisy_norm_3000 REUSE="seed0/dlam=runs/results/'
+        'metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000" '
         "scripts/results/metaworld.sh`.",
         True,
     ),
@@ -216,10 +216,10 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "held-out windows are the same in every seed; seed 0 is the section above's runs, "
         "linked by the script after checking their saved configs). Made by "
         f"`CAMERA=gripperPOV STEPS=3000 {_NOISY_NORM_ENV} "
-        "OUT=runs/results/metaworld_gripper_noisy_norm_3000_seeds VARIANTS=\"lam alam dlam\" "
-        "SEEDS=\"0 1 2\" REUSE=\"seed0/lam=runs/results/metaworld_gripper_noisy_norm_3000/"
+        'OUT=runs/results/metaworld_gripper_noisy_norm_3000_seeds VARIANTS="lam alam dlam" '
+        'SEEDS="0 1 2" REUSE="seed0/lam=runs/results/metaworld_gripper_noisy_norm_3000/'
         "seed0/lam seed0/alam=runs/results/metaworld_gripper_noisy_norm_3000/seed0/alam "
-        "seed0/dlam=runs/results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000\" "
+        'seed0/dlam=runs/results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000" '
         "scripts/results/metaworld.sh`.",
         True,
     ),

@@ -36,8 +36,7 @@ def fake_rollout(seed: int, steps: int, resolution: int, cameras=CAMERAS) -> Ten
 
 
 class FakeEnv:
-    def __init__(self, task, *, cameras, resolution, max_episode_steps, seed,
-                 terminate_on_success):
+    def __init__(self, task, *, cameras, resolution, max_episode_steps, seed, terminate_on_success):
         self.seed, self.resolution, self.cameras = seed, resolution, cameras
         self.closed = False
 
@@ -69,8 +68,16 @@ def _reset_policy():
 
 def _collect(path, **kwargs):
     return collect.collect_metaworld(
-        path, tasks=["reach", "push"], episodes_per_task=3, cameras=CAMERAS, resolution=8,
-        max_episode_steps=6, seed=1, progress=False, make_env=FakeEnv, make_policy=FakePolicy,
+        path,
+        tasks=["reach", "push"],
+        episodes_per_task=3,
+        cameras=CAMERAS,
+        resolution=8,
+        max_episode_steps=6,
+        seed=1,
+        progress=False,
+        make_env=FakeEnv,
+        make_policy=FakePolicy,
         **kwargs,
     )
 
@@ -96,8 +103,10 @@ class TestCollectMetaWorld:
         assert sources[:2] == ["metaworld/reach/0", "metaworld/reach/1"]
         assert all(e.success for e in dataset.episodes)
         assert dataset.states.dtype == torch.float32
-        seeds = {collect.episode_seed(1, e.task, int(e.source.split("/")[-1])) % 256
-                 for e in dataset.episodes}
+        seeds = {
+            collect.episode_seed(1, e.task, int(e.source.split("/")[-1])) % 256
+            for e in dataset.episodes
+        }
         assert len(seeds) == 6  # distinct rollout seeds
         assert dataset.metadata["info"]["episodes_per_task"] == 3
 
@@ -124,9 +133,16 @@ def _config(overrides):
 
 class TestRecipeConfig:
     def test_metaworld_config(self, tmp_path):
-        cfg = _config([f"data.path={tmp_path / 'mw'}", "data.tasks=[reach]",
-                       "data.episodes_per_task=2", "data.max_episode_steps=4",
-                       "data.resolution=8", "progress=false"])
+        cfg = _config(
+            [
+                f"data.path={tmp_path / 'mw'}",
+                "data.tasks=[reach]",
+                "data.episodes_per_task=2",
+                "data.max_episode_steps=4",
+                "data.resolution=8",
+                "progress=false",
+            ]
+        )
         assert cfg.data.source == "metaworld" and list(cfg.data.cameras) == list(CAMERAS)
         path = collect.run(cfg, make_env=FakeEnv, make_policy=FakePolicy)
         assert load_dataset(path).num_frames == 8
@@ -134,8 +150,15 @@ class TestRecipeConfig:
     def test_video_folder_config(self, tmp_path):
         (tmp_path / "videos").mkdir()
         write_video(tmp_path / "videos" / "a.mp4", gray_ramp(5, 16, 16))
-        cfg = _config(["data=video_folder", f"data.src={tmp_path / 'videos'}",
-                       f"data.path={tmp_path / 'vf'}", "data.resolution=8", "progress=false"])
+        cfg = _config(
+            [
+                "data=video_folder",
+                f"data.src={tmp_path / 'videos'}",
+                f"data.path={tmp_path / 'vf'}",
+                "data.resolution=8",
+                "progress=false",
+            ]
+        )
         assert load_dataset(collect.run(cfg)).frames("video").shape == (5, 3, 8, 8)
 
     def test_lerobot_config_and_errors(self, tmp_path):

@@ -82,8 +82,9 @@ class TestBadInput:
 
     def test_unknown_camera(self, writer):
         with pytest.raises(KeyError, match="gripperPOV"):
-            writer.add_episode({"corner2": coded_frames(0, 3, 0), "top": coded_frames(0, 3, 1)},
-                               task="a")
+            writer.add_episode(
+                {"corner2": coded_frames(0, 3, 0), "top": coded_frames(0, 3, 1)}, task="a"
+            )
 
     def test_wrong_resolution(self, writer):
         frames = {c: coded_frames(0, 3, 0, res=RES * 2) for c in CAMERAS}

@@ -32,12 +32,14 @@ def _features():
 def _table(episode: int, length: int, first: int):
     pa = pytest.importorskip("pyarrow")
     steps = np.arange(length)
-    return pa.table({
-        "action": [[float(first + t), 1.0] for t in steps],
-        "observation.state": [[float(t)] * 3 for t in steps],
-        "frame_index": steps,
-        "episode_index": np.full(length, episode),
-    })
+    return pa.table(
+        {
+            "action": [[float(first + t), 1.0] for t in steps],
+            "observation.state": [[float(t)] * 3 for t in steps],
+            "frame_index": steps,
+            "episode_index": np.full(length, episode),
+        }
+    )
 
 
 def _write_json(path, content, lines=False):
@@ -50,7 +52,9 @@ def _write_json(path, content, lines=False):
 
 def make_v2(root, *, parquet: bool, corrupt_episode: int | None = None):
     info = {
-        "codebase_version": "v2.1", "fps": FPS, "chunks_size": 1000,
+        "codebase_version": "v2.1",
+        "fps": FPS,
+        "chunks_size": 1000,
         "total_episodes": len(LENGTHS),
         "data_path": "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet",
         "video_path": (
@@ -59,8 +63,9 @@ def make_v2(root, *, parquet: bool, corrupt_episode: int | None = None):
         "features": _features(),
     }
     _write_json(root / "meta" / "info.json", info)
-    episodes = [{"episode_index": i, "tasks": [f"task {i % 2}"], "length": n}
-                for i, n in enumerate(LENGTHS)]
+    episodes = [
+        {"episode_index": i, "tasks": [f"task {i % 2}"], "length": n} for i, n in enumerate(LENGTHS)
+    ]
     _write_json(root / "meta" / "episodes.jsonl", episodes, lines=True)
     first = 0
     for episode, length in enumerate(LENGTHS):
@@ -133,7 +138,8 @@ class TestLeRobotV3:
         pa = pytest.importorskip("pyarrow")
         root = tmp_path / "lr3"
         info = {
-            "codebase_version": "v3.0", "fps": FPS,
+            "codebase_version": "v3.0",
+            "fps": FPS,
             "data_path": "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet",
             "video_path": "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4",
             "features": {k: v for k, v in _features().items() if k != WRIST},
@@ -144,14 +150,19 @@ class TestLeRobotV3:
         video.parent.mkdir(parents=True)
         write_video(video, gray_ramp(sum(lengths), 32, 48), fps=FPS)
         bounds = np.cumsum([0, *lengths]) / FPS
-        episodes = pa.table({
-            "episode_index": [0, 1],
-            "tasks": [["push"], ["pull"]],
-            "length": lengths,
-            "data/chunk_index": [0, 0], "data/file_index": [0, 0],
-            f"videos/{TOP}/chunk_index": [0, 0], f"videos/{TOP}/file_index": [0, 0],
-            f"videos/{TOP}/from_timestamp": bounds[:-1], f"videos/{TOP}/to_timestamp": bounds[1:],
-        })
+        episodes = pa.table(
+            {
+                "episode_index": [0, 1],
+                "tasks": [["push"], ["pull"]],
+                "length": lengths,
+                "data/chunk_index": [0, 0],
+                "data/file_index": [0, 0],
+                f"videos/{TOP}/chunk_index": [0, 0],
+                f"videos/{TOP}/file_index": [0, 0],
+                f"videos/{TOP}/from_timestamp": bounds[:-1],
+                f"videos/{TOP}/to_timestamp": bounds[1:],
+            }
+        )
         (root / "meta/episodes/chunk-000").mkdir(parents=True)
         pq.write_table(episodes, root / "meta/episodes/chunk-000/file-000.parquet")
         (root / "data/chunk-000").mkdir(parents=True)

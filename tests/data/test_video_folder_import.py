@@ -76,7 +76,9 @@ class TestImportVideoFolder:
         dataset = report.dataset
         assert dataset.cameras == ("video",) and dataset.fps == 20
         assert {e.source: e.length for e in dataset.episodes} == {
-            "a.mp4": 12, "c.gif": 6, "pick/b.mp4": 10,
+            "a.mp4": 12,
+            "c.gif": 6,
+            "pick/b.mp4": 10,
         }
         assert {e.source: e.task for e in dataset.episodes}["pick/b.mp4"] == "pick"
         assert dataset.metadata["info"]["skipped"][0][0] == "broken.mp4"

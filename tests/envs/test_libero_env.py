@@ -84,8 +84,10 @@ class TestPresets:
 
     def test_protocol_step_limits(self) -> None:
         openpi = LIBERO_PRESETS["openpi"]["max_episode_steps"]
-        assert [openpi[s] for s in ("libero_spatial", "libero_object", "libero_goal",
-                                    "libero_10", "libero_90")] == [220, 280, 300, 520, 400]
+        assert [
+            openpi[s]
+            for s in ("libero_spatial", "libero_object", "libero_goal", "libero_10", "libero_90")
+        ] == [220, 280, 300, 520, 400]
         univla = LIBERO_PRESETS["univla"]["max_episode_steps"]
         assert list(univla.values()) == [240, 300, 320, 550]
         assert LIBERO_PRESETS["lerobot"]["max_episode_steps"]["libero_spatial"] == 280
@@ -158,9 +160,7 @@ class TestErrors:
     def test_missing_setup_says_what_to_run(self, monkeypatch: pytest.MonkeyPatch) -> None:
         if importlib.util.find_spec("libero") is None:
             pytest.skip("the libero extra is not installed")
-        monkeypatch.setattr(
-            libero_module, "check_libero_setup", lambda: ["assets link missing"]
-        )
+        monkeypatch.setattr(libero_module, "check_libero_setup", lambda: ["assets link missing"])
         with pytest.raises(LiberoSetupError, match="assets link missing") as error:
             make_libero_env(SUITE, TASK)
         assert INSTALL_HINT in str(error.value)
@@ -269,11 +269,16 @@ class TestLiberoEnv:
         torch.testing.assert_close(poses(names, first), poses(names, seeded))
 
     def test_sampled_placements(self, libero_extra: None) -> None:
-        """"sampled": the placement LIBERO's reset draws, reproducible per seed, no init state."""
+        """ "sampled": the placement LIBERO's reset draws, reproducible per seed, no init state."""
 
         def object_poses(seed: int, mode: str = "sampled") -> tuple[torch.Tensor, int]:
             env = make_libero_env(
-                SUITE, TASK, cameras=(), init_state_mode=mode, privileged=True, seed=seed,
+                SUITE,
+                TASK,
+                cameras=(),
+                init_state_mode=mode,
+                privileged=True,
+                seed=seed,
                 num_steps_wait=0,
             )
             try:

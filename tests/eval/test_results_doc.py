@@ -266,8 +266,9 @@ def test_committed_results_doc_matches_its_metrics_files(monkeypatch) -> None:
 def test_policy_cost_rates() -> None:
     from dlam.eval.results_doc import policy_tables
 
-    results = {"dlam": fake_policy_results({"reach": (4, 4), "door-open": (2, 4),
-                                            "basketball": (0, 4)})}
+    results = {
+        "dlam": fake_policy_results({"reach": (4, 4), "door-open": (2, 4), "basketball": (0, 4)})
+    }
     runs = {"dlam": {"steps": 300, "batch_size": 32, "wall_s": 120.0, "eval_wall_s": 90.0}}
     text = policy_tables({0: {"results": results, "runs": runs}}, collapsed={})
     # 300 · 32 samples in 120 s = 80 /s; 12 episodes in 1.5 min = 8.0 /min
@@ -283,25 +284,28 @@ def test_policy_tables_libero_suites() -> None:
 
     def results(successes: dict[str, list[bool]]) -> dict:
         summary = summarize_libero_results(
-            {
-                "libero_object": [
-                    TaskResult(task, outcomes)
-                    for task, outcomes in successes.items()
-                ]
-            }
+            {"libero_object": [TaskResult(task, outcomes) for task, outcomes in successes.items()]}
         )
         limits = {"libero_object": 280}
         return {
-            "benchmark": "libero", "protocol": "openpi", "env_preset": "openpi",
-            "trials_per_task": 3, "init_states": [0, 1, 2], "max_episode_steps": limits,
-            "num_steps_wait": 10, "replan_every": 5, **summary,
+            "benchmark": "libero",
+            "protocol": "openpi",
+            "env_preset": "openpi",
+            "trials_per_task": 3,
+            "init_states": [0, 1, 2],
+            "max_episode_steps": limits,
+            "num_steps_wait": 10,
+            "replan_every": 5,
+            **summary,
         }
 
     policies = {
-        "action_only": results({"libero_object/0": [True, False, False],
-                                "libero_object/1": [False, False, False]}),
-        "lam": results({"libero_object/0": [True, True, False],
-                        "libero_object/1": [True, False, False]}),
+        "action_only": results(
+            {"libero_object/0": [True, False, False], "libero_object/1": [False, False, False]}
+        ),
+        "lam": results(
+            {"libero_object/0": [True, True, False], "libero_object/1": [True, False, False]}
+        ),
     }
     text = policy_tables({0: {"results": policies, "runs": {}}}, collapsed={"lam": "informative"})
     assert "| policy | encoder latent | Spatial | Object | Goal | Long | Avg | task mean |" in text
@@ -333,7 +337,10 @@ def test_gather_policies_reads_training_facts_from_the_named_checkpoint(tmp_path
     assert gather_policies(source, tmp_path / "store") == 1
     stored = json.loads((tmp_path / "store" / "seed0.json").read_text())
     assert stored["runs"]["dlam"] == {
-        "steps": 300, "batch_size": 32, "wall_s": 120.0, "eval_wall_s": 90.0
+        "steps": 300,
+        "batch_size": 32,
+        "wall_s": 120.0,
+        "eval_wall_s": 90.0,
     }
     assert stored["results"]["dlam"]["tasks"]["reach"]["successes"] == 1
 

@@ -52,16 +52,31 @@ def compose_train(data: Path, out: Path, *overrides: str) -> DictConfig:
 
 def tiny_model_config() -> ModelConfig:
     return ModelConfig(
-        image_size=RES, patch_size=8, width=32, encoder_depth=1, decoder_depth=1,
-        num_heads=2, num_latents=2, latent_dim=4,
+        image_size=RES,
+        patch_size=8,
+        width=32,
+        encoder_depth=1,
+        decoder_depth=1,
+        num_heads=2,
+        num_latents=2,
+        latent_dim=4,
     )
 
 
 def actor_config(**overrides) -> FlowActorConfig:
     base = dict(
-        action_dim=ACTION_DIM, horizon=3, views=VIEWS, image_size=RES,
-        instructions=tuple(map(metaworld_instruction, ("reach", "push"))), latent_views=VIEWS,
-        num_latents=2, latent_dim=4, state_dim=STATE_DIM, width=32, depth=1, num_heads=2,
+        action_dim=ACTION_DIM,
+        horizon=3,
+        views=VIEWS,
+        image_size=RES,
+        instructions=tuple(map(metaworld_instruction, ("reach", "push"))),
+        latent_views=VIEWS,
+        num_latents=2,
+        latent_dim=4,
+        state_dim=STATE_DIM,
+        width=32,
+        depth=1,
+        num_heads=2,
         num_steps=4,
     )
     base.update(overrides)

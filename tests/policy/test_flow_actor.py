@@ -15,8 +15,10 @@ def observation(batch: int | None = 2, text: str = "Reach the goal position.") -
     shape = [] if batch is None else [batch]
     td = TensorDict(
         {
-            **{image_key(v): torch.randint(0, 256, (*shape, 3, RES, RES), dtype=torch.uint8)
-               for v in VIEWS},
+            **{
+                image_key(v): torch.randint(0, 256, (*shape, 3, RES, RES), dtype=torch.uint8)
+                for v in VIEWS
+            },
             STATE_KEY: torch.randn(*shape, STATE_DIM),
         },
         shape,
@@ -81,7 +83,8 @@ class TestFlowMatchingActor:
         latents2[VIEWS[0]][:, 2] += 5.0
         vb, vm = actor.velocity(cond, action2, latents2, tau)
         same = torch.allclose(va[:, :2], vb[:, :2]) and torch.allclose(
-            vl[VIEWS[1]][:, :2], vm[VIEWS[1]][:, :2])
+            vl[VIEWS[1]][:, :2], vm[VIEWS[1]][:, :2]
+        )
         assert same != leaks
         assert not torch.allclose(va[:, 2], vb[:, 2])
 

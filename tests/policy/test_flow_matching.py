@@ -55,8 +55,9 @@ class TestFlowMaths:
 
     def test_euler_goes_from_one_to_zero(self):
         seen = []
-        euler_integrate(lambda x, tau: seen.append(tau[0].item()) or torch.zeros_like(x),
-                        torch.zeros(1, 1), 4)
+        euler_integrate(
+            lambda x, tau: seen.append(tau[0].item()) or torch.zeros_like(x), torch.zeros(1, 1), 4
+        )
         assert seen == pytest.approx([1.0, 0.75, 0.5, 0.25])
 
     def test_masked_error(self):
@@ -90,8 +91,10 @@ class OracleActor(nn.Module):
     def velocity(self, condition, action, latents, tau):
         pad = self.batch[ACTION_IS_PAD_KEY]
         v_a = self._velocity(action, self.batch[ACTION_CHUNK_KEY], tau, self.offsets["action"], pad)
-        v_l = {v: self._velocity(z, self.batch[latent_target_key(v)], tau, self.offsets[v], pad)
-               for v, z in latents.items()}
+        v_l = {
+            v: self._velocity(z, self.batch[latent_target_key(v)], tau, self.offsets[v], pad)
+            for v, z in latents.items()
+        }
         return v_a, v_l
 
 

@@ -24,8 +24,9 @@ H = 3
 
 class TestPolicyChunkSampler:
     def test_windows_and_pads_at_episode_end(self, tiny_dataset):
-        sampler = PolicyChunkSampler(tiny_dataset, horizon=H, views=VIEWS, frame_windows=True,
-                                     split=None)
+        sampler = PolicyChunkSampler(
+            tiny_dataset, horizon=H, views=VIEWS, frame_windows=True, split=None
+        )
         assert len(sampler) == sum(n - 1 for n in LENGTHS)
         assert sampler.instructions == ("Push the puck to the goal.", "Reach the goal position.")
         # the start T = 3 of episode 0 (length 6): pairs (3,4), (4,5) valid, (5,6) padded
@@ -60,10 +61,13 @@ class TestLatentTargetTransform:
                 loc, _ = encoder(frames_to_float(frames[:, h]), frames_to_float(frames[:, h + 1]))
                 torch.testing.assert_close(out[:, h], loc, rtol=1e-4, atol=1e-5)
         later = frames.clone()
-        later[:, H + 1:] = 0  # frames past T + H must not matter
+        later[:, H + 1 :] = 0  # frames past T + H must not matter
         torch.testing.assert_close(
             transform(TensorDict({frame_window_key(VIEWS[0]): later}, [2]))[
-                latent_target_key(VIEWS[0])], out)
+                latent_target_key(VIEWS[0])
+            ],
+            out,
+        )
         assert not any(p.requires_grad for p in transform.encoder.parameters())
 
     def test_refuses_short_windows_and_env_steps(self, pretrained_path):
@@ -85,15 +89,20 @@ class TestLabels:
         reopened = LatentLabels.load(labels.path)
         stops = [e.stop - 1 for e in tiny_dataset.episodes]
         assert (~reopened.valid).nonzero().squeeze(-1).tolist() == stops
-        sampler = PolicyChunkSampler(tiny_dataset, horizon=H, views=VIEWS, labels=reopened,
-                                     frame_windows=True, split=None)
+        sampler = PolicyChunkSampler(
+            tiny_dataset, horizon=H, views=VIEWS, labels=reopened, frame_windows=True, split=None
+        )
         batch = sampler.get(torch.arange(len(sampler)))
         transform = LatentTargetTransform(load_pretrained(pretrained_path).encoder, VIEWS, H)
         direct = transform(batch.exclude(*(latent_target_key(v) for v in VIEWS)))
         valid = ~batch[ACTION_IS_PAD_KEY]
         for v in VIEWS:
-            torch.testing.assert_close(batch[latent_target_key(v)][valid],
-                                       direct[latent_target_key(v)][valid], rtol=1e-4, atol=1e-5)
+            torch.testing.assert_close(
+                batch[latent_target_key(v)][valid],
+                direct[latent_target_key(v)][valid],
+                rtol=1e-4,
+                atol=1e-5,
+            )
             assert (batch[latent_target_key(v)][~valid] == 0).all()
         with pytest.raises(FileExistsError, match="overwrite"):
             label_dataset(pretrained_path, tiny_dataset.path, progress=False)

@@ -6,8 +6,25 @@ import pytest
 
 from dlam.bench.__main__ import main as bench_main
 
-TINY = ["policy", "--image-size", "16", "--width", "32", "--depth", "1", "--heads", "2",
-        "--num-steps", "2", "--repeats", "1", "--threads", "1", "--views", "corner2"]
+TINY = [
+    "policy",
+    "--image-size",
+    "16",
+    "--width",
+    "32",
+    "--depth",
+    "1",
+    "--heads",
+    "2",
+    "--num-steps",
+    "2",
+    "--repeats",
+    "1",
+    "--threads",
+    "1",
+    "--views",
+    "corner2",
+]
 
 
 def _values(capsys: pytest.CaptureFixture[str]) -> tuple[list[str], dict[str, float]]:

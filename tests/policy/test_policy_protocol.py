@@ -31,8 +31,14 @@ def test_macro_average_before_rounding():
     def result(task, wins, n=3):
         return TaskResult(task, [True] * wins + [False] * (n - wins))
 
-    results = [result("a", 1), result("b", 1), result("c", 0), result("d", 1), result("e", 1),
-               result("f", 1)]
+    results = [
+        result("a", 1),
+        result("b", 1),
+        result("c", 0),
+        result("d", 1),
+        result("e", 1),
+        result("f", 1),
+    ]
     summary = summarize_policy_results(results, tiers=tiers)
     assert summary["tiers"]["easy"]["mean"] == pytest.approx(2 / 9)
     expected = (2 / 9 + 1 / 3 + 1 / 3 + 1 / 3) / 4

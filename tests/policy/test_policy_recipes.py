@@ -26,8 +26,11 @@ class TestTrainPolicy:
         assert loaded.encoder["variant"] == "dlam"
         assert loaded.encoder["path"] == str(pretrained_path)
         curves = read_csv_scalars(tmp_path / "joint", "logs")
-        assert {"train/loss_action", "train/loss_latent_corner2",
-                "train/loss_latent_gripperPOV"} <= set(curves)
+        assert {
+            "train/loss_action",
+            "train/loss_latent_corner2",
+            "train/loss_latent_gripperPOV",
+        } <= set(curves)
 
     def test_action_only_switch_and_resume(self, tiny_dataset, tmp_path):
         out = tmp_path / "action_only"
@@ -45,15 +48,23 @@ class TestTrainPolicy:
         run(compose_train(tiny_dataset.path, out, "policy=action_only", "resume=true"))
         resumed = load_policy(out)
         assert resumed.step == 4
-        for (name, a), b in zip(resumed.actor.state_dict().items(),
-                                straight.actor.state_dict().values(), strict=True):
+        for (name, a), b in zip(
+            resumed.actor.state_dict().items(), straight.actor.state_dict().values(), strict=True
+        ):
             assert torch.equal(a, b), f"{name} differs after resume"
 
     def test_on_the_fly_encoder_targets(self, tiny_dataset, pretrained_path, tmp_path):
         out = tmp_path / "fly"
-        run(compose_train(tiny_dataset.path, out, "latent_source=encoder",
-                          f"encoder_checkpoint={pretrained_path}", "views=[corner2]",
-                          "trainer.steps=2"))
+        run(
+            compose_train(
+                tiny_dataset.path,
+                out,
+                "latent_source=encoder",
+                f"encoder_checkpoint={pretrained_path}",
+                "views=[corner2]",
+                "trainer.steps=2",
+            )
+        )
         assert load_policy(out).config.latent_views == ("corner2",)
 
     def test_pretraining_checkpoint_is_not_a_policy(self, pretrained_path):
@@ -65,15 +76,28 @@ def test_train_then_evaluate_on_reach(tmp_path):
     """Expert reach rollouts → labels → 10 joint training steps → 1 evaluation episode."""
     from dlam.recipes.collect import collect_metaworld
 
-    data = collect_metaworld(tmp_path / "mw", tasks=["reach"], episodes_per_task=1,
-                             cameras=["corner2"], resolution=16, max_episode_steps=20,
-                             heldout_fraction=0.0, progress=False)
+    data = collect_metaworld(
+        tmp_path / "mw",
+        tasks=["reach"],
+        episodes_per_task=1,
+        cameras=["corner2"],
+        resolution=16,
+        max_episode_steps=20,
+        heldout_fraction=0.0,
+        progress=False,
+    )
     pretrained = save_pretrained(tmp_path / "pretrain")
     label_dataset(pretrained, data, progress=False)
     run(compose_train(data, tmp_path / "policy", "trainer.steps=10"))
-    report = evaluate_policy(tmp_path / "policy", tmp_path / "eval", tasks=["reach"],
-                             episodes_per_task=1, max_episode_steps=20, num_videos=1,
-                             progress=False)
+    report = evaluate_policy(
+        tmp_path / "policy",
+        tmp_path / "eval",
+        tasks=["reach"],
+        episodes_per_task=1,
+        max_episode_steps=20,
+        num_videos=1,
+        progress=False,
+    )
     written = json.loads((tmp_path / "eval" / "results.json").read_text())
     assert written["tasks"]["reach"]["episodes"] == 1
     assert written["tasks"]["reach"]["errors"] == []
@@ -83,9 +107,17 @@ def test_train_then_evaluate_on_reach(tmp_path):
     assert report["videos"] and Path(report["videos"][0]).stat().st_size > 0
     assert written["precision"] == "bf16" and written["compiled"] is False
     # the same evaluation with episodes in two worker processes, in fp32
-    parallel = evaluate_policy(tmp_path / "policy", tmp_path / "eval2", tasks=["reach"],
-                               episodes_per_task=2, max_episode_steps=20, num_videos=1,
-                               num_workers=2, precision="fp32", progress=False)
+    parallel = evaluate_policy(
+        tmp_path / "policy",
+        tmp_path / "eval2",
+        tasks=["reach"],
+        episodes_per_task=2,
+        max_episode_steps=20,
+        num_videos=1,
+        num_workers=2,
+        precision="fp32",
+        progress=False,
+    )
     assert parallel["precision"] == "fp32"
     assert parallel["tasks"]["reach"]["episodes"] == 2
     assert parallel["tasks"]["reach"]["errors"] == []
@@ -95,15 +127,20 @@ def test_train_then_evaluate_on_reach(tmp_path):
 def test_crashing_episode_is_a_recorded_failure(tmp_path, monkeypatch, tiny_dataset):
     import dlam.eval.policy_rollout as module
 
-    run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only",
-                      "trainer.steps=1"))
+    run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only", "trainer.steps=1"))
 
     def explode(*args, **kwargs):
         raise FloatingPointError("mujoco: simulation unstable (QACC)")
 
     monkeypatch.setattr(module, "make_metaworld_env_from_preset", explode)
-    report = evaluate_policy(tmp_path / "p", tmp_path / "eval", tasks=["reach"],
-                             episodes_per_task=2, num_videos=0, progress=False)
+    report = evaluate_policy(
+        tmp_path / "p",
+        tmp_path / "eval",
+        tasks=["reach"],
+        episodes_per_task=2,
+        num_videos=0,
+        progress=False,
+    )
     reach = report["tasks"]["reach"]
     assert reach["successes"] == 0 and reach["episodes"] == 2
     assert reach["errors"][0].startswith("episode 0: FloatingPointError: mujoco")
@@ -111,17 +148,22 @@ def test_crashing_episode_is_a_recorded_failure(tmp_path, monkeypatch, tiny_data
 
 
 def test_unknown_precision_is_refused(tmp_path, tiny_dataset):
-    run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only",
-                      "trainer.steps=1"))
+    run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only", "trainer.steps=1"))
     with pytest.raises(ValueError, match=r"precision='fp16'; expected one of \('bf16', 'fp32'\)"):
-        evaluate_policy(tmp_path / "p", tmp_path / "eval", tasks=["reach"], num_videos=0,
-                        precision="fp16", progress=False)
+        evaluate_policy(
+            tmp_path / "p",
+            tmp_path / "eval",
+            tasks=["reach"],
+            num_videos=0,
+            precision="fp16",
+            progress=False,
+        )
 
 
 def test_evaluating_an_unseen_task_is_refused(tmp_path, tiny_dataset):
-    run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only",
-                      "trainer.steps=1"))
+    run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only", "trainer.steps=1"))
     refused = r"not trained on the instructions of tasks \['door-open'\]"
     with pytest.raises(ValueError, match=refused):
-        evaluate_policy(tmp_path / "p", tmp_path / "eval", tasks=["door-open"], num_videos=0,
-                        progress=False)
+        evaluate_policy(
+            tmp_path / "p", tmp_path / "eval", tasks=["door-open"], num_videos=0, progress=False
+        )
