@@ -44,6 +44,12 @@ _NOISY_NORM_ENV = (
     'EXTRA="model.scale_invariant_relations=true model_size.decoder_latent_norm=true"'
 )
 
+#: The candidate protocol's pretraining overrides with a fifth of the paper's relation weights.
+_REL001_EXTRA = (
+    "model.scale_invariant_relations=true model_size.decoder_latent_norm=true "
+    "model.comp_coef=0.01 model.rev_coef=0.01"
+)
+
 #: ``{folder: (title, description, show the paper-style comparison)}``, in document order.
 BENCHMARKS: dict[str, tuple[str, str, bool]] = {
     "synthetic": (
@@ -221,6 +227,40 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "seed0/lam seed0/alam=runs/results/metaworld_gripper_noisy_norm_3000/seed0/alam "
         'seed0/dlam=runs/results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000" '
         "scripts/results/metaworld.sh`.",
+        True,
+    ),
+    "metaworld_gripper_noisy_norm_3000_rel001": (
+        "ALAM and DLAM with a fifth of the paper's relation weights, three training seeds",
+        "The section above's alam and dlam with the composition and reversal weights at 0.01 "
+        "instead of the paper's 0.05 (`model.comp_coef=0.01 model.rev_coef=0.01`), training "
+        "seeds 0, 1 and 2, everything else the same. With `scale_invariant_relations` each "
+        "relation term is a relative error, not the paper's absolute discrepancy between means "
+        "whose size the prior sets, so the paper's weight does not carry over to it; and in the "
+        "section above ALAM, which is LAM with relation terms, has the smaller gap over z = 0 "
+        "in every seed. Made by `CAMERA=gripperPOV STEPS=3000 NOISE=0.5 "
+        f'DATA=runs/results/metaworld_gripper_noisy/data EXTRA="{_REL001_EXTRA}" '
+        'OUT=runs/results/metaworld_gripper_noisy_norm_3000_rel001 VARIANTS="alam dlam" '
+        'SEEDS="0 1 2" scripts/results/metaworld.sh` (run as one job per variant with '
+        "`PRETRAIN_ONLY=1`, then once more for the comparisons).",
+        True,
+    ),
+    "metaworld_gripper_noisy_norm_3000_rel001_ablation": (
+        "The four variants with relation terms at a fifth of the paper's relation weights "
+        "(seeds 0 and 1)",
+        "The section above's seeds 0 and 1 with dlam_mean_only and dlam_rho0 trained the same "
+        "way, so that the ablation rows share the weights (alam and dlam are the section "
+        "above's runs; the script links every run after checking its saved config). Made by "
+        "`CAMERA=gripperPOV STEPS=3000 NOISE=0.5 "
+        f'DATA=runs/results/metaworld_gripper_noisy/data EXTRA="{_REL001_EXTRA}" '
+        "OUT=runs/results/metaworld_gripper_noisy_norm_3000_rel001_ablation "
+        'VARIANTS="alam dlam_mean_only dlam_rho0 dlam" SEEDS="0 1" REUSE="'
+        + " ".join(
+            f"seed{s}/{v}=runs/results/metaworld_gripper_noisy_norm_3000_rel001/seed{s}/{v}"
+            for s in (0, 1)
+            for v in ("alam", "dlam_mean_only", "dlam_rho0", "dlam")
+        )
+        + '" scripts/results/metaworld.sh` (dlam_mean_only and dlam_rho0 were pretrained into '
+        "the section above's folder with `PRETRAIN_ONLY=1`).",
         True,
     ),
 }
