@@ -2,6 +2,10 @@
 variant: lam
 rec_coef: 1.0
 vq_coef: 1.0
+# Inert (no relation terms), listed so that one override of the relation weights
+# reaches every variant:
+comp_coef: 0.05
+rev_coef: 0.05
 # Departures from the paper (issue 7), off by default:
 relation_warmup_steps: 0     # ramp comp/rev weights from 0 over this many steps
 prior_warmup_steps: 0        # ramp the prior weight from 0 (KL annealing)

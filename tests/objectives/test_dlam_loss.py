@@ -34,6 +34,18 @@ def test_variant_terms_and_total(variant, tiny_config):
     assert total.item() == pytest.approx(sum(out[t].item() for t in terms), rel=1e-6)
 
 
+@pytest.mark.parametrize("variant", ["lam", "dlam_no_relations"])
+def test_relation_weights_are_inert_without_relation_terms(variant, tiny_config):
+    x, totals = batch(), []
+    for coef in (0.05, 0.01):
+        torch.manual_seed(0)
+        loss = DLAMLoss(
+            *build_model(tiny_config, variant), variant=variant, comp_coef=coef, rev_coef=coef
+        )
+        totals.append(loss.total(loss(x)))
+    assert torch.equal(totals[0], totals[1])
+
+
 def test_weighted_entries_match_component_coefficients(tiny_config):
     enc, dec = build_model(tiny_config, "dlam")
     loss = DLAMLoss(enc, dec, prior_coef=0.005, comp_coef=0.05, rev_coef=0.05, free_nats=0.0)

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import importlib.util
+from pathlib import Path
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from dlam.training import (
     MetricMeter,
@@ -62,6 +64,14 @@ class TestConfigFactories:
             TrainerConfig.from_dict({"stpes": 5})
         with pytest.raises(ValueError, match="precision"):
             TrainerConfig(precision="fp16")
+
+    def test_every_model_config_takes_the_relation_weights(self):
+        # so that one override (e.g. model.comp_coef=0.01) reaches all six variants
+        configs = sorted((Path(__file__).parents[2] / "configs" / "model").glob("*.yaml"))
+        assert len(configs) == 6
+        for path in configs:
+            _, options = split_model_group(OmegaConf.to_container(OmegaConf.load(path)))
+            assert {"comp_coef", "rev_coef"} <= set(options), path.name
 
     def test_model_group(self):
         assert split_model_group({"variant": "alam", "comp_coef": 0.1}) == (
