@@ -382,13 +382,13 @@ def claim_checks(bench: Benchmark) -> list[tuple[str, str]]:
                     _span_claim(bench, "dlam", "alam", curve, lower=False),
                 )
             )
-    if set(ABLATION_VARIANTS) <= have:
+    if "dlam" in have:
         for key, label, lower, digits in (
             ("cumulative_psnr", "cumulative PSNR", False, 3),
             ("r_comp", "R_comp", True, 4),
             ("r_rev", "R_rev", True, 4),
         ):
-            for other in ABLATION_VARIANTS[:-1]:
+            for other in (v for v in ABLATION_VARIANTS[:-1] if v in have):
                 out.append(
                     (
                         f"Ablation (3k–5k): full DLAM beats {other} on {label}",

@@ -141,6 +141,13 @@ def test_ablation_layout_needs_two_ablation_rows() -> None:
     rendered = render_benchmark(bench, title="t", description="d")
     assert "### Ablation layout" in rendered
     assert "| dlam_rho0 | 20.000 ± 0.000 |" in rendered
+    # the ablation claims for the rows present: dlam's cumulative PSNR (3k-5k) is 21 and 22 dB
+    # in the two seeds, dlam_rho0's (alam's metrics) 20 dB in both
+    verdicts = dict(claim_checks(bench))
+    assert verdicts["Ablation (3k–5k): full DLAM beats dlam_rho0 on cumulative PSNR"] == (
+        "holds: Δ = +1.500 ± 0.707; better in 2/2 seeds"
+    )
+    assert not any("dlam_mean_only" in claim for claim in verdicts)
 
 
 def test_ablation_claim_reports_paired_difference() -> None:
