@@ -38,16 +38,14 @@ __all__ = [
     "render_document",
 ]
 
-#: The candidate protocol's environment for scripts/results/metaworld.sh (issue 7).
-_NOISY_NORM_ENV = (
-    "NOISE=0.5 DATA=runs/results/metaworld_gripper_noisy/data "
-    'EXTRA="model.scale_invariant_relations=true model_size.decoder_latent_norm=true"'
-)
-
-#: The candidate protocol's pretraining overrides with a fifth of the paper's relation weights.
-_REL001_EXTRA = (
-    "model.scale_invariant_relations=true model_size.decoder_latent_norm=true "
-    "model.comp_coef=0.01 model.rev_coef=0.01"
+#: The candidate protocol's environment for scripts/results/metaworld.sh (issue 7): the noisy
+#: wrist-camera data and its pretraining departures, and the same with a fifth of the paper's
+#: relation weights.
+_NOISY_DATA_ENV = "NOISE=0.5 DATA=runs/results/metaworld_gripper_noisy/data"
+_NOISY_NORM_EXTRA = "model.scale_invariant_relations=true model_size.decoder_latent_norm=true"
+_NOISY_NORM_ENV = f'{_NOISY_DATA_ENV} EXTRA="{_NOISY_NORM_EXTRA}"'
+_REL001_ENV = (
+    f'{_NOISY_DATA_ENV} EXTRA="{_NOISY_NORM_EXTRA} model.comp_coef=0.01 model.rev_coef=0.01"'
 )
 
 #: ``{folder: (title, description, show the paper-style comparison)}``, in document order.
@@ -237,8 +235,7 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "relation term is a relative error, not the paper's absolute discrepancy between means "
         "whose size the prior sets, so the paper's weight does not carry over to it; and in the "
         "section above ALAM, which is LAM with relation terms, has the smaller gap over z = 0 "
-        "in every seed. Made by `CAMERA=gripperPOV STEPS=3000 NOISE=0.5 "
-        f'DATA=runs/results/metaworld_gripper_noisy/data EXTRA="{_REL001_EXTRA}" '
+        f"in every seed. Made by `CAMERA=gripperPOV STEPS=3000 {_REL001_ENV} "
         'OUT=runs/results/metaworld_gripper_noisy_norm_3000_rel001 VARIANTS="alam dlam" '
         'SEEDS="0 1 2" scripts/results/metaworld.sh` (run as one job per variant with '
         "`PRETRAIN_ONLY=1`, then once more for the comparisons).",
@@ -250,8 +247,7 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "The section above's seeds 0 and 1 with dlam_mean_only and dlam_rho0 trained the same "
         "way, so that the ablation rows share the weights (alam and dlam are the section "
         "above's runs; the script links every run after checking its saved config). Made by "
-        "`CAMERA=gripperPOV STEPS=3000 NOISE=0.5 "
-        f'DATA=runs/results/metaworld_gripper_noisy/data EXTRA="{_REL001_EXTRA}" '
+        f"`CAMERA=gripperPOV STEPS=3000 {_REL001_ENV} "
         "OUT=runs/results/metaworld_gripper_noisy_norm_3000_rel001_ablation "
         'VARIANTS="alam dlam_mean_only dlam_rho0 dlam" SEEDS="0 1" REUSE="'
         + " ".join(
