@@ -11,6 +11,8 @@ import torch
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
+from tiny_model import TINY_MODEL_SIZES  # noqa: E402
+
 from dlam.envs.libero_config import check_libero_setup  # noqa: E402
 from dlam.modules import ModelConfig  # noqa: E402
 
@@ -22,16 +24,7 @@ def _seed() -> None:
 
 @pytest.fixture
 def tiny_config() -> ModelConfig:
-    return ModelConfig(
-        image_size=16,
-        patch_size=8,
-        width=32,
-        encoder_depth=1,
-        decoder_depth=1,
-        num_heads=2,
-        num_latents=2,
-        latent_dim=4,
-    )
+    return ModelConfig(**TINY_MODEL_SIZES)
 
 
 @pytest.fixture(scope="session")

@@ -8,6 +8,7 @@ import pytest
 import torch
 from eval_fakes import AddDecoder, CopyDecoder, FrameDifferenceEncoder, fake_model
 from hydra import compose, initialize_config_dir
+from tiny_model import TINY_MODEL_SIZES
 
 from dlam.data.synthetic import make_sprite_video
 from dlam.eval import (
@@ -39,17 +40,7 @@ TOP_KEYS = {
     "variance",
     "seconds",
 }
-TINY_SIZES = dict(
-    image_size=16,
-    patch_size=8,
-    width=32,
-    encoder_depth=1,
-    decoder_depth=1,
-    num_heads=2,
-    num_latents=2,
-    latent_dim=4,
-)
-TINY = [f"untrained.model.{key}={value}" for key, value in TINY_SIZES.items()]
+TINY = [f"untrained.model.{key}={value}" for key, value in TINY_MODEL_SIZES.items()]
 RECIPE_OVERRIDES = [
     *TINY,
     "synthetic=true",
@@ -72,7 +63,7 @@ def windows():
 def dlam_result(windows):
     from dlam.modules import ModelConfig
 
-    encoder, decoder = build_model(ModelConfig(**TINY_SIZES), "dlam")
+    encoder, decoder = build_model(ModelConfig(**TINY_MODEL_SIZES), "dlam")
     model = EvalModel(encoder.eval(), decoder.eval(), get_variant("dlam"), 0.2, name="tiny-dlam")
     return evaluate(model, windows, SETTINGS, data_info={"gap": 1, "source": "test"})
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
+from tiny_model import TINY_MODEL_SIZES
 
 from dlam.data import EpisodeDataset, EpisodeDatasetWriter
 from dlam.envs import metaworld_instruction
@@ -17,7 +18,7 @@ from dlam.training import CheckpointManager, checkpoint_description, make_loss
 
 #: Two views at 16 px (the tiny encoder's size).
 VIEWS = ("corner2", "gripperPOV")
-RES = 16
+RES = TINY_MODEL_SIZES["image_size"]
 ACTION_DIM = 4
 STATE_DIM = 4
 #: Episode lengths and tasks of the tiny dataset.
@@ -51,16 +52,7 @@ def compose_train(data: Path, out: Path, *overrides: str) -> DictConfig:
 
 
 def tiny_model_config() -> ModelConfig:
-    return ModelConfig(
-        image_size=RES,
-        patch_size=8,
-        width=32,
-        encoder_depth=1,
-        decoder_depth=1,
-        num_heads=2,
-        num_latents=2,
-        latent_dim=4,
-    )
+    return ModelConfig(**TINY_MODEL_SIZES)
 
 
 def actor_config(**overrides) -> FlowActorConfig:
