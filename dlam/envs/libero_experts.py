@@ -362,26 +362,28 @@ class LiberoPickPlaceExpert(TensorDictModuleBase):
         out_key: NestedKey = ACTION_KEY,
     ) -> None:
         super().__init__()
-        for name, value in (
-            ("hover", hover),
-            ("gain", gain),
-            ("rotation_gain", rotation_gain),
-            ("xy_tolerance", xy_tolerance),
-            ("yaw_tolerance", yaw_tolerance),
-            ("grasp_tolerance", grasp_tolerance),
-            ("max_grasp_width", max_grasp_width),
-            ("grasp_depth", grasp_depth),
-            ("rim_inset", rim_inset),
-            ("rim_depth", rim_depth),
-            ("carry_clearance", carry_clearance),
-            ("obstacle_margin", obstacle_margin),
-            ("place_tolerance", place_tolerance),
-            ("release_height", release_height),
-            ("height_tolerance", height_tolerance),
-            ("missed_width", missed_width),
-        ):
+        tunables = {
+            "hover": hover,
+            "gain": gain,
+            "rotation_gain": rotation_gain,
+            "xy_tolerance": xy_tolerance,
+            "yaw_tolerance": yaw_tolerance,
+            "grasp_tolerance": grasp_tolerance,
+            "max_grasp_width": max_grasp_width,
+            "grasp_depth": grasp_depth,
+            "rim_inset": rim_inset,
+            "rim_depth": rim_depth,
+            "carry_clearance": carry_clearance,
+            "obstacle_margin": obstacle_margin,
+            "place_tolerance": place_tolerance,
+            "release_height": release_height,
+            "height_tolerance": height_tolerance,
+            "missed_width": missed_width,
+        }
+        for name, value in tunables.items():
             if value <= 0:
                 raise ValueError(f"{name} must be positive, got {value}.")
+            setattr(self, name, float(value))
         goal = scene.goal
         for name in (goal.object_name, goal.target_body):
             if name not in scene.boxes:
@@ -389,17 +391,6 @@ class LiberoPickPlaceExpert(TensorDictModuleBase):
                     f"The scene has no box for {name!r}; it has {sorted(scene.boxes)}."
                 )
         self.scene, self.goal = scene, goal
-        self.hover, self.gain, self.rotation_gain = float(hover), float(gain), float(rotation_gain)
-        self.xy_tolerance, self.yaw_tolerance = float(xy_tolerance), float(yaw_tolerance)
-        self.grasp_tolerance, self.max_grasp_width = float(grasp_tolerance), float(max_grasp_width)
-        self.grasp_depth, self.rim_inset, self.rim_depth = (
-            float(grasp_depth),
-            float(rim_inset),
-            float(rim_depth),
-        )
-        self.carry_clearance, self.obstacle_margin = float(carry_clearance), float(obstacle_margin)
-        self.place_tolerance, self.release_height = float(place_tolerance), float(release_height)
-        self.height_tolerance, self.missed_width = float(height_tolerance), float(missed_width)
         self.obstacles = [name for name in scene.boxes if name != goal.object_name]
         self._object_box = scene.boxes[goal.object_name]
         self._target_box = scene.boxes[goal.target_body]

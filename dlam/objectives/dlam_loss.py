@@ -194,13 +194,17 @@ class DLAMLoss(LossModule):
             return torch.zeros(())
         return self.composition.rho
 
-    def components(self) -> list[LossModule]:
-        """The active component losses of the variant, in objective order."""
-        return [
-            m
-            for m in (self.reconstruction, self.prior, self.composition, self.reversal)
-            if m is not None
-        ]
+    def components(self) -> list[tuple[LossModule, float]]:
+        """The active component losses of the variant, in objective order, each with the
+        current factor on its weight (the warm-up ramps; 1 for reconstruction)."""
+        relation = self.relation_scale
+        weighted = (
+            (self.reconstruction, 1.0),
+            (self.prior, self.prior_scale),
+            (self.composition, relation),
+            (self.reversal, relation),
+        )
+        return [(m, scale) for m, scale in weighted if m is not None]
 
     def _ramp(self, warmup_steps: int) -> float:
         return min(1.0, self.train_calls.item() / warmup_steps) if warmup_steps else 1.0
@@ -220,14 +224,8 @@ class DLAMLoss(LossModule):
             self.train_calls += 1
         td = self.model(tensordict.copy())
         out = TensorDict()
-        scales = {
-            self.composition: self.relation_scale,
-            self.reversal: self.relation_scale,
-            self.prior: self.prior_scale,
-        }
-        for component in self.components():
+        for component, scale in self.components():
             terms = component(td)
-            scale = scales.get(component, 1.0)
             if scale != 1.0:
                 for key in [k for k in terms.keys() if k.startswith("loss_")]:
                     terms.set(key, terms.get(key) * scale)

@@ -259,6 +259,29 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "the section above's folder with `PRETRAIN_ONLY=1`).",
         True,
     ),
+    "metaworld_gripper_candidate": (
+        "The six variants under the candidate protocol at a fifth of the paper's relation "
+        "weights, three training seeds",
+        "The candidate protocol of issue 7 as one table: all six variants, the noisy-expert "
+        "wrist-camera video, early fusion, `model.scale_invariant_relations=true`, "
+        "`model_size.decoder_latent_norm=true`, relation weights 0.01 (inert for lam and "
+        "dlam_no_relations, which have no relation terms), 3000 steps, training seeds 0, 1 and "
+        "2, every seed compared on the same held-out windows. alam and dlam (every seed) and "
+        "dlam_mean_only and dlam_rho0 (seeds 0 and 1) are the two sections above's runs, linked "
+        "by the script after checking their saved configs; lam, dlam_no_relations and seed 2 "
+        "of dlam_mean_only and dlam_rho0 were pretrained for it, in two jobs side by side with "
+        "`PRETRAIN_ONLY=1`. Made by "
+        f"`CAMERA=gripperPOV STEPS=3000 {_REL001_ENV} "
+        'OUT=runs/results/metaworld_gripper_candidate SEEDS="0 1 2" REUSE="'
+        + " ".join(
+            f"seed{s}/{v}=runs/results/metaworld_gripper_noisy_norm_3000_rel001/seed{s}/{v}"
+            for s in (0, 1, 2)
+            for v in ("alam", "dlam_mean_only", "dlam_rho0", "dlam")
+            if s < 2 or v in ("alam", "dlam")
+        )
+        + '" scripts/results/metaworld.sh`.',
+        True,
+    ),
 }
 
 #: ``{store folder: (source folder under runs/results, encoder benchmark, title, description)}``:
