@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import torch
+import torch.distributed as dist
 from torch import nn
 
 from dlam.modules.tokenizer import PatchTokenizer, StemKind, unpatchify
@@ -11,14 +12,26 @@ from dlam.modules.transformer import AttentionImpl, Transformer
 __all__ = ["LatentScaleNorm", "SourceConditionedDecoder"]
 
 
+def _global_rms(x: torch.Tensor) -> torch.Tensor:
+    """The root mean square of ``x`` over every process of the default group (if any)."""
+    if not (dist.is_available() and dist.is_initialized()) or dist.get_world_size() == 1:
+        return x.square().mean().sqrt()
+    stats = torch.stack([x.square().sum(), torch.tensor(x.numel(), dtype=x.dtype, device=x.device)])
+    dist.all_reduce(stats)
+    return (stats[0] / stats[1]).sqrt()
+
+
 class LatentScaleNorm(nn.Module):
     """Divides the means by one scalar, their root mean square, so the decoder reads them at
     unit scale however small the KL prior has made them.
 
     In training the scale is that of the batch (over ``B, K, d``, not differentiated) and a
     running average of it is kept; in evaluation the running average is used, as
-    :class:`torch.nn.BatchNorm1d` does. One scalar for all tokens and dimensions keeps the
-    geometry of the latent space (sums, negation, ratios of lengths) and maps z = 0 to 0.
+    :class:`torch.nn.BatchNorm1d` does. Under data parallelism the batch is the global one:
+    the squares are summed over the processes (as :class:`torch.nn.SyncBatchNorm` does), so
+    N processes train as one process on their joint batch. One scalar for all tokens and
+    dimensions keeps the geometry of the latent space (sums, negation, ratios of lengths) and
+    maps z = 0 to 0.
 
     Args:
         momentum (float): weight of each new batch in the running average. Defaults to 0.01.
@@ -38,8 +51,8 @@ class LatentScaleNorm(nn.Module):
 
     def forward(self, loc: torch.Tensor) -> torch.Tensor:
         if self.training:
-            rms = loc.detach().float().square().mean().sqrt()
             with torch.no_grad():
+                rms = _global_rms(loc.detach().float())
                 self.running_rms.lerp_(rms, self.momentum)
         else:
             rms = self.running_rms

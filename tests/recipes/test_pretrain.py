@@ -207,8 +207,11 @@ class TestNanGuard:
 
 
 class TestDistributed:
-    def test_two_processes_match_one(self, tmp_path):
-        common = ["trainer.steps=4", "trainer.precision=fp32", "trainer.batch_size=8"]
+    # with decoder_latent_norm the scale of the means is the global batch's only if the
+    # processes sum their squares: on per-process halves the curves would differ
+    @pytest.mark.parametrize("extra", [[], ["model_size.decoder_latent_norm=true"]])
+    def test_two_processes_match_one(self, extra, tmp_path):
+        common = ["trainer.steps=4", "trainer.precision=fp32", "trainer.batch_size=8", *extra]
         run(compose_pretrain(tmp_path / "single", *common))
         cmd = [
             sys.executable,
@@ -246,8 +249,11 @@ class TestDistributed:
         for name in ("train/loss", "train/loss_rec", "train/loss_comp", "train/rho"):
             for step, value in single[name].items():
                 assert ddp[name][step] == pytest.approx(value, rel=1e-4, abs=1e-6), (name, step)
-        config = load_pretrained(ddp_dir).config
-        assert config["trainer"]["batch_size"] == 8
+        ddp_model = load_pretrained(ddp_dir)
+        assert ddp_model.config["trainer"]["batch_size"] == 8
+        single_buffers = dict(load_pretrained(tmp_path / "single").loss.named_buffers())
+        for name, buffer in ddp_model.loss.named_buffers():
+            torch.testing.assert_close(buffer, single_buffers[name], rtol=1e-5, atol=1e-7)
 
 
 def test_relation_warmup_resumes_exactly(tmp_path):
