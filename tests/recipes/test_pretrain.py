@@ -206,6 +206,28 @@ class TestNanGuard:
             run(cfg)
 
 
+def test_compiled_objective_trains_the_eager_curve(tmp_path):
+    """trainer.compile changes how, not what: the same curve and the same weights and buffers
+    (the decoder's running scale is updated in place inside the compiled graph; it moves by
+    ~2e-2 in these steps). Weights within 1e-4: Adam turns the rounding differences of
+    near-zero gradients into updates of that size, a tenth of one step's lr."""
+    common = [
+        "trainer.steps=3",
+        "trainer.precision=fp32",
+        "trainer.log_every=1",
+        "model_size.decoder_latent_norm=true",
+    ]
+    run(compose_pretrain(tmp_path / "eager", *common))
+    run(compose_pretrain(tmp_path / "compiled", *common, "trainer.compile=true"))
+    eager, compiled = train_curves(tmp_path / "eager"), train_curves(tmp_path / "compiled")
+    for name in ("train/loss", "train/loss_rec", "train/loss_comp", "train/loss_rev"):
+        for step, value in eager[name].items():
+            assert compiled[name][step] == pytest.approx(value, rel=1e-4, abs=1e-7), (name, step)
+    state = load_pretrained(tmp_path / "compiled").loss.state_dict()
+    for name, tensor in load_pretrained(tmp_path / "eager").loss.state_dict().items():
+        torch.testing.assert_close(state[name], tensor, rtol=1e-4, atol=1e-4, msg=name)
+
+
 class TestDistributed:
     # with decoder_latent_norm the scale of the means is the global batch's only if the
     # processes sum their squares: on per-process halves the curves would differ
