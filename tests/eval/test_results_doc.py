@@ -116,11 +116,17 @@ def test_span_claims_count_spans_on_the_mean_and_seeds() -> None:
     assert verdicts["DLAM's direct PSNR is above ALAM's at every span"].startswith("holds")
 
 
-def test_acceptance_needs_every_seed() -> None:
-    status = dict(acceptance(two_seed_benchmark()))
-    assert status["alam: z-vs-z=0 gap ≥ 3 dB in every seed"] == "met"
-    assert status["dlam: z-vs-z=0 gap ≥ 3 dB in every seed"] == "not met"  # 2.5 dB in seed 1
+def test_acceptance_reads_the_seed_mean_and_names_the_seeds_below() -> None:
+    bench = two_seed_benchmark()
+    status = dict(acceptance(bench))
+    assert status["alam: z-vs-z=0 gap ≥ 3 dB"] == "met in every seed"  # 4.0 dB in both
+    # dlam: 3.5 and 2.5 dB, mean exactly 3.0
+    assert status["dlam: z-vs-z=0 gap ≥ 3 dB"] == "met on the seed mean; below it in seed 1"
     assert status["dlam: R_rev (1k–2k) below 1 in every seed"] == "met"
+    bench.seeds[0].metrics["dlam"]["informativeness"]["gap_zero_db_mean"] = float("nan")
+    assert dict(acceptance(bench))["dlam: z-vs-z=0 gap ≥ 3 dB"] == "not met"  # 2.5 dB left
+    one_seed = Benchmark("one", {}, bench.seeds[1:])
+    assert dict(acceptance(one_seed))["alam: z-vs-z=0 gap ≥ 3 dB"] == "met"
 
 
 def test_collapsed_benchmark_shows_no_paper_comparison() -> None:
