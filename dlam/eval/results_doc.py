@@ -402,14 +402,10 @@ def claim_checks(bench: Benchmark) -> list[tuple[str, str]]:
 def acceptance(bench: Benchmark, *, min_gap_db: float = 3.0) -> list[tuple[str, str]]:
     """Issue 7's acceptance: every variant's z-vs-z=0 gap ≥ ``min_gap_db`` (on the seed mean,
     naming the seeds below it); DLAM's R_rev < 1 in every seed."""
-    out = []
+    out, gap = [], _info("gap_zero_db_mean")
     for v in bench.variants:
-        gaps = bench.values(v, _info("gap_zero_db_mean"))
-        below = [
-            s.seed
-            for s in bench.seeds
-            if not _info("gap_zero_db_mean")(s.metrics[v]) >= min_gap_db  # NaN is below
-        ]
+        gaps = bench.values(v, gap)
+        below = [s.seed for s in bench.seeds if not gap(s.metrics[v]) >= min_gap_db]  # NaN too
         if not gaps or statistics.fmean(gaps) < min_gap_db:
             status = "not met"
         elif below:

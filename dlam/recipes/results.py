@@ -48,6 +48,20 @@ _REL001_ENV = (
     f'{_NOISY_DATA_ENV} EXTRA="{_NOISY_NORM_EXTRA} model.comp_coef=0.01 model.rev_coef=0.01"'
 )
 
+
+def _rel001_links(variants_by_seed: dict[int, tuple[str, ...]]) -> str:
+    """The ``REUSE`` links of scripts/results/metaworld.sh to the runs in the rel001 section's
+    folder, ``{seed: variants}`` in the script's seed-then-variant order."""
+    return " ".join(
+        f"seed{s}/{v}=runs/results/metaworld_gripper_noisy_norm_3000_rel001/seed{s}/{v}"
+        for s, variants in variants_by_seed.items()
+        for v in variants
+    )
+
+
+#: The variants with relation terms, in the scripts' order.
+_RELATION_VARIANTS = ("alam", "dlam_mean_only", "dlam_rho0", "dlam")
+
 #: ``{folder: (title, description, show the paper-style comparison)}``, in document order.
 BENCHMARKS: dict[str, tuple[str, str, bool]] = {
     "synthetic": (
@@ -250,11 +264,7 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         f"`CAMERA=gripperPOV STEPS=3000 {_REL001_ENV} "
         "OUT=runs/results/metaworld_gripper_noisy_norm_3000_rel001_ablation "
         'VARIANTS="alam dlam_mean_only dlam_rho0 dlam" SEEDS="0 1" REUSE="'
-        + " ".join(
-            f"seed{s}/{v}=runs/results/metaworld_gripper_noisy_norm_3000_rel001/seed{s}/{v}"
-            for s in (0, 1)
-            for v in ("alam", "dlam_mean_only", "dlam_rho0", "dlam")
-        )
+        + _rel001_links({0: _RELATION_VARIANTS, 1: _RELATION_VARIANTS})
         + '" scripts/results/metaworld.sh` (dlam_mean_only and dlam_rho0 were pretrained into '
         "the section above's folder with `PRETRAIN_ONLY=1`).",
         True,
@@ -273,12 +283,7 @@ BENCHMARKS: dict[str, tuple[str, str, bool]] = {
         "`PRETRAIN_ONLY=1`. Made by "
         f"`CAMERA=gripperPOV STEPS=3000 {_REL001_ENV} "
         'OUT=runs/results/metaworld_gripper_candidate SEEDS="0 1 2" REUSE="'
-        + " ".join(
-            f"seed{s}/{v}=runs/results/metaworld_gripper_noisy_norm_3000_rel001/seed{s}/{v}"
-            for s in (0, 1, 2)
-            for v in ("alam", "dlam_mean_only", "dlam_rho0", "dlam")
-            if s < 2 or v in ("alam", "dlam")
-        )
+        + _rel001_links({0: _RELATION_VARIANTS, 1: _RELATION_VARIANTS, 2: ("alam", "dlam")})
         + '" scripts/results/metaworld.sh`.',
         True,
     ),

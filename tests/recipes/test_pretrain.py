@@ -15,6 +15,7 @@ import torch
 import yaml
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
+from tiny_model import TINY_MODEL_SIZES
 
 from dlam.modules import MODEL_PRESETS
 from dlam.objectives import DLAMLoss
@@ -24,14 +25,7 @@ from dlam.variants import VARIANTS
 
 #: A 16 px, width-32, one-block model on a small sprite video: a step takes milliseconds.
 TINY = [
-    "model_size.image_size=16",
-    "model_size.patch_size=8",
-    "model_size.width=32",
-    "model_size.encoder_depth=1",
-    "model_size.decoder_depth=1",
-    "model_size.num_heads=2",
-    "model_size.num_latents=2",
-    "model_size.latent_dim=4",
+    *(f"model_size.{key}={value}" for key, value in TINY_MODEL_SIZES.items()),
     "data.num_episodes=8",
     "data.episode_length=16",
     "data.gap=3",
