@@ -8,10 +8,19 @@ export PYOPENGL_PLATFORM ?= osmesa
 
 .PHONY: install system-deps demo test test-all bench lint clean libero test-libero bench-libero
 
+# libosmesa6 (MuJoCo offscreen rendering): nothing to do when it (or libOSMesa) is installed; installed with
+# apt-get when missing and running as root; otherwise stops with the command to run.
 system-deps:
-	@dpkg -s libosmesa6 >/dev/null 2>&1 || { \
-	  echo "installing libosmesa6 (MuJoCo offscreen rendering)"; \
-	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6 >/dev/null; }
+	@if ! { dpkg -s libosmesa6 || ldconfig -p | grep -q libOSMesa; } >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing libosmesa6 (MuJoCo offscreen rendering)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6 >/dev/null; \
+	  else \
+	    echo "error: libosmesa6 (MuJoCo offscreen rendering, MUJOCO_GL=osmesa) is not installed." >&2; \
+	    echo "run:   sudo apt-get install -y libosmesa6   and then this make command again" >&2; \
+	    exit 1; \
+	  fi; \
+	fi
 
 $(VENV)/.installed: pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)

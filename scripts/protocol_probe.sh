@@ -27,7 +27,7 @@ export OMP_NUM_THREADS=1 MUJOCO_GL=${MUJOCO_GL:-osmesa}
   trainer.checkpoint_every="$steps" trainer.log_every=50 trainer.progress=false \
   optim.warmup_steps=40 optim.lr="${LR:-5e-4}" output_dir="$out/pretrain" "$@"
 "$py" -m dlam.recipes.evaluate checkpoint="$out/pretrain" data_path="$data" camera="${CAMERA:-corner2}" \
-  gap=10 num_windows=128 autocast_bf16=true plots=false out_dir="$out/eval"
+  gap=10 num_windows=128 precision=auto plots=false out_dir="$out/eval"
 "$py" - "$out/eval/metrics.json" "$name" <<'PY'
 import json, sys
 metrics, name = json.load(open(sys.argv[1])), sys.argv[2]

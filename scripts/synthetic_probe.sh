@@ -20,7 +20,7 @@ export OMP_NUM_THREADS=1
   trainer.checkpoint_every="${STEPS:-600}" trainer.log_every=50 trainer.progress=false \
   optim.warmup_steps=40 optim.lr=1e-3 output_dir="$out/pretrain" "$@"
 "$py" -m dlam.recipes.evaluate checkpoint="$out/pretrain" synthetic=true \
-  synthetic_data.video=translation gap=4 num_windows=64 autocast_bf16=true plots=false \
+  synthetic_data.video=translation gap=4 num_windows=64 precision=auto plots=false \
   out_dir="$out/eval"
 "$py" - "$out/eval/metrics.json" "$name" <<'PY'
 import json, sys

@@ -22,6 +22,26 @@ def _seed() -> None:
     torch.manual_seed(0)
 
 
+#: What torch reports on the kinds of CPU this project meets (``fake_cpu`` fixture).
+FAKE_CPUS = {
+    "avx2": {"capability": "AVX2", "amx": False, "avx512_bf16": False},
+    "avx512": {"capability": "AVX512", "amx": False, "avx512_bf16": False},
+    "avx512_bf16": {"capability": "AVX512", "amx": False, "avx512_bf16": True},
+    "amx": {"capability": "AVX512", "amx": True, "avx512_bf16": True},
+}
+
+
+@pytest.fixture
+def fake_cpu(monkeypatch: pytest.MonkeyPatch):
+    """``fake_cpu(kind)`` makes :mod:`dlam.precision` see a CPU of :data:`FAKE_CPUS`."""
+    import dlam.precision
+
+    def fake(kind: str) -> None:
+        monkeypatch.setattr(dlam.precision, "cpu_features", lambda: dict(FAKE_CPUS[kind]))
+
+    return fake
+
+
 @pytest.fixture
 def tiny_config() -> ModelConfig:
     return ModelConfig(**TINY_MODEL_SIZES)

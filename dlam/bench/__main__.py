@@ -5,7 +5,7 @@ Subcommands (each module is imported only when chosen)::
     env             MetaWorld step + render throughput, ours vs raw   (dlam.bench.env)
     libero-env      LIBERO step + render, ours vs raw, fast vs default (dlam.bench.libero_env)
     pretrain-step   one pretraining step's throughput                 (dlam.bench.pretrain_step)
-    attention       math vs sdpa attention, fwd+bwd in bf16           (dlam.bench.attention)
+    attention       math vs sdpa attention, fwd+bwd                   (dlam.bench.attention)
     policy          flow-policy chunk latency at batch 1              (dlam.bench.policy)
 
 ``python -m dlam.bench <subcommand> --help`` lists a subcommand's options.

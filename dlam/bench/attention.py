@@ -1,14 +1,16 @@
-"""``"math"`` vs ``"sdpa"`` attention, forward + backward under bf16 autocast on CPU.
+"""``"math"`` vs ``"sdpa"`` attention, forward + backward on CPU, in the chosen precision.
 
 Usage::
 
     python -m dlam.bench attention [--batch-size 32] [--model-size cpu] [--repeats 7] [--threads N]
+        [--precision auto|bf16|fp32]
 
 Times one :class:`~dlam.modules.transformer.Attention` layer (qkv projection, attention, output
 projection) with both implementations and the same weights, at the shapes of the default
 pretraining step: the encoder pass (all four pairs of ``B`` triplets: ``4 B`` sequences of
 ``K + 2 N`` tokens) and the decoder pass (``3 B`` sequences of ``K + N`` tokens). The two
-implementations alternate, and the medians are reported. The last line is
+implementations alternate, and the medians are reported. ``--precision auto`` (the default) runs
+bf16 autocast where bf16 is native (AMX, AVX512-BF16) and fp32 elsewhere. The last line is
 ``ratio=<sdpa time / math time>`` summed over both shapes (above 1: ``math`` is faster).
 """
 
@@ -21,10 +23,11 @@ from dataclasses import dataclass
 
 import torch
 
-from dlam.bench.timing import set_threads, time_call
+from dlam.bench.timing import machine_line, set_threads, time_call
 from dlam.keys import FORWARD_PAIRS, PAIRS
 from dlam.modules import MODEL_PRESETS, ModelConfig
 from dlam.modules.transformer import Attention
+from dlam.precision import PRECISIONS, Precision, resolve_precision
 
 __all__ = ["AttentionShape", "default_shapes", "main", "time_attention"]
 
@@ -53,7 +56,12 @@ def default_shapes(config: ModelConfig, batch_size: int) -> list[AttentionShape]
 
 
 def time_attention(
-    config: ModelConfig, shape: AttentionShape, *, repeats: int = 7, warmup: int = 2
+    config: ModelConfig,
+    shape: AttentionShape,
+    *,
+    repeats: int = 7,
+    warmup: int = 2,
+    precision: Precision | None = None,
 ) -> dict[str, float]:
     """Median forward + backward seconds of each implementation at ``shape``, interleaved.
 
@@ -64,10 +72,13 @@ def time_attention(
     Keyword Args:
         repeats: timed calls per implementation.
         warmup: untimed calls per implementation first.
+        precision: of the passes; ``None``: ``"auto"`` resolved on the CPU.
 
     Returns:
         ``{"math": seconds, "sdpa": seconds}``.
     """
+    if precision is None:
+        precision = resolve_precision("auto", "cpu", announce=False)
     torch.manual_seed(0)
     layers = {
         impl: Attention(config.width, config.num_heads, impl=impl) for impl in ("math", "sdpa")
@@ -77,7 +88,7 @@ def time_attention(
 
     def fwd_bwd(layer: Attention) -> None:
         inputs = x.detach().requires_grad_()
-        with torch.autocast("cpu", dtype=torch.bfloat16):
+        with precision.autocast():
             out = layer(inputs)
         out.float().square().mean().backward()
 
@@ -101,17 +112,21 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--model-size", choices=sorted(MODEL_PRESETS), default="cpu")
     parser.add_argument("--repeats", type=int, default=7, help="timed calls (median)")
     parser.add_argument("--threads", type=int, default=None, help="torch.set_num_threads")
+    parser.add_argument("--precision", choices=PRECISIONS, default="auto")
     args = parser.parse_args(argv)
     threads = set_threads(args.threads)
+    print(machine_line())
+    precision = resolve_precision(args.precision, "cpu", announce=False)
     config = MODEL_PRESETS[args.model_size]
     head_dim = config.width // config.num_heads
     print(
         f"torch={torch.__version__} threads={threads} model_size={args.model_size} "
-        f"width={config.width} heads={config.num_heads} head_dim={head_dim} bf16 fwd+bwd"
+        f"width={config.width} heads={config.num_heads} head_dim={head_dim} "
+        f"precision={precision.name} fwd+bwd"
     )
     totals = {"math": 0.0, "sdpa": 0.0}
     for shape in default_shapes(config, args.batch_size):
-        seconds = time_attention(config, shape, repeats=args.repeats)
+        seconds = time_attention(config, shape, repeats=args.repeats, precision=precision)
         for impl, value in seconds.items():
             totals[impl] += value
         print(

@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 import torch
 
+from dlam.bench.timing import machine_line
 from dlam.envs import FLIPPED_CAMERAS, make_metaworld_env
 from dlam.envs.metaworld_tasks import TASK_SUFFIX, canonical_task, validate_cameras
 from dlam.keys import ACTION_KEY
@@ -111,6 +112,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--dataset", default=None, help="dataset for the triplet sampler")
     args = parser.parse_args(argv)
     task, cameras = canonical_task(args.task), validate_cameras(args.cameras)
+    print(machine_line())
     print(
         f"task={task} cameras={','.join(cameras)} resolution={args.resolution} steps={args.steps}"
     )

@@ -28,6 +28,7 @@ import numpy as np
 import torch
 
 from dlam.bench.env import _timed_alternating
+from dlam.bench.timing import machine_line
 from dlam.envs._robosuite_common import (
     apply_render_flags,
     make_render_context_current,
@@ -94,6 +95,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--chunk", type=int, default=10, help="steps per alternation")
     parser.add_argument("--seed", type=int, default=7)
     args = parser.parse_args(argv)
+    print(machine_line())
     print(
         f"suite={args.suite} task_id={args.task_id} cameras={','.join(LIBERO_CAMERAS)} "
         f"resolution={args.resolution} steps={args.steps}"

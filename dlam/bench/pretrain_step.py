@@ -1,17 +1,24 @@
-"""Throughput and MFU of one DLAM pretraining step on CPU (bf16 autocast).
+"""Throughput and MFU of one DLAM pretraining step on CPU, in the precision the hardware suits.
 
 Usage::
 
-    python -m dlam.bench pretrain-step [--batch-size 32] [--steps 5] [--variant dlam]
-        [--model-size cpu|paper] [--attn math|sdpa] [--compile] [--threads N] [--breakdown]
+    python -m dlam.bench pretrain-step [--precision auto|bf16|fp32] [--batch-size 32] [--steps 5]
+        [--variant dlam] [--model-size cpu|paper] [--attn math|sdpa] [--compile] [--threads N]
+        [--breakdown]
 
-One run measures (a) the bf16 matmul peak of this machine (``2048 x 2048`` matmuls, median) and
-(b) the full training step on procedural sprite triplets: one encoder pass over all pairs, one
-decoder pass over the three forward pairs, the losses, backward and an AdamW step, all under
-``torch.autocast("cpu", dtype=torch.bfloat16)``. Model FLOPs (forward + backward) are counted once
-with :class:`torch.utils.flop_counter.FlopCounterMode` on the eager model. A peak measurement is
-taken before every timed step so that both see the same load on a shared machine; the reported
-numbers are medians. The last line is ``mfu=<achieved GFLOP/s / peak GFLOP/s>``.
+One run measures (a) the fp32 and the bf16 matmul peaks of this machine (square matmuls, median)
+and (b) the full training step on procedural sprite triplets: one encoder pass over all pairs, one
+decoder pass over the three forward pairs, the losses, backward and an AdamW step, in the
+precision :func:`dlam.precision.resolve_precision` chooses (``auto``: bf16 autocast only where bf16
+is native, AMX or AVX512-BF16; fp32 elsewhere). Model FLOPs (forward + backward) are counted once
+with :class:`torch.utils.flop_counter.FlopCounterMode` on the eager model. The peak of the precision
+the step runs in is measured before every timed step so that both see the same load on a shared
+machine; the other precision's peak is measured once. Each peak's matmul side is the largest (up to
+``--peak-size``) whose matmul takes at most a quarter second (:func:`~dlam.bench.timing.
+bounded_peak_size`): an emulated bf16 matmul runs near 1 GFLOP/s on an AVX2-only CPU, where a
+``2048`` side would take 17 s a call. The reported numbers are medians; the run ends within a few
+minutes on either kind of CPU with the defaults. It prints ``precision=<the one it ran in>``, both
+peaks, and as its last line ``mfu=<achieved GFLOP/s / peak GFLOP/s of that precision>``.
 
 ``--breakdown`` profiles one more step with :mod:`torch.profiler` and splits its time into the
 matmul kernels (``mm``/``addmm``/``bmm``/convolutions) and everything else: it prints the share of
@@ -36,11 +43,18 @@ import torch
 from tensordict import TensorDict
 from torch.utils.flop_counter import FlopCounterMode
 
-from dlam.bench.timing import matmul_peak_gflops, set_threads, time_call
+from dlam.bench.timing import (
+    bounded_peak_size,
+    machine_line,
+    matmul_peak_gflops,
+    set_threads,
+    time_call,
+)
 from dlam.data.synthetic import make_sprite_video, sample_sprite_triplets
 from dlam.modules import MODEL_PRESETS, ModelConfig, build_model
 from dlam.modules.transformer import Transformer
 from dlam.objectives.dlam_loss import DLAMLoss
+from dlam.precision import PRECISIONS, Precision, bf16_slowdown, bf16_support, resolve_precision
 
 __all__ = [
     "StepBreakdown",
@@ -70,7 +84,9 @@ class StepResult:
     """What one benchmark run measured.
 
     Attributes:
-        peak_gflops: median bf16 matmul GFLOP/s.
+        precision: the precision the step ran in.
+        peaks: median matmul GFLOP/s per precision (``"fp32"``, ``"bf16"``).
+        peak_sizes: the matmul side each peak was measured at.
         step_seconds: median seconds of one training step.
         flops_per_step: model FLOPs of one step (forward + backward).
         batch_size: triplets per step.
@@ -78,12 +94,19 @@ class StepResult:
         breakdown: the profiled split of one step, or ``None`` without ``breakdown``.
     """
 
-    peak_gflops: float
+    precision: Precision
+    peaks: dict[str, float]
+    peak_sizes: dict[str, int]
     step_seconds: float
     flops_per_step: int
     batch_size: int
     compile_seconds: float | None = None
     breakdown: StepBreakdown | None = None
+
+    @property
+    def peak_gflops(self) -> float:
+        """The matmul peak of the precision the step ran in (the MFU's denominator)."""
+        return self.peaks[self.precision.name]
 
     @property
     def triplets_per_second(self) -> float:
@@ -113,6 +136,7 @@ def build_step(
     compile_model: bool = False,
     compile_mode: str | None = None,
     seed: int = 0,
+    precision: Precision | None = None,
 ) -> tuple[Callable[[], None], DLAMLoss]:
     """A closure that runs one full training step on a fixed synthetic triplet batch.
 
@@ -127,10 +151,14 @@ def build_step(
         compile_mode: the ``torch.compile`` mode (e.g. ``"max-autotune"``); ``None`` is the
             default mode.
         seed: seed of the weights and the data.
+        precision: of the forward pass (bf16 autocast or fp32); ``None``: resolved from
+            ``"auto"`` on the CPU.
 
     Returns:
         ``(step, loss)``: calling ``step()`` does forward, backward and an AdamW update.
     """
+    if precision is None:
+        precision = resolve_precision("auto", "cpu", announce=False)
     torch.manual_seed(seed)
     loss = DLAMLoss(*build_model(config, variant), variant=variant)
     if compile_model:
@@ -144,7 +172,7 @@ def build_step(
     )
 
     def step() -> None:
-        with torch.autocast("cpu", dtype=torch.bfloat16):
+        with precision.autocast():
             total = DLAMLoss.total(loss(batch))
         optimizer.zero_grad(set_to_none=True)
         total.backward()
@@ -192,6 +220,7 @@ def count_step_flops(step: Callable[[], None]) -> int:
 def run(
     config: ModelConfig,
     *,
+    precision: Precision | str = "auto",
     variant: str = "dlam",
     batch_size: int = 32,
     steps: int = 5,
@@ -207,39 +236,54 @@ def run(
         config: model sizes.
 
     Keyword Args:
+        precision: of the step (a setting, resolved on the CPU, or a resolved one).
         variant: the DLAM variant.
         batch_size: triplets per step.
-        steps: timed steps (each preceded by a peak measurement).
+        steps: timed steps (each preceded by a peak measurement of their precision).
         warmup: untimed steps first (the first one compiles under ``compile_model``).
         compile_model: ``torch.compile`` the Transformer stacks.
         compile_mode: its mode (``None``: the default).
-        peak_size: side of the square matmuls that measure the peak.
+        peak_size: the largest side of the square matmuls that measure the peaks.
         breakdown: profile one more step (:func:`profile_step`) into ``result.breakdown``.
     """
     if steps < 1:
         raise ValueError(f"steps must be >= 1, got {steps}")
+    if isinstance(precision, str):
+        precision = resolve_precision(precision, "cpu", announce=False)
+    dtypes = {"fp32": torch.float32, "bf16": torch.bfloat16}
+    sizes = {name: bounded_peak_size(dtype, max_size=peak_size) for name, dtype in dtypes.items()}
+    ran, other = precision.name, "bf16" if precision.name == "fp32" else "fp32"
+    peaks = {other: matmul_peak_gflops(sizes[other], repeats=3, warmup=1, dtype=dtypes[other])}
     if compile_model:
         # FLOPs are counted on an eager twin with the same weights (same maths, no tracing).
-        eager_step, _ = build_step(config, variant, batch_size)
+        eager_step, _ = build_step(config, variant, batch_size, precision=precision)
         flops = count_step_flops(eager_step)
         del eager_step
         step, _ = build_step(
-            config, variant, batch_size, compile_model=True, compile_mode=compile_mode
+            config,
+            variant,
+            batch_size,
+            compile_model=True,
+            compile_mode=compile_mode,
+            precision=precision,
         )
         compile_seconds: float | None = time_call(step)
         warmup = max(warmup - 1, 0)
     else:
-        step, _ = build_step(config, variant, batch_size)
+        step, _ = build_step(config, variant, batch_size, precision=precision)
         flops = count_step_flops(step)
         compile_seconds = None
     for _ in range(warmup):
         step()
-    peaks, times = [], []
+    ran_peaks, times = [], []
     for _ in range(steps):
-        peaks.append(matmul_peak_gflops(peak_size))
+        ran_peaks.append(matmul_peak_gflops(sizes[ran], dtype=dtypes[ran]))
         times.append(time_call(step))
+    peaks[ran] = statistics.median(ran_peaks)
     return StepResult(
-        peak_gflops=statistics.median(peaks),
+        precision=precision,
+        peaks=peaks,
+        peak_sizes=sizes,
         step_seconds=statistics.median(times),
         flops_per_step=flops,
         batch_size=batch_size,
@@ -253,6 +297,12 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
         prog="python -m dlam.bench pretrain-step",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--precision",
+        choices=PRECISIONS,
+        default="auto",
+        help="auto: bf16 autocast where bf16 is native (AMX, AVX512-BF16), else fp32",
     )
     parser.add_argument("--batch-size", type=int, default=32, help="triplets per step")
     parser.add_argument("--steps", type=int, default=5, help="timed steps (median)")
@@ -283,7 +333,10 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
         "--fusion", choices=("late", "early"), default=None, help="encoder fusion (preset's)"
     )
     parser.add_argument(
-        "--peak-size", type=int, default=2048, help="side of the peak-measuring matmuls"
+        "--peak-size",
+        type=int,
+        default=2048,
+        help="largest side of the peak-measuring matmuls (smaller where a dtype is slow)",
     )
     parser.add_argument(
         "--breakdown",
@@ -314,7 +367,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Run the benchmark and print its numbers; the last line is ``mfu=<ratio>``."""
     args = _parse(argv)
     threads = set_threads(args.threads)
+    print(machine_line())
     config = _config(args)
+    precision = resolve_precision(args.precision, "cpu", announce=False)
+    if args.precision == "bf16" and not bf16_support("cpu").native:
+        print(
+            f"warning: bf16 is not native on this CPU: a bf16 matmul measured "
+            f"{bf16_slowdown():.0f}x slower than fp32 here; --precision auto runs fp32"
+        )
     print(
         f"torch={torch.__version__} threads={threads} model_size={args.model_size} "
         f"variant={args.variant} attn={config.attn_impl} batch_size={args.batch_size} "
@@ -323,8 +383,10 @@ def main(argv: Sequence[str] | None = None) -> None:
         f"compile={args.compile}{f' mode={args.compile_mode}' if args.compile_mode else ''}"
     )
     start = time.perf_counter()
+    print(f"precision={precision.name} (requested {precision.requested}: {precision.reason})")
     result = run(
         config,
+        precision=precision,
         variant=args.variant,
         batch_size=args.batch_size,
         steps=args.steps,
@@ -336,7 +398,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     )
     if result.compile_seconds is not None:
         print(f"compile_step_s={result.compile_seconds:.1f}")
-    print(f"peak_bf16_matmul_gflops={result.peak_gflops:.1f}")
+    for name in ("fp32", "bf16"):
+        print(
+            f"peak_{name}_matmul_gflops={result.peaks[name]:.1f} "
+            f"(side {result.peak_sizes[name]}{', the step' if name == precision.name else ''})"
+        )
     print(f"flops_per_step_gflop={result.flops_per_step / 1e9:.2f}")
     print(f"step_s={result.step_seconds:.3f} (median of {args.steps})")
     print(f"triplets_per_s={result.triplets_per_second:.2f}")

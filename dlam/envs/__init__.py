@@ -2,8 +2,12 @@
 rendering fixes.
 
 LIBERO and robosuite need the ``libero`` extra, imported only when one of their envs is built.
+A MuJoCo GL back end that cannot start (``MUJOCO_GL=osmesa`` without libosmesa6) raises
+:class:`RenderingSetupError`, which says what to install.
 """
 
+# first: it imports mujoco, translating a GL back end that fails on import (MUJOCO_GL=egl)
+from dlam.envs._rendering import RenderingSetupError
 from dlam.envs.experts import MetaWorldExpertPolicy
 from dlam.envs.instructions import METAWORLD_INSTRUCTIONS, metaworld_instruction
 from dlam.envs.latent_target import LatentTargetTransform, encode_latent_targets
@@ -64,6 +68,7 @@ __all__ = [
     "MetaWorldExpertPolicy",
     "MetaWorldWrapper",
     "RenderCameras",
+    "RenderingSetupError",
     "canonical_task",
     "make_metaworld_env",
     "make_metaworld_env_from_preset",

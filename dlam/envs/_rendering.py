@@ -4,17 +4,118 @@ One :class:`mujoco.Renderer` serves every camera (it switches cameras between fr
 second renderer opened on the same model while the first is alive gave corrupted frames
 with osmesa. Frames are rendered into preallocated buffers and returned as ``uint8
 [3, H, W]`` tensors, the right way up.
+
+A GL back end that cannot start (``MUJOCO_GL=osmesa`` without libOSMesa, ``MUJOCO_GL=egl``
+without a working EGL driver) raises :class:`RenderingSetupError`, whose message says what to
+install or set; :func:`rendering_setup_errors` translates these failures around any code that
+builds a renderer (robosuite and LIBERO build their own).
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
+import contextlib
+import os
+import re
+from collections.abc import Collection, Iterator, Sequence
 
-import mujoco
 import numpy as np
 import torch
 
-__all__ = ["MujocoCameraRenderer"]
+__all__ = ["MujocoCameraRenderer", "RenderingSetupError", "rendering_setup_errors"]
+
+
+class RenderingSetupError(RuntimeError):
+    """MuJoCo's offscreen GL back end (``MUJOCO_GL``) could not start.
+
+    The message names the missing system library and the command that installs it; the
+    original error is chained (``__cause__``).
+    """
+
+
+# what the GL back ends raise when their library is missing or cannot start
+_GL_ERROR_TYPES = (ImportError, AttributeError, OSError, RuntimeError)
+_GL_WORDS = re.compile(r"osmesa|\begl|opengl|\blibgl|gl ?context|pyopengl", re.IGNORECASE)
+
+
+def _sudo() -> str:
+    geteuid = getattr(os, "geteuid", None)
+    return "" if geteuid is not None and geteuid() == 0 else "sudo "
+
+
+def rendering_setup_message(error: BaseException) -> str | None:
+    """The explanation of a GL back-end failure, or ``None`` if ``error`` is not one.
+
+    A failure is one of PyOpenGL's errors (``OpenGL.error.NullFunctionError``: a GL function
+    whose library is missing) or an import / attribute / OS / runtime error whose text names
+    OSMesa, EGL or OpenGL. The explanation depends on ``MUJOCO_GL``.
+    """
+    if isinstance(error, RenderingSetupError):
+        return None  # already explained
+    from_pyopengl = type(error).__module__.split(".")[0] == "OpenGL"
+    if not from_pyopengl and not (
+        isinstance(error, _GL_ERROR_TYPES) and _GL_WORDS.search(str(error))
+    ):
+        return None
+    backend = os.environ.get("MUJOCO_GL", "").strip().lower()
+    install = f"{_sudo()}apt-get install -y libosmesa6"
+    software = f"set MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa and install libosmesa6 (`{install}`)"
+    if isinstance(error, ModuleNotFoundError) and (error.name or "").split(".")[0] == "OpenGL":
+        fix = (
+            "MuJoCo's offscreen back ends render through PyOpenGL, which is not installed: "
+            f"`pip install PyOpenGL`; for software rendering also {software}."
+        )
+    elif backend == "osmesa":
+        fix = (
+            "MUJOCO_GL=osmesa renders through the OSMesa library (libOSMesa, Debian/Ubuntu "
+            "package libosmesa6), which is missing or could not be loaded. Install it with "
+            f"`{install}` (`make system-deps` does this) and keep MUJOCO_GL=osmesa "
+            "PYOPENGL_PLATFORM=osmesa set."
+        )
+    elif backend == "egl":
+        fix = (
+            "MUJOCO_GL=egl needs a working EGL driver (libEGL with headless device support, "
+            "normally a GPU driver), which is missing or could not start. Render in software "
+            f"instead: {software}."
+        )
+    else:
+        fix = (
+            f"MUJOCO_GL={backend or '<unset>'} could not open a GL context. Render in software "
+            f"instead: {software}."
+        )
+    kind = type(error)
+    kind_name = (
+        kind.__qualname__
+        if kind.__module__ == "builtins"
+        else f"{kind.__module__}.{kind.__qualname__}"
+    )
+    return (
+        f"MuJoCo offscreen rendering could not start: {fix} (original error: {kind_name}: {error})"
+    )
+
+
+@contextlib.contextmanager
+def rendering_setup_errors() -> Iterator[None]:
+    """Raises :class:`RenderingSetupError` for a GL back-end failure inside the block.
+
+    Other errors pass through unchanged.
+
+    Examples:
+        >>> with rendering_setup_errors():
+        ...     renderer = mujoco.Renderer(model, 64, 64)
+    """
+    try:
+        yield
+    except Exception as error:
+        message = rendering_setup_message(error)
+        if message is None:
+            raise
+        raise RenderingSetupError(message) from error
+
+
+# MUJOCO_GL=egl without an EGL library fails already when mujoco imports its GL back end
+# (dlam.envs imports this module first, so that this is where mujoco is first imported)
+with rendering_setup_errors():
+    import mujoco
 
 
 class MujocoCameraRenderer:
@@ -42,6 +143,8 @@ class MujocoCameraRenderer:
     Raises:
         ValueError: if a camera is not in the model (the message lists the model's cameras)
             or a size is not positive.
+        RenderingSetupError: if the GL back end of ``MUJOCO_GL`` cannot start (e.g.
+            ``MUJOCO_GL=osmesa`` without libosmesa6).
 
     Examples:
         >>> renderer = MujocoCameraRenderer(model, data, ["corner2"], height=64)
@@ -79,9 +182,9 @@ class MujocoCameraRenderer:
             model.vis.quality.offsamples = 0
         model.vis.global_.offwidth = self.width
         model.vis.global_.offheight = self.height
-        self._renderer: mujoco.Renderer | None = mujoco.Renderer(
-            model, height=self.height, width=self.width
-        )
+        self._renderer: mujoco.Renderer | None = None
+        with rendering_setup_errors():
+            self._renderer = mujoco.Renderer(model, height=self.height, width=self.width)
         self._buffers = [np.empty((self.height, self.width, 3), np.uint8) for _ in self.cameras]
 
     def render_camera(self, index: int) -> torch.Tensor:

@@ -40,6 +40,7 @@ from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import LiberoEnv
 from torchrl.envs.libs.libero import _LiberoEnvMeta
 
+from dlam.envs._rendering import rendering_setup_errors
 from dlam.envs._robosuite_common import (
     apply_render_flags,
     make_render_context_current,
@@ -290,6 +291,8 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
     Raises:
         ImportError: without the ``libero`` extra. LiberoSetupError: if its set-up step has
             not been run. ValueError: on an unknown suite, task id, camera or init state.
+            RenderingSetupError: if the GL back end of ``MUJOCO_GL`` cannot start (e.g.
+            ``MUJOCO_GL=osmesa`` without libosmesa6).
     """
 
     def __init__(
@@ -336,27 +339,29 @@ class LiberoTaskEnv(LiberoEnv, metaclass=_SingleEnvMeta):
         self.reflections = bool(reflections)
         self.hard_reset = bool(hard_reset)
         self.privileged = bool(privileged)
-        super().__init__(
-            suite,
-            task_id,
-            camera_height=self.render_size,
-            camera_width=self.render_size,
-            env_kwargs={
-                # LIBERO always builds an offscreen renderer; without cameras nothing renders
-                "camera_names": list(cameras) or [LIBERO_CAMERAS[0]],
-                "use_camera_obs": bool(cameras),
-                "hard_reset": self.hard_reset,
-                # robosuite's own horizon must not end an episode before ours does
-                "horizon": max_episode_steps + num_steps_wait + 1,
-            },
-            # TorchRL's LiberoEnv knows no "sampled" mode; _select_init_state handles it
-            init_state_mode="random" if init_state_mode == "sampled" else init_state_mode,
-            init_state_id=init_state_id,
-            camera=(cameras or LIBERO_CAMERAS)[0],
-            max_episode_steps=max_episode_steps,
-            settle_steps=num_steps_wait,
-            device=device,
-        )
+        # LIBERO's OffScreenRenderEnv builds robosuite's offscreen GL context here
+        with rendering_setup_errors():
+            super().__init__(
+                suite,
+                task_id,
+                camera_height=self.render_size,
+                camera_width=self.render_size,
+                env_kwargs={
+                    # LIBERO always builds an offscreen renderer; without cameras nothing renders
+                    "camera_names": list(cameras) or [LIBERO_CAMERAS[0]],
+                    "use_camera_obs": bool(cameras),
+                    "hard_reset": self.hard_reset,
+                    # robosuite's own horizon must not end an episode before ours does
+                    "horizon": max_episode_steps + num_steps_wait + 1,
+                },
+                # TorchRL's LiberoEnv knows no "sampled" mode; _select_init_state handles it
+                init_state_mode="random" if init_state_mode == "sampled" else init_state_mode,
+                init_state_id=init_state_id,
+                camera=(cameras or LIBERO_CAMERAS)[0],
+                max_episode_steps=max_episode_steps,
+                settle_steps=num_steps_wait,
+                device=device,
+            )
         self.init_state_mode = init_state_mode
         if not 0 <= self.init_state_id < len(self.init_states):
             raise ValueError(

@@ -23,6 +23,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import EnvBase
 
+from dlam.envs._rendering import rendering_setup_errors
 from dlam.envs._robosuite_common import (
     apply_render_flags,
     make_render_context_current,
@@ -99,7 +100,8 @@ class RobosuiteTaskEnv(EnvBase):
 
     Raises:
         ImportError: without the ``libero`` extra (robosuite). ValueError: on an unknown task
-            or camera, or a non-positive size.
+            or camera, or a non-positive size. RenderingSetupError: if the GL back end of
+            ``MUJOCO_GL`` cannot start (e.g. ``MUJOCO_GL=osmesa`` without libosmesa6).
     """
 
     def __init__(
@@ -145,25 +147,27 @@ class RobosuiteTaskEnv(EnvBase):
         self.max_episode_steps = int(max_episode_steps)
         self.terminate_on_success = bool(terminate_on_success)
         self.shadows, self.reflections = bool(shadows), bool(reflections)
-        self._env = robosuite.make(
-            task,
-            robots="Panda",
-            controller_configs=robosuite.load_controller_config(default_controller="OSC_POSE"),
-            has_renderer=False,
-            has_offscreen_renderer=bool(cameras),
-            use_camera_obs=bool(cameras),
-            use_object_obs=True,
-            camera_names=list(cameras) or "agentview",
-            camera_heights=self.resolution,
-            camera_widths=self.resolution,
-            reward_shaping=reward_shaping,
-            control_freq=control_freq,
-            horizon=self.max_episode_steps,
-            ignore_done=True,  # truncation is ours
-            hard_reset=hard_reset,
-        )
-        self._elapsed = 0
-        obs = self._env.reset()
+        # robosuite builds its offscreen GL context here (a missing libosmesa6 fails here)
+        with rendering_setup_errors():
+            self._env = robosuite.make(
+                task,
+                robots="Panda",
+                controller_configs=robosuite.load_controller_config(default_controller="OSC_POSE"),
+                has_renderer=False,
+                has_offscreen_renderer=bool(cameras),
+                use_camera_obs=bool(cameras),
+                use_object_obs=True,
+                camera_names=list(cameras) or "agentview",
+                camera_heights=self.resolution,
+                camera_widths=self.resolution,
+                reward_shaping=reward_shaping,
+                control_freq=control_freq,
+                horizon=self.max_episode_steps,
+                ignore_done=True,  # truncation is ours
+                hard_reset=hard_reset,
+            )
+            self._elapsed = 0
+            obs = self._env.reset()
         self._make_specs(obs)
 
     @property

@@ -126,8 +126,7 @@ def run_libero_episode(worker: LiberoPolicyWorker, job: LiberoEpisodeJob) -> Epi
         env.base_env.set_init_state_id(job.init_state_id)
         env.set_seed(job.seed)
         torch.manual_seed(job.seed)
-        bf16 = worker.policy.precision == "bf16"
-        with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        with torch.no_grad(), worker.policy.precision.autocast():
             rollout = env.rollout(job.max_steps, worker.policy.policy, break_when_any_done=True)
         success = bool(rollout["next", SUCCESS_KEY].any())
         frames = rollout.get(image_key(cfg.views[0])) if job.record else None

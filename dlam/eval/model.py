@@ -9,6 +9,7 @@ from typing import Any, Protocol
 import torch
 
 from dlam.modules.encoder import TransitionOutput
+from dlam.precision import Precision, resolve_precision
 from dlam.variants import VariantSpec, get_variant
 
 __all__ = ["EvalModel", "PairEncoder", "SourceDecoder"]
@@ -44,7 +45,9 @@ class EvalModel:
             ``distributional`` flag decides whether log-variances are used.
         rho: the model's ρ (ignored by the additive operator).
         name: a label for tables and plots.
-        autocast: run encoder and decoder passes under bf16 autocast (metrics stay fp32).
+        precision: the encoder and decoder passes' precision (metrics stay fp32): a resolved
+            :class:`~dlam.precision.Precision`, or a setting (``"auto"``, ``"bf16"``,
+            ``"fp32"``) resolved on the networks' device.
         info: free-form provenance (checkpoint path, step) copied into ``metrics.json``.
     """
 
@@ -53,7 +56,7 @@ class EvalModel:
     variant: VariantSpec
     rho: float = 0.0
     name: str = "model"
-    autocast: bool = False
+    precision: Precision | str = "fp32"
     info: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
@@ -61,10 +64,12 @@ class EvalModel:
         self.rho = float(self.rho)
         if not -1.0 < self.rho < 1.0:
             raise ValueError(f"rho={self.rho} must lie in (-1, 1)")
+        if isinstance(self.precision, str):
+            self.precision = resolve_precision(self.precision, self.device, announce=False)
 
     @classmethod
     def from_pretrained(
-        cls, pretrained: Any, *, name: str | None = None, autocast: bool = False
+        cls, pretrained: Any, *, name: str | None = None, precision: Precision | str = "fp32"
     ) -> EvalModel:
         """Wrap what :func:`dlam.training.load_pretrained` returns.
 
@@ -75,7 +80,7 @@ class EvalModel:
 
         Keyword Args:
             name (str, optional): label; defaults to the variant name.
-            autocast (bool): bf16 autocast for the network passes. Defaults to ``False``.
+            precision (Precision or str): of the network passes. Defaults to ``"fp32"``.
         """
         variant = get_variant(pretrained.variant)
         rho = float(pretrained.loss.rho.detach()) if pretrained.loss is not None else 0.0
@@ -85,7 +90,7 @@ class EvalModel:
             variant,
             rho,
             name or variant.name,
-            autocast,
+            precision,
             {"step": getattr(pretrained, "step", None)},
         )
 
@@ -108,8 +113,8 @@ class EvalModel:
         return torch.device("cpu")
 
     def network_context(self, device: torch.device) -> contextlib.AbstractContextManager:
-        """bf16 autocast when :attr:`autocast` is set, else a no-op."""
-        if not self.autocast:
+        """bf16 autocast when :attr:`precision` is bf16, else a no-op."""
+        if not self.precision.bf16:
             return contextlib.nullcontext()
         return torch.autocast(device_type=device.type, dtype=torch.bfloat16)
 
@@ -124,6 +129,6 @@ class EvalModel:
             "rho": self.rho,
             "num_latents": int(self.encoder.num_latents),
             "latent_dim": int(self.encoder.latent_dim),
-            "autocast_bf16": self.autocast,
+            "precision": self.precision.describe(),
             **(self.info or {}),
         }

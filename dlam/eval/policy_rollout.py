@@ -17,8 +17,9 @@ from torchrl.envs import InitTracker
 from dlam.envs import make_metaworld_env_from_preset
 from dlam.keys import SUCCESS_KEY, image_key
 from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor, chunk_executor
+from dlam.precision import Precision, resolve_precision
 
-__all__ = ["PRECISIONS", "EpisodeJob", "EpisodeOutcome", "PolicyWorker", "run_episode"]
+__all__ = ["EpisodeJob", "EpisodeOutcome", "PolicyWorker", "run_episode"]
 
 logger = logging.getLogger(__name__)
 
@@ -46,9 +47,6 @@ class EpisodeOutcome:
     frames: torch.Tensor | None
 
 
-PRECISIONS = ("bf16", "fp32")
-
-
 class PolicyWorker:
     """A loaded actor wrapped as a chunk executor, with the views and frame size it expects.
 
@@ -58,7 +56,8 @@ class PolicyWorker:
         replan_every: executed actions between actor calls.
 
     Keyword Args:
-        precision: ``"bf16"`` (autocast) or ``"fp32"`` for the actor's passes.
+        precision: of the actor's passes: a resolved :class:`~dlam.precision.Precision` or a
+            setting (``"auto"``, ``"bf16"``, ``"fp32"``; resolved here without logging).
         compile_actor: :meth:`~dlam.modules.FlowMatchingActor.compile_for_inference` first
             (the first chunk of the first episode then compiles).
     """
@@ -69,11 +68,11 @@ class PolicyWorker:
         config: FlowActorConfig,
         replan_every: int,
         *,
-        precision: str = "bf16",
+        precision: Precision | str = "auto",
         compile_actor: bool = False,
     ) -> None:
-        if precision not in PRECISIONS:
-            raise ValueError(f"precision={precision!r}; expected one of {PRECISIONS}")
+        if isinstance(precision, str):
+            precision = resolve_precision(precision, "cpu", announce=False)
         self.config = config
         self.precision = precision
         if compile_actor:
@@ -95,8 +94,7 @@ def run_episode(worker: PolicyWorker, job: EpisodeJob) -> EpisodeOutcome:
             seed=job.seed,
         )
         env.append_transform(InitTracker())
-        bf16 = worker.precision == "bf16"
-        with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        with torch.no_grad(), worker.precision.autocast():
             rollout = env.rollout(job.max_steps, worker.policy, break_when_any_done=True)
         success = bool(rollout["next", SUCCESS_KEY].any())
         frames = rollout.get(image_key(cfg.views[0])) if job.record else None

@@ -1,7 +1,13 @@
 """Hydra entry points: collect, pretrain, evaluate, compare, demo, label, train_policy,
-evaluate_policy."""
+evaluate_policy, results.
 
-from pathlib import Path
+Every recipe reads its config from the package (``dlam/configs``, found through package
+resources), so an installed wheel runs them from any directory.
+"""
 
-#: The repository's top-level ``configs/`` directory, which every recipe's ``@hydra.main`` reads.
-CONFIG_PATH = str(Path(__file__).resolve().parents[2] / "configs")
+from importlib.resources import files
+
+#: Hydra's search-path entry for the packaged configs (``@hydra.main(config_path=...)``).
+CONFIG_PATH = "pkg://dlam.configs"
+#: The packaged configs as a directory (``hydra.initialize_config_dir``, reading YAML directly).
+CONFIG_DIR = str(files("dlam.configs"))

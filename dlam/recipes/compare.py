@@ -23,6 +23,7 @@ from omegaconf import DictConfig
 
 from dlam.eval import evaluate, jsonable, render_tables, write_outputs
 from dlam.eval.plots import plot_reconstruction_curves, plot_relation_curves
+from dlam.precision import resolve_precision
 from dlam.recipes.evaluate import (
     CONFIG_PATH,
     default_name,
@@ -60,7 +61,11 @@ def run(cfg: DictConfig) -> dict[str, dict[str, Any]]:
     names = unique_names(checkpoints, list(cfg.names) if cfg.names is not None else None)
     settings = settings_from_config(cfg)
     out_dir = Path(cfg.out_dir)
-    models = [load_model(c, cfg, name=n) for c, n in zip(checkpoints, names, strict=True)]
+    precision = resolve_precision(cfg.precision, cfg.device)
+    models = [
+        load_model(c, cfg, name=n, precision=precision)
+        for c, n in zip(checkpoints, names, strict=True)
+    ]
     sizes = {config.image_size for _, config in models}
     if len(sizes) != 1:
         raise ValueError(f"the checkpoints expect different frame sizes {sorted(sizes)}")

@@ -21,13 +21,25 @@ import sys
 import time
 from pathlib import Path
 
+from dlam.precision import PRECISIONS, resolve_precision
+
 __all__ = ["demo_stages", "main"]
 
 DEMO_TASKS = ("reach", "button-press", "drawer-open", "door-open")
 
 
-def demo_stages(out: Path, *, steps: int, episodes: int, batch_size: int) -> list[list[str]]:
-    """The command lines of the three stages (``python -m <recipe> <overrides>``)."""
+def demo_stages(
+    out: Path,
+    *,
+    steps: int,
+    episodes: int,
+    batch_size: int,
+    precision: str = "auto",
+    threads: int | None = None,
+) -> list[list[str]]:
+    """The command lines of the three stages (``python -m <recipe> <overrides>``); ``precision``
+    (``auto``, ``bf16``, ``fp32``) reaches pretraining and evaluation, ``threads`` (``None``:
+    torch's default, every core) pretraining."""
     data = out / "data"
     return [
         [
@@ -47,9 +59,8 @@ def demo_stages(out: Path, *, steps: int, episodes: int, batch_size: int) -> lis
             "sampler.gaps=10",
             f"trainer.steps={steps}",
             f"trainer.batch_size={batch_size}",
-            # one thread: two OpenMP threads spin against any other job on a 2-core machine and
-            # run several times slower than one
-            "trainer.num_threads=1",
+            f"trainer.precision={precision}",
+            f"trainer.num_threads={'null' if threads is None else threads}",
             f"trainer.checkpoint_every={max(steps // 4, 1)}",
             f"trainer.log_every={max(steps // 20, 1)}",
             f"optim.warmup_steps={max(steps // 10, 1)}",
@@ -63,7 +74,7 @@ def demo_stages(out: Path, *, steps: int, episodes: int, batch_size: int) -> lis
             f"data_path={data}",
             "camera=corner2",
             "num_windows=64",
-            "autocast_bf16=true",
+            f"precision={precision}",
             f"out_dir={out / 'evaluate'}",
         ],
     ]
@@ -75,14 +86,33 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, default=400, help="pretraining steps")
     parser.add_argument("--batch-size", type=int, default=16, help="triplets per step")
     parser.add_argument("--episodes", type=int, default=5, help="expert episodes per task")
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="pretraining threads (default: every core; 1 on a machine busy with other jobs, "
+        "where spinning OpenMP threads make two slower than one)",
+    )
+    parser.add_argument(
+        "--precision",
+        choices=PRECISIONS,
+        default="auto",
+        help="auto: bf16 autocast where the hardware multiplies bf16 natively, else fp32",
+    )
     args = parser.parse_args(argv)
 
     env = dict(os.environ)
     env.setdefault("MUJOCO_GL", "osmesa")
     env.setdefault("PYOPENGL_PLATFORM", "osmesa")
     stages = demo_stages(
-        args.out, steps=args.steps, episodes=args.episodes, batch_size=args.batch_size
+        args.out,
+        steps=args.steps,
+        episodes=args.episodes,
+        batch_size=args.batch_size,
+        precision=args.precision,
+        threads=args.threads,
     )
+    print(f"[demo] {resolve_precision(args.precision, 'cpu', announce=False)}", flush=True)
     names = ("collect MetaWorld expert video", "pretrain dlam", "evaluate on held-out windows")
     start = time.perf_counter()
     for i, (name, stage) in enumerate(zip(names, stages, strict=True), 1):

@@ -31,6 +31,7 @@ from dlam.eval import (
     write_outputs,
 )
 from dlam.modules import ModelConfig, build_model
+from dlam.precision import Precision, resolve_precision
 from dlam.recipes import CONFIG_PATH
 from dlam.variants import get_variant
 
@@ -55,19 +56,27 @@ def default_name(checkpoint: str) -> str:
 
 
 def load_model(
-    checkpoint: str, cfg: DictConfig, *, name: str | None = None
+    checkpoint: str,
+    cfg: DictConfig,
+    *,
+    name: str | None = None,
+    precision: Precision | None = None,
 ) -> tuple[EvalModel, ModelConfig]:
     """The model of ``checkpoint`` and its size config.
 
     Args:
         checkpoint: a path for :func:`dlam.training.load_pretrained`, or ``untrained:<variant>``.
-        cfg: the recipe config (``device``, ``autocast_bf16``, ``untrained``).
+        cfg: the recipe config (``device``, ``precision``, ``untrained``).
 
     Keyword Args:
         name: label; defaults to :func:`default_name`.
+        precision: of the network passes; defaults to ``cfg.precision`` resolved on
+            ``cfg.device``.
     """
     name = name or default_name(checkpoint)
     device = torch.device(cfg.device)
+    if precision is None:
+        precision = resolve_precision(cfg.precision, device, announce=False)
     if checkpoint.startswith(UNTRAINED_PREFIX):
         variant = get_variant(checkpoint[len(UNTRAINED_PREFIX) :])
         model_config = ModelConfig.from_dict(OmegaConf.to_container(cfg.untrained.model))
@@ -78,7 +87,7 @@ def load_model(
             variant,
             0.0,
             name,
-            cfg.autocast_bf16,
+            precision,
             {"checkpoint": checkpoint, "untrained": True},
         )
         return model, model_config
@@ -90,7 +99,7 @@ def load_model(
             f"({err}); use checkpoint=untrained:<variant> for a smoke run"
         ) from err
     pretrained = load_pretrained(checkpoint, device=device)
-    model = EvalModel.from_pretrained(pretrained, name=name, autocast=cfg.autocast_bf16)
+    model = EvalModel.from_pretrained(pretrained, name=name, precision=precision)
     model.info = {**(model.info or {}), "checkpoint": str(checkpoint)}
     return model, pretrained.model_config
 
@@ -178,7 +187,8 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     """Evaluate ``cfg.checkpoint`` and write the outputs; returns the metrics dict."""
     torch.manual_seed(int(cfg.seed))
     settings = settings_from_config(cfg)
-    model, model_config = load_model(str(cfg.checkpoint), cfg, name=cfg.name)
+    precision = resolve_precision(cfg.precision, cfg.device)
+    model, model_config = load_model(str(cfg.checkpoint), cfg, name=cfg.name, precision=precision)
     windows, info = load_windows(
         cfg, image_size=model_config.image_size, num_segments=settings.num_segments
     )

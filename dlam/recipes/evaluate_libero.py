@@ -50,9 +50,10 @@ from dlam.eval.libero_protocol import (
 )
 from dlam.eval.libero_rollout import LiberoEpisodeJob, LiberoPolicyWorker, run_libero_episode
 from dlam.eval.policy_protocol import TaskResult
-from dlam.eval.policy_rollout import PRECISIONS, PolicyWorker
+from dlam.eval.policy_rollout import PolicyWorker
 from dlam.eval.worker_pool import run_jobs
 from dlam.modules.flow_actor import FlowActorConfig
+from dlam.precision import resolve_precision
 from dlam.recipes.evaluate_policy import init_policy_worker, policy_label
 from dlam.recipes.train_policy import load_policy
 
@@ -168,7 +169,7 @@ def evaluate_libero_policy(
     num_videos: int = 3,
     num_workers: int = 1,
     episode_timeout_s: float | None = 600.0,
-    precision: str = "bf16",
+    precision: str = "auto",
     compile_actor: bool = False,
     progress: bool = True,
     make_env: Callable[..., Any] | None = None,
@@ -197,7 +198,8 @@ def evaluate_libero_policy(
         num_workers: worker processes running trials (``0``: in this process, without
             crash and hang protection).
         episode_timeout_s: wall-clock limit of one trial in a worker (``None``: none).
-        precision: the actor's passes under bf16 autocast (``"bf16"``) or in ``"fp32"``.
+        precision: of the actor's passes: ``"auto"`` (bf16 autocast where native, else fp32),
+            ``"bf16"`` or ``"fp32"`` (:mod:`dlam.precision`).
         compile_actor: compile the actor for inference in every worker.
         progress: show a tqdm bar.
         make_env: the env factory, with the signature of
@@ -230,8 +232,7 @@ def evaluate_libero_policy(
     loaded = load_policy(checkpoint)
     cfg = loaded.config
     _check_policy(cfg, loaded.path)
-    if precision not in PRECISIONS:  # before any worker starts (each would fail its init)
-        raise ValueError(f"precision={precision!r}; expected one of {PRECISIONS}")
+    resolved = resolve_precision(precision, "cpu")  # before any worker starts
     replan = replan_every or spec.replan_every or loaded.replan_every
     if replan > cfg.horizon:
         logger.warning(
@@ -263,7 +264,7 @@ def evaluate_libero_policy(
         outcomes = run_jobs(
             jobs,
             init=init_libero_worker,
-            init_args=(str(loaded.path), replan, 1, precision, compile_actor, make_env),
+            init_args=(str(loaded.path), replan, 1, resolved.name, compile_actor, make_env),
             run=run_libero_episode,
             num_workers=num_workers,
             timeout_s=episode_timeout_s,
@@ -271,7 +272,7 @@ def evaluate_libero_policy(
         worker = None
     else:
         policy = PolicyWorker(
-            loaded.actor, cfg, replan, precision=precision, compile_actor=compile_actor
+            loaded.actor, cfg, replan, precision=resolved, compile_actor=compile_actor
         )
         worker = LiberoPolicyWorker(policy, make_env=make_env)
         outcomes = ((i, run_libero_episode(worker, job)) for i, job in enumerate(jobs))
@@ -320,7 +321,7 @@ def evaluate_libero_policy(
         "seed": int(preset["seed"]),
         "replan_every": replan,
         "env_overrides": overrides,
-        "precision": precision,
+        "precision": resolved.describe(),
         "compiled": compile_actor,
         "checkpoint": str(loaded.path),
         "step": loaded.step,

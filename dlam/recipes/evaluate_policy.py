@@ -47,6 +47,7 @@ from dlam.eval.policy_protocol import (
 )
 from dlam.eval.policy_rollout import EpisodeJob, PolicyWorker, run_episode
 from dlam.eval.worker_pool import run_jobs
+from dlam.precision import resolve_precision
 from dlam.recipes.train_policy import CONFIG_PATH, LoadedPolicy, load_policy
 
 __all__ = [
@@ -105,7 +106,7 @@ def evaluate_policy(
     num_videos: int = 3,
     num_workers: int = 1,
     episode_timeout_s: float | None = 600.0,
-    precision: str = "bf16",
+    precision: str = "auto",
     compile_actor: bool = False,
     progress: bool = True,
 ) -> dict[str, Any]:
@@ -125,7 +126,8 @@ def evaluate_policy(
             this process. A worker that crashes or exceeds ``episode_timeout_s`` costs exactly
             its episode, recorded as a failure with the reason; the worker is replaced.
         episode_timeout_s: wall-clock limit of one episode in a worker (``None``: none).
-        precision: the actor's passes under bf16 autocast (``"bf16"``) or in ``"fp32"``.
+        precision: of the actor's passes: ``"auto"`` (bf16 autocast where native, else fp32),
+            ``"bf16"`` or ``"fp32"`` (:mod:`dlam.precision`).
         compile_actor: compile the actor for inference in every worker
             (:meth:`~dlam.modules.FlowMatchingActor.compile_for_inference`; ``python -m
             dlam.bench policy`` measures what it saves).
@@ -140,6 +142,7 @@ def evaluate_policy(
     spec = get_protocol(protocol)
     env_preset = METAWORLD_PRESETS[spec.env_preset]
     loaded = load_policy(checkpoint)
+    resolved = resolve_precision(precision, "cpu")  # logged once, before any worker
     cfg = loaded.config
     episodes = episodes_per_task or spec.episodes_per_task
     max_steps = max_episode_steps or env_preset["max_episode_steps"]
@@ -178,14 +181,14 @@ def evaluate_policy(
         outcomes = run_jobs(
             jobs,
             init=init_policy_worker,
-            init_args=(str(loaded.path), replan, 1, precision, compile_actor),
+            init_args=(str(loaded.path), replan, 1, resolved.name, compile_actor),
             run=run_episode,
             num_workers=num_workers,
             timeout_s=episode_timeout_s,
         )
     else:
         state = PolicyWorker(
-            loaded.actor, cfg, replan, precision=precision, compile_actor=compile_actor
+            loaded.actor, cfg, replan, precision=resolved, compile_actor=compile_actor
         )
         outcomes = ((i, run_episode(state, job)) for i, job in enumerate(jobs))
     gathered = gather_episodes(
@@ -214,7 +217,7 @@ def evaluate_policy(
         "episodes_per_task": episodes,
         "max_episode_steps": max_steps,
         "replan_every": replan,
-        "precision": precision,
+        "precision": resolved.describe(),
         "compiled": compile_actor,
         "checkpoint": str(loaded.path),
         "step": loaded.step,

@@ -28,6 +28,7 @@ from tqdm.auto import tqdm
 from dlam.data import EpisodeDataset
 from dlam.data.policy_dataset import LatentLabels, default_labels_path
 from dlam.modules.tokenizer import frames_to_float
+from dlam.precision import resolve_precision
 from dlam.recipes import CONFIG_PATH
 from dlam.training import load_pretrained
 
@@ -43,6 +44,7 @@ def label_dataset(
     views: Sequence[str] | None = None,
     batch_size: int = 64,
     device: str = "cpu",
+    precision: str = "auto",
     overwrite: bool = False,
     progress: bool = True,
 ) -> LatentLabels:
@@ -58,6 +60,8 @@ def label_dataset(
         views: cameras to label. Defaults to every camera of the dataset.
         batch_size: pairs per encoder call.
         device: where the encoder runs.
+        precision: of the encoder passes (``"auto"``, ``"bf16"``, ``"fp32"``; see
+            :mod:`dlam.precision`); the labels are stored in float32 either way.
         overwrite: replace existing labels (otherwise they are refused).
         progress: show a tqdm bar.
 
@@ -75,6 +79,7 @@ def label_dataset(
             raise FileExistsError(f"{out} already exists; pass overwrite=true to replace it")
         shutil.rmtree(out)
     pretrained = load_pretrained(checkpoint, device=device)
+    resolved = resolve_precision(precision, device)
     size = pretrained.model_config.image_size
     if tuple(dataset.resolution) != (size, size):
         raise ValueError(
@@ -97,7 +102,9 @@ def label_dataset(
             t = rows[start : start + batch_size]
             source = frames_to_float(frames[t]).to(device)
             target = frames_to_float(frames[t + 1]).to(device)
-            z[t] = pretrained.encoder(source, target)[0].float().cpu()
+            with resolved.autocast():
+                loc = pretrained.encoder(source, target)[0]
+            z[t] = loc.float().cpu()
             bar.update(t.numel())
         latents[view] = z
     bar.close()
@@ -108,6 +115,7 @@ def label_dataset(
             "variant": pretrained.variant,
             "step": pretrained.step,
         },
+        "precision": resolved.describe(),
     }
     return LatentLabels.write(out, latents, valid, meta=meta)
 
@@ -125,6 +133,7 @@ def main(cfg: DictConfig) -> None:
         views=None if cfg.views is None else list(cfg.views),
         batch_size=cfg.batch_size,
         device=cfg.device,
+        precision=cfg.precision,
         overwrite=cfg.overwrite,
         progress=cfg.progress,
     )

@@ -430,12 +430,13 @@ def _policy_section(folder: Path, encoders: dict[str, str], title: str, descript
 
 
 def gather_bench(source: Path, store: Path) -> int:
-    """Copy the benchmark printouts (``<name>.txt``, first line the command) into the store."""
-    files = sorted(source.glob("*.txt"))
-    if files:
-        store.mkdir(parents=True, exist_ok=True)
-        for path in files:
-            shutil.copyfile(path, store / path.name)
+    """Copy the benchmark printouts (``<cpu kind>/<name>.txt``, first line the command) into the
+    store; returns how many."""
+    files = sorted(source.glob("*/*.txt"))
+    for path in files:
+        target = store / path.parent.name / path.name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(path, target)
     return len(files)
 
 
@@ -448,20 +449,40 @@ def _printouts(folder: Path) -> list[str]:
     return blocks
 
 
+#: How the bench section names each kind of CPU (:func:`dlam.bench.timing.cpu_kind`): a heading
+#: and what ``precision=auto`` runs there.
+BENCH_CPU_KINDS = {
+    "amx": (
+        "Intel Xeon with AMX",
+        "`precision=auto` runs bf16 here. These printouts predate the line naming the CPU; their "
+        "one-thread bf16 matmul peak of about 1 TFLOP/s is AMX's.",
+    ),
+    "avx512_bf16": ("CPU with AVX512-BF16", "`precision=auto` runs bf16 here."),
+    "avx512": ("CPU with AVX-512, no native bf16", "`precision=auto` runs fp32 here."),
+    "avx2": ("AMD EPYC with AVX2 only", "`precision=auto` runs fp32 here (bf16 is emulated)."),
+}
+
+
 def _bench_section(folder: Path) -> str:
+    kinds = sorted(path for path in folder.iterdir() if path.is_dir() and any(path.glob("*.txt")))
+    blocks = []
+    for kind in kinds:
+        heading, note = BENCH_CPU_KINDS.get(kind.name, (kind.name, ""))
+        blocks.extend([f"### {heading}", *([note] if note else []), *_printouts(kind)])
     return "\n\n".join(
         [
             "## Throughput, MFU and chunk latency",
-            "The printout of `scripts/results/bench.sh` (one run per block): the pretraining "
-            "configuration of the tables above (early fusion, batch 16, one thread) and issue "
-            "2's reference configuration (the CPU preset as shipped: late fusion, batch 32) at "
-            "one and two threads and compiled; `time_outside_matmuls` is the share of a "
-            "profiled step spent in element-wise ops, copies and reductions, `matmul_only_mfu` "
-            "the MFU if those took no time. `policy_chunk_latency` is the flow-matching actor's "
-            "chunk generation at batch 1 (eager and compiled, fp32 and bf16, alternating in one "
-            "run). The wall-clock throughput of the actual runs is in each benchmark's cost "
-            "table.",
-            *_printouts(folder),
+            "The printout of `scripts/results/bench.sh` (one run per block), one subsection per "
+            "kind of CPU, each in the precision `precision=auto` chooses there (timings compare "
+            "only within a subsection): the pretraining configuration of the tables above "
+            "(early fusion, batch 16, one thread) and the CPU preset as shipped (late fusion, "
+            "batch 32) at one and two threads and compiled; `time_outside_matmuls` is the share "
+            "of a profiled step spent in element-wise ops, copies and reductions, "
+            "`matmul_only_mfu` the MFU if those took no time. `policy_chunk_latency` is the "
+            "flow-matching actor's chunk generation at batch 1 (eager and compiled, in fp32 and, "
+            "where the printout has them, bf16, alternating in one run). The wall-clock "
+            "throughput of the actual runs is in each benchmark's cost table.",
+            *blocks,
         ]
     )
 
@@ -512,7 +533,7 @@ def render_document(store: Path, doc: Path) -> str:
             parts.append(section)
     if any((store / "experts").glob("*.txt")):
         parts.append(_experts_section(store / "experts"))
-    if any((store / "bench").glob("*.txt")):
+    if any((store / "bench").glob("*/*.txt")):
         parts.append(_bench_section(store / "bench"))
     return "\n\n".join(parts) + "\n"
 

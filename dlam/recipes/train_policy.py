@@ -22,7 +22,6 @@ from __future__ import annotations
 import logging
 import os
 import time
-from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -38,6 +37,7 @@ from dlam.envs.latent_target import LatentTargetTransform
 from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor
 from dlam.objectives import check_finite_losses
 from dlam.objectives.flow_matching import FlowMatchingLoss
+from dlam.precision import resolve_precision
 from dlam.recipes import CONFIG_PATH
 from dlam.training import (
     CheckpointError,
@@ -217,8 +217,10 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         restore_rng_state(state["rng"])
         if config["logger"].get("backend") == "csv":
             truncate_csv_scalars(output_dir, config["logger"].get("exp_name", "logs"), start)
+    precision = resolve_precision(trainer["precision"], "cpu")
     description = {
         "kind": POLICY_KIND,
+        "precision": precision.describe(),
         "actor_config": actor_config.to_dict(),
         "encoder": encoder,
         "replan_every": policy["replan_every"],
@@ -242,11 +244,6 @@ def run(cfg: DictConfig) -> dict[str, Any]:
             variant=variant,
         )
 
-    autocast = (
-        torch.autocast("cpu", dtype=torch.bfloat16)
-        if trainer["autocast"] == "bf16"
-        else nullcontext()
-    )
     actor.train()
     metrics: dict[str, float] = {}
     path = latest
@@ -262,7 +259,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         batch = sampler.sample(trainer["batch_size"])
         if transform is not None:
             batch = transform(batch)
-        with autocast:
+        with precision.autocast():
             losses = loss(batch)
         total = sum(v for k, v in losses.items() if k.startswith("loss_"))
         optimizer.zero_grad(set_to_none=True)

@@ -1,10 +1,12 @@
-"""The pretraining loop: bf16 autocast, gradient clipping, a NaN/Inf guard, logging, checkpoints.
+"""The pretraining loop: autocast where bf16 is native, gradient clipping, a NaN/Inf guard, logging,
+checkpoints.
 
 One step ``s`` (counted from 1) draws the global batch of ``s`` from the
 :class:`~dlam.training.data.TripletStream`, computes the :class:`~dlam.objectives.DLAMLoss` on this
-rank's shard under autocast, backpropagates (DDP averages gradients), clips the global gradient
-norm, checks every loss term and the gradient norm for NaN/Inf, then updates the weights and the
-learning rate. Metrics are summed on-device and reduced once per ``log_every`` steps.
+rank's shard (under bf16 autocast where :mod:`dlam.precision` chooses it), backpropagates (DDP
+averages gradients), clips the global gradient norm, checks every loss term and the gradient norm
+for NaN/Inf, then updates the weights and the learning rate. Metrics are summed on-device and
+reduced once per ``log_every`` steps.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from torchrl.record.loggers import Logger
 from tqdm.auto import tqdm
 
 from dlam.objectives import DLAMLoss, check_finite_losses
+from dlam.precision import PRECISIONS, resolve_precision
 from dlam.training.checkpoint import (
     CheckpointError,
     CheckpointManager,
@@ -49,8 +52,6 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: Accepted ``trainer.precision`` values.
-PRECISIONS = ("bf16", "fp32")
 #: Config entries a resumed run must share with the checkpoint (dotted paths).
 RESUME_MUST_MATCH = (
     "model",
@@ -76,7 +77,9 @@ class TrainerConfig:
     Attributes:
         steps: optimizer updates of the run.
         batch_size: global triplets per step (split evenly over processes).
-        precision: ``"bf16"`` (autocast; losses stay fp32) or ``"fp32"``.
+        precision: ``"auto"`` (bf16 autocast where the device multiplies bf16 natively, else
+            fp32; :func:`dlam.precision.resolve_precision`), ``"bf16"`` (autocast; losses stay
+            fp32) or ``"fp32"``.
         grad_clip: max global gradient norm; ``None`` or 0 disables clipping (the norm is still
             logged).
         checkpoint_every: steps between periodic checkpoints (the last step is always saved).
@@ -95,7 +98,7 @@ class TrainerConfig:
 
     steps: int = 20000
     batch_size: int = 32
-    precision: str = "bf16"
+    precision: str = "auto"
     grad_clip: float | None = 1.0
     checkpoint_every: int = 1000
     keep_checkpoints: int | None = None
@@ -214,6 +217,10 @@ class PretrainTrainer:
             objective = torch.compile(objective)
         self.objective = objective
         self._params = [p for p in loss.parameters() if p.requires_grad]
+        #: the resolved precision (logged once, recorded in every checkpoint's config)
+        self.precision = resolve_precision(
+            config.precision, context.device, announce=context.is_main
+        )
 
     # -- resume ---------------------------------------------------------------------------------
 
@@ -249,6 +256,15 @@ class PretrainTrainer:
                 return 0
         directory, saved = read_checkpoint_config(path)
         self._check_compatible(saved, directory)
+        before = saved.get("precision", {}).get("precision")
+        if before is not None and before != self.precision.name:
+            # the same setting (e.g. "auto") resolves differently on other hardware
+            log.warning(
+                "resuming a run trained in %s so far in %s (%s)",
+                before,
+                self.precision.name,
+                self.precision.reason,
+            )
         device = self.context.device
         step = load_weights(self.loss, directory, device=device)
         # On the CPU: the optimizer moves its state to each parameter's device, RNG states stay CPU.
@@ -291,10 +307,7 @@ class PretrainTrainer:
         raise NonFiniteLossError(f"non-finite loss at step {step} on another rank. {advice}")
 
     def _update(self, batch: TensorDict, step: int) -> TensorDict:
-        device = self.context.device
-        with torch.autocast(
-            device.type, dtype=torch.bfloat16, enabled=self.config.precision == "bf16"
-        ):
+        with self.precision.autocast():
             total, losses = self.objective(batch)
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()
@@ -336,7 +349,7 @@ class PretrainTrainer:
             self.step,
             model=self.loss,
             trainer_state=self.trainer_state(),
-            config={**self.description, "step": self.step},
+            config={**self.description, "step": self.step, "precision": self.precision.describe()},
             variant=self.loss.variant.name,
         )
 
@@ -380,7 +393,7 @@ class PretrainTrainer:
                 self.stream.global_batch_size,
                 self.context.world_size,
                 self.context.device,
-                cfg.precision,
+                self.precision,
                 sum(p.numel() for p in self._params) / 1e6,
             )
         tic, tic_step = time.perf_counter(), self.step

@@ -46,7 +46,7 @@ else
   # H100 defaults: the cpu preset (64 px, width 192, 4+4 blocks, ~4 M params) at batch 128.
   DEVICE=${DEVICE:-cuda}; STEPS=${STEPS:-2000}; BATCH=${BATCH:-128}; IMAGE=${IMAGE:-64}
   WIDTH=${WIDTH:-192}; HEADS=${HEADS:-3}; DEPTH=${DEPTH:-4}; EVAL_WINDOWS=${EVAL_WINDOWS:-256}
-  CKPT_EVERY=${CKPT_EVERY:-250}; PRETRAIN_TIMEOUT=${PRETRAIN_TIMEOUT:-100}; PRECISION=${PRECISION:-bf16}
+  CKPT_EVERY=${CKPT_EVERY:-250}; PRETRAIN_TIMEOUT=${PRETRAIN_TIMEOUT:-100}; PRECISION=${PRECISION:-auto}
   EVAL_EXTRA=()
   TRAIN_EXTRA=(trainer.log_every=50 trainer.nan_check_every=50)
   SYNTHETIC_EXTRA=()
@@ -65,7 +65,6 @@ else
   EVAL_DATA=(synthetic=true synthetic_data.video=translation)
 fi
 read -r -a TRAIN_OVERRIDES_ARR <<< "${TRAIN_OVERRIDES:-}"
-EVAL_BF16=$([ "$DEVICE" = cpu ] && echo false || echo true)
 
 # --- environment ----------------------------------------------------------------------------------
 {
@@ -119,13 +118,13 @@ for v in $VARIANTS; do
     echo "pretrain_$v: cut at PRETRAIN_TIMEOUT=${PRETRAIN_TIMEOUT}s; latest checkpoint: $(cat "$WORK/runs/$v/checkpoints/latest" 2>/dev/null)" | tee -a "$OUT/timing.txt"
   elif [ $rc != 0 ]; then FAILED=1; fi
   stage "evaluate_$v" $PY -m dlam.recipes.evaluate checkpoint="$WORK/runs/$v" "${EVAL_DATA[@]}" \
-      out_dir="$WORK/eval/$v" device=$DEVICE autocast_bf16=$EVAL_BF16 plots=true \
+      out_dir="$WORK/eval/$v" device=$DEVICE precision=$PRECISION plots=true \
       num_windows=$EVAL_WINDOWS "${EVAL_EXTRA[@]}" || FAILED=1
   CKPTS+=("'$WORK/runs/$v'"); NAMES+=("$v")
 done
 ck=$(IFS=,; echo "${CKPTS[*]}"); nm=$(IFS=,; echo "${NAMES[*]}")
 stage compare $PY -m dlam.recipes.compare "checkpoints=[$ck]" "names=[$nm]" "${EVAL_DATA[@]}" \
-    out_dir="$WORK/compare" device=$DEVICE autocast_bf16=$EVAL_BF16 plots=true \
+    out_dir="$WORK/compare" device=$DEVICE precision=$PRECISION plots=true \
     per_model_reports=false num_windows=$EVAL_WINDOWS "${EVAL_EXTRA[@]}" || FAILED=1
 
 printf '%-32s        %8.1f s\n' total "$(echo "$(date +%s.%N) - $T0" | bc)" | tee -a "$OUT/timing.txt"

@@ -4,11 +4,13 @@
 # configuration (CPU preset as shipped: late fusion, batch 32; eager at 1 and 2 threads, and
 # torch.compile), each with the profiled split of a step, and the flow-matching actor's chunk
 # latency at batch 1 (python -m dlam.bench policy), on an otherwise idle machine.
-# Output: runs/results/bench/<name>.txt (first line: the command).
+# Output: runs/results/bench/<cpu kind>/<name>.txt (first line: the command; second: the CPU).
+# Each pretrain-step runs in the precision precision=auto chooses on this CPU (bf16 only where native).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/results/common.sh
-out=${OUT:-runs/results/bench}
+# one folder per kind of CPU (amx, avx2, ...): timings compare only within one kind
+out=${OUT:-runs/results/bench/$("$py" -c "from dlam.bench.timing import cpu_kind; print(cpu_kind())")}
 mkdir -p "$out"
 bench() {
   local name=$1 command=$2

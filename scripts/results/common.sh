@@ -1,5 +1,6 @@
 # Shared by the docs/RESULTS.md experiment scripts (sourced, not run).
-#   run_info OUT KEY=VALUE...  writes OUT/run_info.json: commit, CPU, threads, torch, the settings
+#   run_info OUT KEY=VALUE...  writes OUT/run_info.json: commit, CPU, threads, torch, the precision
+#                              that precision=auto chooses here, the settings
 #   timed DIR CMD...           runs CMD unless DIR/done exists; DIR/wall_s gets its wall time
 #   synthetic_protocol STEPS FUSION   sets the arrays synthetic_train and synthetic_evaluation:
 #                              the synthetic benchmark's pretraining and evaluation overrides
@@ -35,6 +36,7 @@ run_info() {
   "$py" - "$out/run_info.json" "$@" <<'PY'
 import json, os, platform, subprocess, sys, time
 import torch
+from dlam.precision import resolve_precision
 def sh(cmd):
     try:
         return subprocess.run(cmd, shell=True, capture_output=True, text=True).stdout.strip()
@@ -49,6 +51,10 @@ info = {
     else f"{torch.cuda.get_device_name()}, {cpu}",
     "threads": int(os.environ.get("OMP_NUM_THREADS", 0)) or torch.get_num_threads(),
     "torch": torch.__version__,
+    # what precision=auto (every recipe's default) chooses on this machine, and why
+    "precision": resolve_precision(
+        "auto", "cuda" if torch.cuda.is_available() else "cpu", announce=False
+    ).describe(),
     "settings": dict(a.split("=", 1) for a in sys.argv[2:]),
 }
 json.dump(info, open(sys.argv[1], "w"), indent=2)
@@ -71,7 +77,7 @@ synthetic_protocol() {
   synthetic_train=(data=synthetic data.video=translation data.gap=4 model_size.fusion="$2"
     trainer.steps="$1" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
   synthetic_evaluation=(synthetic=true synthetic_data.video=translation gap=4 num_windows=128
-    autocast_bf16=true)
+    precision=auto)
 }
 
 # sets the array pretrain_overrides: pretrain_run's command line for DIR VARIANT OVERRIDE...

@@ -31,7 +31,7 @@ collect=(data=libero data.path="$data" data.suite="$suite" data.episodes_per_tas
   ${TASK_IDS:+data.task_ids=$TASK_IDS})
 train=(data=libero data.path="$data" sampler.gaps="$gap" model_size.fusion=early
   trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40 ${EXTRA:-})
-evaluation=(data_path="$data" camera="$camera" gap="$gap" num_windows=128 autocast_bf16=true)
+evaluation=(data_path="$data" camera="$camera" gap="$gap" num_windows=128 precision=auto)
 run_info "$out" suite="$suite" steps="$steps" seed="$seed" variants="$VARIANTS" \
   collect="${collect[*]}" pretrain="${train[*]}" evaluate="${evaluation[*]}"
 timed "$out/collect" "$py" -m dlam.recipes.collect "${collect[@]}" progress=false

@@ -37,7 +37,7 @@ collect=(data=libero data.path="$data" data.suite="$suite" data.episodes_per_tas
   data.resolution=64 data.heldout_fraction=0.1 ${TASK_IDS:+data.task_ids=$TASK_IDS})
 train=(data=libero data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.steps="$pretrain_steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40)
-evaluation=(data_path="$data" camera=agentview gap=10 num_windows=128 autocast_bf16=true)
+evaluation=(data_path="$data" camera=agentview gap=10 num_windows=128 precision=auto)
 policy_train=(data_path="$data" split=null trainer.steps="$steps" trainer.batch_size=32
   optim.warmup_steps=100)
 policy_evaluation=(benchmark=libero protocol=openpi "suites=[$suite]" trials="$trials"

@@ -29,7 +29,7 @@ collect=(data.path="$data" data.episodes_per_task="$episodes" data.max_episode_s
   ${NOISE:+data.action_noise_std=$NOISE data.action_noise_hold_steps=${NOISE_HOLD:-10}})
 train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.steps="$steps" trainer.batch_size=16 optim.lr=1e-3 optim.warmup_steps=40 ${EXTRA:-})
-evaluation=(data_path="$data" camera="$camera" gap=10 num_windows=128 autocast_bf16=true)
+evaluation=(data_path="$data" camera="$camera" gap=10 num_windows=128 precision=auto)
 run_info "$out" steps="$steps" seeds="$seeds" variants="$VARIANTS" collect="${collect[*]}" \
   pretrain="${train[*]}" evaluate="${evaluation[*]}" ${REUSE:+"reuse=$REUSE"}
 timed "$out/collect" "$py" -m dlam.recipes.collect "${collect[@]}" progress=false

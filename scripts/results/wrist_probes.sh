@@ -88,7 +88,7 @@ esac
 data=${DATA:-$video}
 train=(data=metaworld data.path="$data" sampler.gaps=10 model_size.fusion=early
   trainer.batch_size=16 optim.warmup_steps=40)
-evaluation=(data_path="$data" camera=gripperPOV gap=10 num_windows=128 autocast_bf16=true)
+evaluation=(data_path="$data" camera=gripperPOV gap=10 num_windows=128 precision=auto)
 run_info "$out" seed="$seed" probes="$(printf '%s; ' "${probes[@]}")" pretrain="${train[*]}" \
   evaluate="${evaluation[*]}"
 names=() ckpts=()

@@ -7,6 +7,7 @@ import re
 import pytest
 import torch
 
+from dlam.bench import pretrain_step
 from dlam.bench.__main__ import main as bench_main
 
 TINY = ["--image-size", "16", "--width", "48", "--depth", "1", "--batch-size", "2"]
@@ -28,8 +29,36 @@ def test_pretrain_step_prints_mfu_last(capsys: pytest.CaptureFixture[str], attn:
     lines = _lines(capsys)
     assert re.fullmatch(r"mfu=\d+\.\d{3}", lines[-1])
     assert _value(lines, "flops_per_step_gflop") > 0
+    assert _value(lines, "peak_fp32_matmul_gflops") > 0
     assert _value(lines, "peak_bf16_matmul_gflops") > 0
     assert _value(lines, "triplets_per_s") > 0
+
+
+@pytest.mark.parametrize(("cpu", "expected"), [("avx2", "fp32"), ("amx", "bf16")])
+def test_pretrain_step_runs_in_the_chosen_precision(
+    fake_cpu, capsys: pytest.CaptureFixture[str], cpu: str, expected: str
+) -> None:
+    """``auto`` runs fp32 on an AVX2-only CPU and bf16 with AMX (faked capabilities), and the MFU
+    is the achieved rate over the peak of that precision."""
+    fake_cpu(cpu)
+    bench_main(["pretrain-step", *TINY, "--steps", "1", "--warmup", "0"])
+    lines = _lines(capsys)
+    (chosen,) = [line for line in lines if line.startswith("precision=")]
+    assert chosen.split()[0] == f"precision={expected}"
+    mfu = _value(lines, "achieved_gflops") / _value(lines, f"peak_{expected}_matmul_gflops")
+    # both printed values are rounded to 0.1 GFLOP/s
+    assert _value(lines, "mfu") == pytest.approx(mfu, rel=0.05, abs=2e-3)
+
+
+def test_pretrain_step_forced_bf16_warns_without_native_bf16(
+    fake_cpu, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fake_cpu("avx2")
+    monkeypatch.setattr(pretrain_step, "bf16_slowdown", lambda: 80.0)
+    bench_main(["pretrain-step", *TINY, "--steps", "1", "--warmup", "0", "--precision", "bf16"])
+    lines = _lines(capsys)
+    assert any("80x slower than fp32" in line for line in lines)
+    assert [line for line in lines if line.startswith("precision=")][0].startswith("precision=bf16")
 
 
 def test_pretrain_step_counts_flops() -> None:

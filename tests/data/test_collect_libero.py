@@ -14,7 +14,7 @@ from hydra import compose, initialize_config_dir
 
 from dlam.data import episode_seed, load_dataset
 from dlam.keys import ACTION_KEY, STATE_KEY, image_key
-from dlam.recipes import collect
+from dlam.recipes import CONFIG_DIR, collect
 
 pytestmark = pytest.mark.mujoco
 
@@ -136,7 +136,7 @@ class TestLiberoConfigAndErrors:
     """The config and the argument checks (raised before any simulator or LIBERO import)."""
 
     def test_config(self, tmp_path):
-        with initialize_config_dir(config_dir=collect.CONFIG_PATH, version_base=None):
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
             cfg = compose(
                 config_name="collect",
                 overrides=["data=libero", f"data.path={tmp_path / 'lb'}", "data.suite=libero_10"],

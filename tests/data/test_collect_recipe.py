@@ -10,7 +10,7 @@ from tensordict import NonTensorStack, TensorDict
 
 from dlam.data import IncompleteDatasetError, episode_from_rollout, load_dataset
 from dlam.keys import image_key
-from dlam.recipes import collect
+from dlam.recipes import CONFIG_DIR, collect
 
 CAMERAS = ("corner2", "gripperPOV")
 
@@ -127,7 +127,7 @@ class TestCollectMetaWorld:
 
 
 def _config(overrides):
-    with initialize_config_dir(config_dir=collect.CONFIG_PATH, version_base=None):
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
         return compose(config_name="collect", overrides=overrides)
 
 

@@ -13,7 +13,7 @@ from hydra import compose, initialize_config_dir
 from dlam.data import IncompleteDatasetError, TripletSampler, episode_seed, load_dataset
 from dlam.data.policy_dataset import PolicyChunkSampler
 from dlam.keys import image_key
-from dlam.recipes import collect
+from dlam.recipes import CONFIG_DIR, collect
 
 pytestmark = pytest.mark.mujoco
 
@@ -139,7 +139,7 @@ class TestCollectRobosuite:
 
 class TestRobosuiteConfig:
     def test_config_and_unknown_task(self, tmp_path):
-        with initialize_config_dir(config_dir=collect.CONFIG_PATH, version_base=None):
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
             cfg = compose(
                 config_name="collect",
                 overrides=["data=robosuite", f"data.path={tmp_path / 'rs'}", "data.tasks=[Door]"],

@@ -26,6 +26,7 @@ from dlam.envs import LIBERO_CAMERAS, LIBERO_PRESETS, make_libero_env, make_libe
 from dlam.envs import libero as libero_module
 from dlam.envs.libero_config import INSTALL_HINT, LiberoSetupError, check_libero_setup
 from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
+from dlam.recipes import CONFIG_DIR
 
 pytestmark = pytest.mark.mujoco
 
@@ -33,7 +34,7 @@ SUITE, TASK = "libero_spatial", 0
 RES = 128
 WAIT = 10
 MAX_STEPS = 3
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "env"
+ENV_CONFIG_DIR = Path(CONFIG_DIR) / "env"
 PRESET_CONFIGS = {
     "default": "libero.yaml",
     "openpi": "libero_openpi.yaml",
@@ -68,14 +69,14 @@ class TestPresets:
 
     @pytest.mark.parametrize("preset", sorted(PRESET_CONFIGS))
     def test_config_matches_preset(self, preset: str) -> None:
-        config = yaml.safe_load((CONFIG_DIR / PRESET_CONFIGS[preset]).read_text())
+        config = yaml.safe_load((ENV_CONFIG_DIR / PRESET_CONFIGS[preset]).read_text())
         assert config.pop("_target_") == "dlam.envs.make_libero_env"
         for key in ("suite", "task_id", "init_state_id"):
             config.pop(key)
         assert config == LIBERO_PRESETS[preset]
 
     def test_config_instantiates(self) -> None:
-        config = OmegaConf.load(CONFIG_DIR / "libero_univla.yaml")
+        config = OmegaConf.load(ENV_CONFIG_DIR / "libero_univla.yaml")
         factory = hydra.utils.instantiate(config, _partial_=True)
         assert factory.func is make_libero_env
         # the per-suite limits arrive as a DictConfig; a suite without one fails before any sim

@@ -20,8 +20,9 @@ from dlam.envs import (
     metaworld_instruction,
     validate_cameras,
 )
+from dlam.recipes import CONFIG_DIR
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "env"
+ENV_CONFIG_DIR = Path(CONFIG_DIR) / "env"
 PRESET_FILES = {
     "default": "metaworld.yaml",
     "alam": "metaworld_alam.yaml",
@@ -66,7 +67,7 @@ class TestTasks:
 class TestPresets:
     @pytest.mark.parametrize("preset", sorted(PRESET_FILES))
     def test_yaml_matches_python_preset(self, preset: str) -> None:
-        config = yaml.safe_load((CONFIG_DIR / PRESET_FILES[preset]).read_text())
+        config = yaml.safe_load((ENV_CONFIG_DIR / PRESET_FILES[preset]).read_text())
         assert config.pop("_target_") == "dlam.envs.make_metaworld_env"
         assert config.pop("task") in MT50_TASKS
         assert config == METAWORLD_PRESETS[preset]

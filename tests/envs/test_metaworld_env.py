@@ -26,6 +26,7 @@ from dlam.envs import (
     make_metaworld_env,
 )
 from dlam.keys import EPISODE_KEY, INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
+from dlam.recipes import CONFIG_DIR
 
 pytestmark = pytest.mark.mujoco
 
@@ -33,7 +34,7 @@ TASK = "drawer-close"
 RES = 32
 CAMERAS = ("corner", "corner2", "corner4", "gripperPOV")
 STEPS = 12
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "env"
+ENV_CONFIG_DIR = Path(CONFIG_DIR) / "env"
 
 
 @pytest.fixture(scope="module")
@@ -203,7 +204,7 @@ class TestRenderCamerasCopies:
 
 class TestConfigs:
     def test_hydra_instantiates_the_preset(self) -> None:
-        config = yaml.safe_load((CONFIG_DIR / "metaworld_lerobot.yaml").read_text())
+        config = yaml.safe_load((ENV_CONFIG_DIR / "metaworld_lerobot.yaml").read_text())
         env = hydra.utils.instantiate(config, task="reach", render=False)
         assert env.base_env.task_name == "reach-v3"
         assert env.rollout(500).shape[0] == 400  # the preset's episode length

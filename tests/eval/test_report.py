@@ -21,7 +21,7 @@ from dlam.eval import (
 )
 from dlam.eval.report import FIGURES
 from dlam.modules import build_model
-from dlam.recipes import compare
+from dlam.recipes import CONFIG_DIR, compare
 from dlam.recipes import evaluate as evaluate_recipe
 from dlam.variants import get_variant
 
@@ -44,6 +44,7 @@ TINY = [f"untrained.model.{key}={value}" for key, value in TINY_MODEL_SIZES.item
 RECIPE_OVERRIDES = [
     *TINY,
     "synthetic=true",
+    "precision=fp32",
     "gap=1",
     "num_windows=8",
     "eval.batch_size=8",
@@ -123,7 +124,7 @@ class TestTables:
 
 
 def _compose(name: str, overrides: list[str]):
-    with initialize_config_dir(config_dir=evaluate_recipe.CONFIG_PATH, version_base="1.3"):
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
         return compose(config_name=name, overrides=overrides)
 
 

@@ -365,3 +365,25 @@ def test_gap_by_span_shows_the_gap_and_the_zero_z_psnr_per_span() -> None:
     assert "| dlam | +2.50 ± 0.71 (20.00 ± 1.41) | +3.00 ± 0.71 (19.50 ± 1.41) |" in rendered
     # alam, span 4: gap 4.5 dB in both seeds, z = 0 PSNR 21 - 4.5
     assert "| +4.50 ± 0.00 (16.50 ± 0.00) |" in rendered
+
+
+def test_bench_printouts_render_one_subsection_per_cpu_kind(tmp_path) -> None:
+    """gather_bench keeps each CPU kind's printouts apart, and the section names each kind."""
+    from dlam.recipes.results import BENCH_CPU_KINDS, gather_bench
+
+    source, store = tmp_path / "runs", tmp_path / "store"
+    printouts = {
+        (
+            "avx2",
+            "late_fusion_b32",
+        ): "python -m dlam.bench pretrain-step\nprecision=fp32\nmfu=0.700",
+        ("amx", "b32"): "python -m dlam.bench pretrain-step\nmfu=0.225",
+    }
+    for (kind, name), text in printouts.items():
+        (source / kind).mkdir(parents=True, exist_ok=True)
+        (source / kind / f"{name}.txt").write_text(text + "\n")
+    assert gather_bench(source, store / "bench") == 2
+    section = render_document(store, tmp_path / "RESULTS.md").split("## Throughput")[1]
+    amx, avx2 = (section.index(f"### {BENCH_CPU_KINDS[kind][0]}\n") for kind in ("amx", "avx2"))
+    assert amx < section.index("mfu=0.225") < avx2 < section.index("mfu=0.700")
+    assert "```text\nprecision=fp32\nmfu=0.700\n```" in section

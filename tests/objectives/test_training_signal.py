@@ -32,8 +32,8 @@ def train(variant: str, video) -> tuple[list[float], float, float]:
     gen = torch.Generator().manual_seed(0)
     rec = []
     for _ in range(STEPS):
-        with torch.autocast("cpu", dtype=torch.bfloat16):
-            out = loss(sample_sprite_triplets(video, BATCH, GAP, generator=gen))
+        # fp32: emulated bf16 (CPUs without AMX / AVX512-BF16) made this test ~10x slower
+        out = loss(sample_sprite_triplets(video, BATCH, GAP, generator=gen))
         optim.zero_grad()
         loss.total(out).backward()
         optim.step()

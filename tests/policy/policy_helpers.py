@@ -13,7 +13,7 @@ from tiny_model import TINY_MODEL_SIZES
 from dlam.data import EpisodeDataset, EpisodeDatasetWriter
 from dlam.envs import metaworld_instruction
 from dlam.modules import FlowActorConfig, ModelConfig
-from dlam.recipes.train_policy import CONFIG_PATH
+from dlam.recipes import CONFIG_DIR
 from dlam.training import CheckpointManager, checkpoint_description, make_loss
 
 #: Two views at 16 px (the tiny encoder's size).
@@ -37,6 +37,7 @@ TINY = [
     "trainer.log_every=2",
     "trainer.checkpoint_every=2",
     "trainer.num_threads=1",
+    "trainer.precision=fp32",
     "trainer.progress=false",
     "optim.warmup_steps=1",
     "optim.lr=1e-3",
@@ -45,7 +46,7 @@ TINY = [
 
 def compose_train(data: Path, out: Path, *overrides: str) -> DictConfig:
     """The ``train_policy`` config of a :data:`TINY` run on ``data`` into ``out``."""
-    with initialize_config_dir(config_dir=CONFIG_PATH, version_base=None):
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
         return compose(
             "train_policy", overrides=[*TINY, f"data_path={data}", f"output_dir={out}", *overrides]
         )

@@ -83,7 +83,9 @@ class TestLatentTargetTransform:
 
 class TestLabels:
     def test_labels_match_the_transform(self, tiny_dataset, pretrained_path, tmp_path):
-        labels = label_dataset(pretrained_path, tiny_dataset.path, progress=False, batch_size=5)
+        labels = label_dataset(
+            pretrained_path, tiny_dataset.path, precision="fp32", progress=False, batch_size=5
+        )
         assert labels.path.name == "data.latents"
         assert labels.meta["encoder"]["variant"] == "dlam"
         reopened = LatentLabels.load(labels.path)
@@ -105,4 +107,4 @@ class TestLabels:
             )
             assert (batch[latent_target_key(v)][~valid] == 0).all()
         with pytest.raises(FileExistsError, match="overwrite"):
-            label_dataset(pretrained_path, tiny_dataset.path, progress=False)
+            label_dataset(pretrained_path, tiny_dataset.path, precision="fp32", progress=False)

@@ -29,9 +29,9 @@ from dlam.eval.libero_protocol import (
     summarize_libero_results,
 )
 from dlam.eval.policy_protocol import TaskResult
+from dlam.recipes import CONFIG_DIR
 from dlam.recipes.evaluate_libero import _step_limits, evaluate_libero_policy
 from dlam.recipes.evaluate_policy import run as run_evaluation
-from dlam.recipes.train_policy import CONFIG_PATH
 from dlam.recipes.train_policy import run as train
 
 ALL_FAKE_INSTRUCTIONS = [text for texts in FAKE_SUITES.values() for text in texts]
@@ -127,7 +127,7 @@ class TestEvaluateLibero:
         """4 suites x 3 tasks x 2 trials in this process: even init states succeed."""
         report = evaluate_libero_policy(
             libero_policy, tmp_path / "eval", trials=2, max_episode_steps=4, num_videos=2,
-            num_workers=0, make_env=make_fake_env, progress=False,
+            num_workers=0, make_env=make_fake_env, precision="fp32", progress=False,
         )  # fmt: skip
         written = json.loads((tmp_path / "eval" / "results.json").read_text())
         assert written == json.loads(json.dumps(report))
@@ -157,7 +157,7 @@ class TestEvaluateLibero:
         report = evaluate_libero_policy(
             libero_policy, tmp_path / "eval", suites=["libero_spatial", "libero_object"],
             trials=2, max_episode_steps=4, num_videos=0, num_workers=1, episode_timeout_s=10,
-            make_env=make_faulty_env, progress=False,
+            make_env=make_faulty_env, precision="fp32", progress=False,
         )  # fmt: skip
         tasks = report["tasks"]
         assert tasks["libero_spatial/0"]["per_episode"] == [True, False]
@@ -221,7 +221,7 @@ class TestEvaluateLibero:
 
 class TestRecipeConfig:
     def _compose(self, *overrides):
-        with initialize_config_dir(config_dir=CONFIG_PATH, version_base=None):
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
             return compose("evaluate_policy", overrides=["checkpoint=c", *overrides])
 
     def test_benchmarks(self):
@@ -249,7 +249,7 @@ def test_one_real_libero_trial(tmp_path, libero_extra):
     policy = _train_policy(tmp_path, [instruction])
     report = evaluate_libero_policy(
         policy, tmp_path / "eval", suites=["libero_spatial"], task_ids=[0], trials=1,
-        max_episode_steps=3, num_videos=1, num_workers=1, progress=False,
+        max_episode_steps=3, num_videos=1, num_workers=1, precision="fp32", progress=False,
         env_overrides={"shadows": False, "reflections": False, "render_size": 64},
     )  # fmt: skip
     entry = report["tasks"]["libero_spatial/0"]

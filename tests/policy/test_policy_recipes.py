@@ -10,6 +10,7 @@ import pytest
 import torch
 from policy_helpers import compose_train, save_pretrained
 
+from dlam.precision import resolve_precision
 from dlam.recipes.evaluate_policy import evaluate_policy
 from dlam.recipes.label import label_dataset
 from dlam.recipes.train_policy import load_policy, run
@@ -18,7 +19,7 @@ from dlam.training import CheckpointError, read_csv_scalars
 
 class TestTrainPolicy:
     def test_joint_from_labels_records_the_encoder(self, tiny_dataset, pretrained_path, tmp_path):
-        label_dataset(pretrained_path, tiny_dataset.path, progress=False)
+        label_dataset(pretrained_path, tiny_dataset.path, precision="fp32", progress=False)
         summary = run(compose_train(tiny_dataset.path, tmp_path / "joint"))
         assert summary["step"] == 4
         loaded = load_policy(tmp_path / "joint")
@@ -87,7 +88,7 @@ def test_train_then_evaluate_on_reach(tmp_path):
         progress=False,
     )
     pretrained = save_pretrained(tmp_path / "pretrain")
-    label_dataset(pretrained, data, progress=False)
+    label_dataset(pretrained, data, precision="fp32", progress=False)
     run(compose_train(data, tmp_path / "policy", "trainer.steps=10"))
     report = evaluate_policy(
         tmp_path / "policy",
@@ -105,7 +106,9 @@ def test_train_then_evaluate_on_reach(tmp_path):
     assert written["tiers"]["easy"]["tasks"] == ["reach"]
     assert (tmp_path / "eval" / "results.md").read_text().startswith("| Method |")
     assert report["videos"] and Path(report["videos"][0]).stat().st_size > 0
-    assert written["precision"] == "bf16" and written["compiled"] is False
+    # the default, auto, is recorded with what it chose on this CPU and why
+    assert written["precision"] == resolve_precision("auto", "cpu").describe()
+    assert written["compiled"] is False
     # the same evaluation with episodes in two worker processes, in fp32
     parallel = evaluate_policy(
         tmp_path / "policy",
@@ -118,7 +121,7 @@ def test_train_then_evaluate_on_reach(tmp_path):
         precision="fp32",
         progress=False,
     )
-    assert parallel["precision"] == "fp32"
+    assert parallel["precision"]["precision"] == "fp32"
     assert parallel["tasks"]["reach"]["episodes"] == 2
     assert parallel["tasks"]["reach"]["errors"] == []
     assert [Path(v).name for v in parallel["videos"]] == ["reach_ep0.mp4"]
@@ -139,6 +142,7 @@ def test_crashing_episode_is_a_recorded_failure(tmp_path, monkeypatch, tiny_data
         tasks=["reach"],
         episodes_per_task=2,
         num_videos=0,
+        precision="fp32",
         progress=False,
     )
     reach = report["tasks"]["reach"]
@@ -149,7 +153,9 @@ def test_crashing_episode_is_a_recorded_failure(tmp_path, monkeypatch, tiny_data
 
 def test_unknown_precision_is_refused(tmp_path, tiny_dataset):
     run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only", "trainer.steps=1"))
-    with pytest.raises(ValueError, match=r"precision='fp16'; expected one of \('bf16', 'fp32'\)"):
+    with pytest.raises(
+        ValueError, match=r"precision='fp16'; expected one of \('auto', 'bf16', 'fp32'\)"
+    ):
         evaluate_policy(
             tmp_path / "p",
             tmp_path / "eval",

@@ -19,8 +19,15 @@ from tiny_model import TINY_MODEL_SIZES
 
 from dlam.modules import MODEL_PRESETS
 from dlam.objectives import DLAMLoss
-from dlam.recipes.pretrain import CONFIG_PATH, run
-from dlam.training import CheckpointError, NonFiniteLossError, load_pretrained, read_csv_scalars
+from dlam.recipes import CONFIG_DIR
+from dlam.recipes.pretrain import run
+from dlam.training import (
+    CheckpointError,
+    NonFiniteLossError,
+    load_pretrained,
+    read_checkpoint_config,
+    read_csv_scalars,
+)
 from dlam.variants import VARIANTS
 
 #: A 16 px, width-32, one-block model on a small sprite video: a step takes milliseconds.
@@ -31,6 +38,7 @@ TINY = [
     "data.gap=3",
     "trainer=smoke",
     "trainer.num_threads=1",
+    "trainer.precision=fp32",
     "optim.warmup_steps=2",
     "optim.lr=1e-3",
 ]
@@ -39,7 +47,7 @@ LOG_DIR = "logs"
 
 
 def compose_pretrain(output_dir: Path, *overrides: str) -> DictConfig:
-    with initialize_config_dir(config_dir=CONFIG_PATH, version_base=None):
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
         return compose("pretrain", overrides=[*TINY, f"output_dir={output_dir}", *overrides])
 
 
@@ -59,21 +67,21 @@ def _restore_threads():
 class TestConfigs:
     @pytest.mark.parametrize("name", sorted(MODEL_PRESETS))
     def test_model_size_files_match_presets(self, name):
-        values = yaml.safe_load((Path(CONFIG_PATH) / "model_size" / f"{name}.yaml").read_text())
+        values = yaml.safe_load((Path(CONFIG_DIR) / "model_size" / f"{name}.yaml").read_text())
         assert values == MODEL_PRESETS[name].to_dict()
 
     def test_one_model_file_per_variant(self):
-        names = {p.stem for p in (Path(CONFIG_PATH) / "model").glob("*.yaml")}
+        names = {p.stem for p in (Path(CONFIG_DIR) / "model").glob("*.yaml")}
         assert names == set(VARIANTS)
         for name in names:
-            values = yaml.safe_load((Path(CONFIG_PATH) / "model" / f"{name}.yaml").read_text())
+            values = yaml.safe_load((Path(CONFIG_DIR) / "model" / f"{name}.yaml").read_text())
             assert values["variant"] == name
 
     def test_defaults(self, tmp_path):
-        with initialize_config_dir(config_dir=CONFIG_PATH, version_base=None):
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
             cfg = compose("pretrain")
         assert cfg.model.variant == "dlam"
-        assert cfg.trainer.precision == "bf16" and cfg.trainer.batch_size == 32
+        assert cfg.trainer.precision == "auto" and cfg.trainer.batch_size == 32
         assert cfg.optim.lr == 1e-4 and cfg.optim.weight_decay == 1e-4
         assert cfg.logger.backend == "csv" and cfg.data.source == "synthetic"
         assert cfg.model_size.image_size == 64
@@ -94,6 +102,22 @@ class TestSmoke:
         assert (tmp_path / LOG_DIR / "scalars" / "perf" / "triplets_per_s.csv").is_file()
         pretrained = load_pretrained(tmp_path)
         assert pretrained.variant == variant and pretrained.step == 3
+        _, saved = read_checkpoint_config(summary.checkpoint)
+        assert saved["precision"] == {
+            "requested": "fp32",
+            "precision": "fp32",
+            "device": "cpu",
+            "reason": "requested fp32",
+        }
+
+    def test_auto_precision_is_resolved_and_recorded(self, tmp_path, fake_cpu):
+        """``trainer.precision=auto`` on a (faked) AVX2-only CPU trains in fp32 and says why."""
+        fake_cpu("avx2")
+        summary = run(compose_pretrain(tmp_path, "trainer.steps=1", "trainer.precision=auto"))
+        _, saved = read_checkpoint_config(summary.checkpoint)
+        assert saved["precision"]["requested"] == "auto"
+        assert saved["precision"]["precision"] == "fp32"
+        assert "AVX2" in saved["precision"]["reason"]
 
     def test_vq_lam(self, tmp_path):
         run(compose_pretrain(tmp_path, "model=lam", "model_size.quantize=true", "trainer.steps=2"))
@@ -123,7 +147,8 @@ def _terms(variant: str) -> set[str]:
 
 
 class TestResume:
-    @pytest.mark.parametrize(("precision", "log_every"), [("fp32", 1), ("bf16", 1), ("bf16", 2)])
+    # bf16 once, as a tiny correctness check (slow where bf16 is not native)
+    @pytest.mark.parametrize(("precision", "log_every"), [("fp32", 1), ("fp32", 2), ("bf16", 2)])
     def test_resumed_curve_equals_uninterrupted(self, precision, log_every, tmp_path):
         common = [
             "trainer.steps=8",

@@ -9,6 +9,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
+from dlam.recipes import CONFIG_DIR
 from dlam.training import (
     MetricMeter,
     TrainerConfig,
@@ -67,7 +68,7 @@ class TestConfigFactories:
 
     def test_every_model_config_takes_the_relation_weights(self):
         # so that one override (e.g. model.comp_coef=0.01) reaches all six variants
-        configs = sorted((Path(__file__).parents[2] / "configs" / "model").glob("*.yaml"))
+        configs = sorted((Path(CONFIG_DIR) / "model").glob("*.yaml"))
         assert len(configs) == 6
         for path in configs:
             _, options = split_model_group(OmegaConf.to_container(OmegaConf.load(path)))

@@ -10,6 +10,7 @@ out_path: null
 views: null        # null: every camera of the dataset
 batch_size: 64
 device: cpu
+precision: auto    # auto (bf16 autocast where native, else fp32) | bf16 | fp32: encoder passes
 num_threads: null
 overwrite: false
 progress: true

@@ -1,7 +1,7 @@
 # The pretraining loop (fields of dlam.training.TrainerConfig).
 steps: 20000
 batch_size: 32          # global: split evenly over torchrun processes
-precision: bf16         # bf16 (autocast; losses stay fp32) | fp32
+precision: auto         # auto (bf16 autocast where the device multiplies bf16 natively, else fp32) | bf16 | fp32
 grad_clip: 1.0          # max global grad norm; null or 0 disables clipping
 checkpoint_every: 1000
 keep_checkpoints: null  # keep every periodic checkpoint

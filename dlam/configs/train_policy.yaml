@@ -22,7 +22,7 @@ trainer:
   steps: 20000
   batch_size: 32
   seed: 0
-  autocast: bf16     # bf16 | none
+  precision: auto    # auto (bf16 autocast where native, else fp32) | bf16 | fp32
   grad_clip: 1.0     # max gradient norm; null disables
   log_every: 50
   checkpoint_every: 1000

@@ -11,7 +11,7 @@ replan_every: null        # null: the protocol's, else the policy's own
 num_videos: 3
 num_workers: 1           # MetaWorld: episodes in parallel worker processes (1: in this process)
 episode_timeout_s: 600   # a worker episode running longer is killed and counted a failure
-precision: bf16          # bf16 (autocast) | fp32: the actor's passes
+precision: auto          # auto (bf16 autocast where native, else fp32) | bf16 | fp32: the actor's passes
 compile: false           # torch.compile the actor for inference in every worker (python -m dlam.bench policy)
 num_threads: null
 progress: true

@@ -29,7 +29,8 @@ synthetic_data:          # used when synthetic
 
 # --- networks ---------------------------------------------------------------------------------------
 device: cpu
-autocast_bf16: false     # bf16 autocast for encoder / decoder passes; metrics always fp32
+precision: auto          # auto (bf16 autocast where native, else fp32) | bf16 | fp32: encoder /
+                         # decoder passes; metrics always fp32
 # untrained.model: ModelConfig fields of checkpoint=untrained:<variant> (from the model_size group:
 # pick another with model_size@untrained.model=paper, or override untrained.model.image_size=32).
 
