@@ -55,7 +55,7 @@ from dlam.eval.worker_pool import run_jobs
 from dlam.modules.flow_actor import FlowActorConfig
 from dlam.precision import resolve_precision
 from dlam.recipes.evaluate_policy import init_policy_worker, policy_label
-from dlam.recipes.train_policy import load_policy
+from dlam.training.policy import load_policy
 
 __all__ = ["LIBERO_ACTION_DIM", "LIBERO_STATE_DIM", "evaluate_libero_policy", "init_libero_worker"]
 
@@ -178,7 +178,7 @@ def evaluate_libero_policy(
     and videos (see the module docstring).
 
     Args:
-        checkpoint: a policy checkpoint (see :func:`~dlam.recipes.train_policy.load_policy`)
+        checkpoint: a policy checkpoint (see :func:`~dlam.training.load_policy`)
             whose views are LIBERO cameras, whose actions are 7-dim and whose instruction
             table holds every evaluated task's instruction.
         output_dir: where results go.

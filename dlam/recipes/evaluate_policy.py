@@ -48,7 +48,8 @@ from dlam.eval.policy_protocol import (
 from dlam.eval.policy_rollout import EpisodeJob, PolicyWorker, run_episode
 from dlam.eval.worker_pool import run_jobs
 from dlam.precision import resolve_precision
-from dlam.recipes.train_policy import CONFIG_PATH, LoadedPolicy, load_policy
+from dlam.recipes import CONFIG_PATH
+from dlam.training.policy import LoadedPolicy, load_policy
 
 __all__ = [
     "BENCHMARKS",
@@ -113,7 +114,7 @@ def evaluate_policy(
     """Roll the policy on every task and write ``results.json``, ``results.md`` and videos.
 
     Args:
-        checkpoint: a policy checkpoint (see :func:`~dlam.recipes.train_policy.load_policy`).
+        checkpoint: a policy checkpoint (see :func:`~dlam.training.load_policy`).
         output_dir: where results go.
 
     Keyword Args:

@@ -14,15 +14,13 @@ Examples::
 
 Outputs under ``output_dir``: ``checkpoints/`` (the actor's weights, optimizer state and a
 ``config.json`` holding the actor config and the encoder checkpoint path and variant; load with
-:func:`load_policy`) and ``logs/scalars/train/*.csv``.
+(:func:`dlam.training.load_policy`) and ``logs/scalars/train/*.csv``.
 """
 
 from __future__ import annotations
 
 import logging
-import os
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +38,7 @@ from dlam.objectives.flow_matching import FlowMatchingLoss
 from dlam.precision import resolve_precision
 from dlam.recipes import CONFIG_PATH
 from dlam.training import (
-    CheckpointError,
+    POLICY_KIND,
     CheckpointManager,
     MetricMeter,
     load_pretrained,
@@ -48,66 +46,15 @@ from dlam.training import (
     load_weights,
     make_logger,
     make_optimization,
-    read_checkpoint_config,
     truncate_csv_scalars,
 )
 from dlam.training.checkpoint import capture_rng_state, restore_rng_state
 
-__all__ = ["CONFIG_PATH", "POLICY_KIND", "LoadedPolicy", "load_policy", "main", "run"]
+__all__ = ["CONFIG_PATH", "main", "run"]
 
-#: ``config.json["kind"]`` of a policy checkpoint.
-POLICY_KIND = "dlam-policy"
 LATENT_SOURCES = ("labels", "encoder")
 
 logger = logging.getLogger(__name__)
-
-
-@dataclass
-class LoadedPolicy:
-    """A policy checkpoint, rebuilt.
-
-    Attributes:
-        actor: the :class:`~dlam.modules.FlowMatchingActor`, in eval mode.
-        config: the actor config.
-        encoder: ``{"path", "variant", "step"}`` of the encoder whose latents it was trained on
-            (``None`` for an action-only policy).
-        replan_every: executed actions between re-plans (from the training config).
-        step: optimizer updates.
-        path: the checkpoint directory.
-    """
-
-    actor: FlowMatchingActor
-    config: FlowActorConfig
-    encoder: dict[str, Any] | None
-    replan_every: int
-    step: int
-    path: Path
-
-
-def load_policy(path: str | os.PathLike, *, device: str = "cpu") -> LoadedPolicy:
-    """Rebuild the actor of a policy checkpoint (a run dir, ``checkpoints`` dir or step dir).
-
-    Raises:
-        CheckpointError: missing/corrupt, or a pretraining (not a policy) checkpoint.
-    """
-    directory, description = read_checkpoint_config(path)
-    if description.get("kind") != POLICY_KIND:
-        raise CheckpointError(
-            f"{directory} is not a policy checkpoint (config.json kind "
-            f"{description.get('kind')!r}, expected {POLICY_KIND!r}); pretraining checkpoints "
-            "load with dlam.training.load_pretrained"
-        )
-    config = FlowActorConfig.from_dict(description["actor_config"])
-    actor = FlowMatchingActor(config)
-    step = load_weights(actor, directory, device=device)
-    return LoadedPolicy(
-        actor=actor.to(device).eval(),
-        config=config,
-        encoder=description.get("encoder"),
-        replan_every=int(description.get("replan_every", config.horizon)),
-        step=step,
-        path=directory,
-    )
 
 
 def _latent_source(

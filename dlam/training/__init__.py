@@ -1,4 +1,5 @@
-"""Pretraining machinery: the loop, checkpoints, optimisation, logging, data streams, DDP."""
+"""Training machinery: the loop, checkpoints, optimisation, logging, data streams, DDP, and
+loading what was trained (pretrained models, policies)."""
 
 from dlam.training.checkpoint import (
     CHECKPOINT_FORMAT,
@@ -34,6 +35,7 @@ from dlam.training.optim import (
     make_scheduler,
     param_groups,
 )
+from dlam.training.policy import POLICY_KIND, LoadedPolicy, load_policy
 from dlam.training.pretrained import Pretrained, checkpoint_description, load_pretrained
 from dlam.training.trainer import (
     RESUME_MUST_MATCH,
@@ -49,10 +51,12 @@ __all__ = [
     "DATA_SOURCES",
     "LOGGER_BACKENDS",
     "LOSS_OPTIONS",
+    "POLICY_KIND",
     "RESUME_MUST_MATCH",
     "CheckpointError",
     "CheckpointManager",
     "DistributedContext",
+    "LoadedPolicy",
     "MetricMeter",
     "NonFiniteLossError",
     "Pretrained",
@@ -64,6 +68,7 @@ __all__ = [
     "checkpoint_description",
     "cleanup_distributed",
     "init_distributed",
+    "load_policy",
     "load_pretrained",
     "load_trainer_state",
     "load_weights",
