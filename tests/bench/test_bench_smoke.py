@@ -84,7 +84,8 @@ def test_pretrain_step_fusion_flag(capsys: pytest.CaptureFixture[str]) -> None:
     for fusion in ("late", "early"):
         bench_main(["pretrain-step", *TINY, "--steps", "1", "--warmup", "0", "--fusion", fusion])
         lines = _lines(capsys)
-        assert f"fusion={fusion}" in lines[0]
+        assert lines[0].startswith("cpu=")  # every printout names its CPU first
+        assert f"fusion={fusion}" in lines[1]
         flops[fusion] = _value(lines, "flops_per_step_gflop")
     assert flops["early"] < flops["late"]
 
