@@ -2,6 +2,7 @@
 defaults:
   - policy: dlam
   - optim: adamw
+  - trainer: default
   - logger: csv
   - _self_
 
@@ -18,17 +19,11 @@ encoder_checkpoint: null
 output_dir: runs/policy/${policy.name}-seed${trainer.seed}
 resume: false
 
+# The loop shared with pretraining (configs/trainer/, fields of dlam.training.TrainerConfig); the
+# policy's own defaults:
 trainer:
-  steps: 20000
-  batch_size: 32
-  seed: 0
-  precision: auto    # auto (bf16 autocast where native, else fp32) | bf16 | fp32
-  grad_clip: 1.0     # max gradient norm; null disables
-  log_every: 50
-  checkpoint_every: 1000
   keep_checkpoints: 3
-  num_threads: null
-  progress: true
+  device: cpu        # the policy trains on the CPU unless asked (trainer.device=cuda|auto)
 
 optim:
   warmup_steps: 500

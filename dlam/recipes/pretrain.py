@@ -24,24 +24,21 @@ from pathlib import Path
 from typing import Any
 
 import hydra
-import torch
 from omegaconf import DictConfig, OmegaConf
 
 from dlam.recipes import CONFIG_PATH
 from dlam.training import (
-    CheckpointManager,
     DistributedContext,
     PretrainTrainer,
     TrainerConfig,
     TrainSummary,
     checkpoint_description,
-    cleanup_distributed,
-    init_distributed,
-    make_logger,
+    distributed_session,
     make_loss,
     make_model_config,
     make_optimization,
     make_triplet_source,
+    run_directory,
     split_model_group,
 )
 
@@ -51,28 +48,19 @@ __all__ = ["CONFIG_PATH", "main", "run"]
 def run(cfg: DictConfig) -> TrainSummary:
     """Build every part from the composed config, in a fixed order, and train.
 
-    Order: trainer settings and process group → seed → model and loss → data stream → optimizer
-    and schedule → checkpoints → trainer (→ resume) → logger → loop.
+    Order: trainer settings and process group → threads and seed → model and loss → data stream
+    → optimizer and schedule → checkpoints → trainer (→ resume) → logger → loop.
     """
     config = OmegaConf.to_container(cfg, resolve=True)
     settings = TrainerConfig.from_dict(config["trainer"])
-    context = init_distributed(settings.device)
-    finished = False
-    try:
-        summary = _train(config, settings, context)
-        finished = True
-        return summary
-    finally:
-        cleanup_distributed(synchronize=finished)
+    with distributed_session(settings.device) as context:
+        return _train(config, settings, context)
 
 
 def _train(
     config: dict[str, Any], settings: TrainerConfig, context: DistributedContext
 ) -> TrainSummary:
-    if settings.num_threads:
-        torch.set_num_threads(settings.num_threads)
-    torch.manual_seed(settings.seed)
-
+    settings.configure_process()
     model_config = make_model_config(config["model_size"])
     variant, loss_options = split_model_group(config["model"])
     loss = make_loss(model_config, variant, **loss_options).to(context.device)
@@ -88,14 +76,6 @@ def _train(
     optimizer, scheduler = make_optimization(loss, config["optim"], total_steps=settings.steps)
 
     output_dir = Path(config["output_dir"])
-    checkpoints = CheckpointManager(output_dir / "checkpoints", keep=settings.keep_checkpoints)
-    latest = checkpoints.latest()
-    if latest is not None and not config["resume"]:
-        raise FileExistsError(
-            f"{output_dir} already holds a run (latest checkpoint {latest.name}); pass "
-            "resume=true to continue it, or choose another output_dir"
-        )
-    log_cfg = dict(config["logger"])
     trainer = PretrainTrainer(
         loss,
         optimizer,
@@ -103,19 +83,13 @@ def _train(
         stream,
         config=settings,
         context=context,
-        checkpoints=checkpoints,
         description=checkpoint_description(
             variant=variant, model_config=model_config, loss_options=loss_options, config=config
         ),
-        log_dir=output_dir if log_cfg.get("backend") == "csv" else None,
-        log_name=log_cfg.get("exp_name", "logs"),
+        **run_directory(output_dir, config["logger"], keep_checkpoints=settings.keep_checkpoints),
     )
-    if config["resume"]:
-        trainer.resume()
-    if context.is_main:
-        trainer.logger = make_logger(
-            **log_cfg, log_dir=output_dir, resume_state=trainer.logger_state, config=config
-        )
+    trainer.start(resume=config["resume"])
+    trainer.start_logger(config["logger"], log_dir=output_dir, config=config)
     return trainer.train()
 
 

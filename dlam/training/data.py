@@ -1,8 +1,12 @@
-"""Resumable, rank-sharded streams of triplet batches for pretraining.
+"""Resumable, rank-sharded batch streams: triplets for pretraining, action chunks for policies.
 
-Every step's *global* batch is a pure function of ``(seed, step)``: the stream seeds a fresh
-``torch.Generator`` from the pair, draws ``global_batch_size`` triplets from the source and hands
-rank ``r`` of ``W`` the slice ``[r B / W, (r + 1) B / W)``. Hence
+:class:`~dlam.training.Trainer` draws from any :class:`BatchStream`: an endless iterator of
+TensorDict batches whose :meth:`~BatchStream.state_dict` continues it exactly after a resume.
+
+Triplets (:class:`TripletStream`): every step's *global* batch is a pure function of
+``(seed, step)``: the stream seeds a fresh ``torch.Generator`` from the pair, draws
+``global_batch_size`` triplets from the source and hands rank ``r`` of ``W`` the slice
+``[r B / W, (r + 1) B / W)``. Hence
 
 - resuming needs no sampler state beyond the step counter (a killed run resumed from step ``s``
   sees exactly the batches the uninterrupted run saw), and
@@ -10,19 +14,28 @@ rank ``r`` of ``W`` the slice ``[r B / W, (r + 1) B / W)``. Hence
 
 Each rank draws the global batch's indices and gathers the global batch's frames, then keeps its
 shard; at the batch sizes of this project that costs far less than one model step.
+
+Action chunks (:class:`PolicyBatchStream`): a :class:`~dlam.data.PolicyChunkSampler` draws each
+global batch from its own generator (its state is the stream state), every rank keeps its shard,
+and an optional transform (the frozen encoder's latent targets) labels the shard.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import torch
-from tensordict import TensorDict
+from tensordict import TensorDict, TensorDictBase
+
+if TYPE_CHECKING:
+    from dlam.data.policy_dataset import PolicyChunkSampler
 
 __all__ = [
     "DATA_SOURCES",
     "BatchFn",
+    "BatchStream",
+    "PolicyBatchStream",
     "TripletStream",
     "make_triplet_source",
     "step_generator",
@@ -46,6 +59,41 @@ def step_generator(seed: int, step: int) -> torch.Generator:
     """A CPU generator seeded from ``(seed, step)`` through splitmix64 (steps decorrelate)."""
     mixed = _splitmix64(_splitmix64(int(seed) & _MASK64) ^ (int(step) & _MASK64))
     return torch.Generator().manual_seed(mixed & ((1 << 63) - 1))
+
+
+@runtime_checkable
+class BatchStream(Protocol):
+    """What :class:`~dlam.training.Trainer` trains on: this rank's batch of every step, resumable.
+
+    Attributes:
+        global_batch_size: samples per step over all ranks (the throughput metric counts these).
+    """
+
+    global_batch_size: int
+
+    def __next__(self) -> TensorDictBase:
+        """This rank's batch of the next step."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything that continues the stream (saved in ``trainer.pt`` under ``data``)."""
+        ...
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Continue from a :meth:`state_dict`."""
+        ...
+
+
+def _check_shards(global_batch_size: int, rank: int, world_size: int) -> None:
+    if global_batch_size < 1:
+        raise ValueError(f"global_batch_size must be positive, got {global_batch_size}")
+    if global_batch_size % world_size:
+        raise ValueError(
+            f"trainer.batch_size={global_batch_size} (the global batch) must be divisible by "
+            f"the number of processes {world_size}"
+        )
+    if not 0 <= rank < world_size:
+        raise ValueError(f"rank {rank} outside [0, {world_size})")
 
 
 class TripletStream:
@@ -77,15 +125,7 @@ class TripletStream:
         world_size: int = 1,
         start_step: int = 1,
     ) -> None:
-        if global_batch_size < 1:
-            raise ValueError(f"global_batch_size must be positive, got {global_batch_size}")
-        if global_batch_size % world_size:
-            raise ValueError(
-                f"trainer.batch_size={global_batch_size} (the global batch) must be divisible by "
-                f"the number of processes {world_size}"
-            )
-        if not 0 <= rank < world_size:
-            raise ValueError(f"rank {rank} outside [0, {world_size})")
+        _check_shards(global_batch_size, rank, world_size)
         self.batch_fn = batch_fn
         self.global_batch_size = global_batch_size
         self.local_batch_size = global_batch_size // world_size
@@ -124,6 +164,70 @@ class TripletStream:
                 f"the saved data stream has seed {state['seed']}, this one {self.seed}"
             )
         self.step = int(state["step"])
+
+
+class PolicyBatchStream:
+    """An endless, resumable iterator of this rank's shard of policy-training batches.
+
+    Every rank draws the same global batch (the samplers share a seed, so their generators stay in
+    step) and keeps its slice; in one process the stream yields exactly
+    ``sampler.sample(global_batch_size)`` (then the transform).
+
+    Args:
+        sampler (PolicyChunkSampler): draws the global batches; its generator is the stream state.
+
+    Keyword Args:
+        global_batch_size (int): samples per step over all ranks ``B``.
+        rank (int): this process's rank. Defaults to 0.
+        world_size (int): number of processes ``W``; must divide ``B``. Defaults to 1.
+        transform (callable, optional): applied to this rank's shard (e.g. a
+            :class:`~dlam.envs.LatentTargetTransform` writing ``("latent_target", view)``).
+        device (torch.device, optional): where the shard goes before the transform (the
+            transform's encoder must live there). ``None``: stay on the CPU.
+
+    Yields:
+        TensorDict ``[B / W]``: the keys of :class:`~dlam.data.PolicyChunkSampler` (action chunk,
+        pad mask, images, state, instruction, ...) plus what the transform writes.
+    """
+
+    def __init__(
+        self,
+        sampler: PolicyChunkSampler,
+        *,
+        global_batch_size: int,
+        rank: int = 0,
+        world_size: int = 1,
+        transform: Callable[[TensorDictBase], TensorDictBase] | None = None,
+        device: torch.device | str | None = None,
+    ) -> None:
+        _check_shards(global_batch_size, rank, world_size)
+        self.sampler = sampler
+        self.global_batch_size = global_batch_size
+        self.local_batch_size = global_batch_size // world_size
+        self.rank = rank
+        self.world_size = world_size
+        self.transform = transform
+        self.device = device
+
+    def __iter__(self) -> Iterator[TensorDictBase]:
+        return self
+
+    def __next__(self) -> TensorDictBase:
+        batch = self.sampler.sample(self.global_batch_size)
+        if self.world_size > 1:
+            start = self.rank * self.local_batch_size
+            batch = batch[start : start + self.local_batch_size]
+        if self.device is not None:
+            batch = batch.to(self.device)
+        return batch if self.transform is None else self.transform(batch)
+
+    def state_dict(self) -> dict[str, Any]:
+        """The sampler's state (``{"generator"}``)."""
+        return self.sampler.state_dict()
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Continue from a :meth:`state_dict`."""
+        self.sampler.load_state_dict(state)
 
 
 _SYNTHETIC_VIDEOS = ("sprites", "translation")

@@ -1,4 +1,5 @@
-"""Process-group helpers for data-parallel pretraining under ``torchrun`` (gloo CPU, NCCL GPU).
+"""Process-group helpers for data-parallel training (pretraining, policies) under ``torchrun``
+(gloo CPU, NCCL GPU).
 
 ``torchrun --nproc_per_node N -m dlam.recipes.pretrain ...`` sets ``RANK``, ``WORLD_SIZE``,
 ``LOCAL_RANK`` and the rendezvous variables; :func:`init_distributed` reads them. Without them
@@ -10,6 +11,8 @@ from __future__ import annotations
 import gc
 import os
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import torch
@@ -22,6 +25,7 @@ __all__ = [
     "barrier",
     "broadcast_object",
     "cleanup_distributed",
+    "distributed_session",
     "init_distributed",
     "resolve_device",
     "wrap_ddp",
@@ -108,6 +112,28 @@ def cleanup_distributed(*, synchronize: bool = True) -> None:
     gc.collect()
     time.sleep(0.05)  # releases the GIL for the gloo worker threads
     dist.destroy_process_group()
+
+
+@contextmanager
+def distributed_session(device: str = "auto") -> Iterator[DistributedContext]:
+    """:func:`init_distributed` on entry, :func:`cleanup_distributed` on exit.
+
+    A normal exit meets the other ranks at a barrier first; an exception skips it (the other
+    ranks may never get there).
+
+    Args:
+        device: the ``trainer.device`` setting (see :func:`resolve_device`).
+
+    Yields:
+        The :class:`DistributedContext` of this process.
+    """
+    context = init_distributed(device)
+    finished = False
+    try:
+        yield context
+        finished = True
+    finally:
+        cleanup_distributed(synchronize=finished)
 
 
 def _active() -> bool:

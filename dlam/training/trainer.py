@@ -1,12 +1,17 @@
-"""The pretraining loop: autocast where bf16 is native, gradient clipping, a NaN/Inf guard, logging,
-checkpoints.
+"""The training loop of pretraining and policy training: autocast where bf16 is native, gradient
+clipping, a NaN/Inf guard before every update, DDP, logging, checkpoints, exact resume.
 
-One step ``s`` (counted from 1) draws the global batch of ``s`` from the
-:class:`~dlam.training.data.TripletStream`, computes the :class:`~dlam.objectives.DLAMLoss` on this
-rank's shard (under bf16 autocast where :mod:`dlam.precision` chooses it), backpropagates (DDP
-averages gradients), clips the global gradient norm, checks every loss term and the gradient norm
-for NaN/Inf, then updates the weights and the learning rate. Metrics are summed on-device and
-reduced once per ``log_every`` steps.
+One step ``s`` (counted from 1) draws this rank's batch of ``s`` from a
+:class:`~dlam.training.data.BatchStream`, computes the loss module on it (under bf16 autocast where
+:mod:`dlam.precision` chooses it) and sums its ``loss_*`` entries into the objective,
+backpropagates (DDP averages gradients), clips the global gradient norm, checks every loss entry
+and the gradient norm for NaN/Inf, then updates the weights and the learning rate. Metrics are
+summed on-device and reduced once per ``log_every`` steps.
+
+What differs between the recipes is passed in (the model whose weights are saved, the checkpoint
+variant, the config entries a resume must share, the throughput's unit) or overridden in a
+subclass: :meth:`Trainer.after_resume` and :meth:`Trainer.progress_postfix`
+(:class:`~dlam.training.pretraining.PretrainTrainer` uses both).
 """
 
 from __future__ import annotations
@@ -14,18 +19,19 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import torch
-from tensordict import TensorDict
+from tensordict import TensorDict, TensorDictBase
 from torch import nn
+from torchrl.objectives import LossModule
 from torchrl.record.loggers import Logger
 from tqdm.auto import tqdm
 
-from dlam.objectives import DLAMLoss, check_finite_losses
+from dlam.objectives import check_finite_losses
 from dlam.precision import PRECISIONS, resolve_precision
 from dlam.training.checkpoint import (
     CheckpointError,
@@ -36,28 +42,26 @@ from dlam.training.checkpoint import (
     read_checkpoint_config,
     restore_rng_state,
 )
-from dlam.training.data import TripletStream
+from dlam.training.data import BatchStream
 from dlam.training.distributed import DistributedContext, all_reduce_sum, wrap_ddp
-from dlam.training.logging import logger_resume_state, truncate_csv_scalars
+from dlam.training.logging import logger_resume_state, make_logger, truncate_csv_scalars
 from dlam.training.metrics import MetricMeter
 
 __all__ = [
     "PRECISIONS",
-    "RESUME_MUST_MATCH",
+    "TRAINER_RESUME_MUST_MATCH",
     "NonFiniteLossError",
-    "PretrainTrainer",
     "TrainSummary",
+    "Trainer",
     "TrainerConfig",
+    "run_directory",
+    "sum_loss_terms",
 ]
 
 log = logging.getLogger(__name__)
 
-#: Config entries a resumed run must share with the checkpoint (dotted paths).
-RESUME_MUST_MATCH = (
-    "model",
-    "model_size",
-    "data",
-    "optim",
+#: The ``trainer`` entries every resumed run must share with its checkpoint (dotted paths).
+TRAINER_RESUME_MUST_MATCH = (
     "trainer.steps",
     "trainer.batch_size",
     "trainer.seed",
@@ -72,11 +76,12 @@ class NonFiniteLossError(FloatingPointError):
 
 @dataclass
 class TrainerConfig:
-    """The ``trainer`` config group.
+    """The ``trainer`` config group (``configs/trainer/``) of pretraining and policy training.
 
     Attributes:
         steps: optimizer updates of the run.
-        batch_size: global triplets per step (split evenly over processes).
+        batch_size: global samples (triplets, action chunks) per step (split evenly over
+            processes).
         precision: ``"auto"`` (bf16 autocast where the device multiplies bf16 natively, else
             fp32; :func:`dlam.precision.resolve_precision`), ``"bf16"`` (autocast; losses stay
             fp32) or ``"fp32"``.
@@ -85,7 +90,7 @@ class TrainerConfig:
         checkpoint_every: steps between periodic checkpoints (the last step is always saved).
         keep_checkpoints: keep at most this many periodic checkpoints (``None``: all).
         log_every: steps between logged means.
-        seed: seeds the model initialisation and the data stream.
+        seed: seeds the model initialisation, the data stream and the loss's noise.
         device: ``"auto"``, ``"cpu"``, ``"cuda"`` (the local rank's GPU) or a torch device string.
         compile: wrap the objective in :func:`torch.compile`.
         num_threads: intra-op CPU threads per process (``None``: torch's default).
@@ -127,10 +132,16 @@ class TrainerConfig:
             raise ValueError(f"unknown trainer options {unknown}; valid options: {sorted(names)}")
         return cls(**values)
 
+    def configure_process(self) -> None:
+        """Set torch's intra-op threads (``num_threads``) and seed its global generator."""
+        if self.num_threads:
+            torch.set_num_threads(self.num_threads)
+        torch.manual_seed(self.seed)
+
 
 @dataclass
 class TrainSummary:
-    """What :meth:`PretrainTrainer.train` returns.
+    """What :meth:`Trainer.train` returns.
 
     Attributes:
         step: the last completed step.
@@ -143,16 +154,30 @@ class TrainSummary:
     checkpoint: Path | None
 
 
+def sum_loss_terms(losses: TensorDictBase) -> torch.Tensor:
+    """The objective: the sum of every ``loss_*`` entry (TorchRL's convention; each is weighted).
+
+    Raises:
+        ValueError: ``losses`` holds no ``loss_*`` entry (its keys are listed).
+    """
+    terms = [value for key, value in losses.items() if key.startswith("loss_")]
+    if not terms:
+        raise ValueError(
+            f"the loss module returned no loss_* entry; its keys: {list(losses.keys())}"
+        )
+    return sum(terms)
+
+
 class _Objective(nn.Module):
     """``batch -> (total, losses)``; returning the total as a tensor lets DDP see the graph."""
 
-    def __init__(self, loss: DLAMLoss) -> None:
+    def __init__(self, loss: LossModule) -> None:
         super().__init__()
         self.loss = loss
 
-    def forward(self, batch: TensorDict) -> tuple[torch.Tensor, TensorDict]:
+    def forward(self, batch: TensorDictBase) -> tuple[torch.Tensor, TensorDict]:
         losses = self.loss(batch)
-        return DLAMLoss.total(losses), losses
+        return sum_loss_terms(losses), losses
 
 
 def _dotted(config: Mapping[str, Any], path: str) -> Any:
@@ -162,50 +187,93 @@ def _dotted(config: Mapping[str, Any], path: str) -> Any:
     return value
 
 
-class PretrainTrainer:
-    """Runs the pretraining loop of one process.
+def run_directory(
+    output_dir: str | Path, logger_config: Mapping[str, Any], *, keep_checkpoints: int | None
+) -> dict[str, Any]:
+    """The :class:`Trainer` keyword arguments of a run written to ``output_dir``.
 
     Args:
-        loss (DLAMLoss): the objective with its encoder and decoder (on ``context.device``).
-        optimizer (torch.optim.Optimizer): over ``loss.parameters()``.
+        output_dir: the run's directory.
+        logger_config: the ``logger`` config group (``backend``, ``exp_name``, ...).
+
+    Keyword Args:
+        keep_checkpoints: periodic checkpoints kept (``None``: all).
+
+    Returns:
+        ``checkpoints`` (a :class:`CheckpointManager` of ``output_dir/checkpoints``), ``log_dir``
+        (``output_dir`` for a CSV logger, whose rows past a resumed checkpoint are dropped, else
+        ``None``) and ``log_name`` (the logger's ``exp_name``).
+    """
+    output_dir = Path(output_dir)
+    return {
+        "checkpoints": CheckpointManager(output_dir / "checkpoints", keep=keep_checkpoints),
+        "log_dir": output_dir if logger_config.get("backend") == "csv" else None,
+        "log_name": logger_config.get("exp_name", "logs"),
+    }
+
+
+class Trainer:
+    """Runs the training loop of one process on any TorchRL loss module and batch stream.
+
+    Args:
+        loss (LossModule): the objective (on ``context.device``); its ``loss_*`` outputs are
+            summed (:func:`sum_loss_terms`), every other scalar output is logged as a diagnostic.
+        optimizer (torch.optim.Optimizer): over the trained parameters.
         scheduler (torch.optim.lr_scheduler.LRScheduler): stepped once per update.
-        stream (TripletStream): this rank's triplet batches.
+        stream (BatchStream): this rank's batches.
 
     Keyword Args:
         config (TrainerConfig): loop settings.
         context (DistributedContext): rank, world size, device.
+        variant (str): the checkpoint's variant name (safetensors metadata and manifest).
+        model (nn.Module, optional): whose state dict the checkpoints hold (default: ``loss``;
+            a policy saves its actor).
         checkpoints (CheckpointManager, optional): where rank 0 writes checkpoints.
         logger (torchrl Logger, optional): rank 0's metric logger.
-        description (dict): the checkpoint's ``config.json``
-            (:func:`~dlam.training.pretrained.checkpoint_description`); its ``config`` entry is
-            compared on resume.
+        description (dict): the checkpoint's ``config.json`` (the trainer adds ``step`` and
+            ``precision``); its ``config`` entry is compared on resume.
+        resume_must_match (sequence of str): dotted ``config`` entries a resumed run must share
+            with its checkpoint. Defaults to :data:`TRAINER_RESUME_MUST_MATCH`.
+        name (str): the progress bar's and the start message's label.
+        samples_name (str, optional): logs ``perf/<samples_name>_per_s`` (global samples per
+            second) when given.
         log_dir, log_name: where a CSV logger writes (to drop rows past a resumed checkpoint).
     """
 
     def __init__(
         self,
-        loss: DLAMLoss,
+        loss: LossModule,
         optimizer: torch.optim.Optimizer,
         scheduler: torch.optim.lr_scheduler.LRScheduler,
-        stream: TripletStream,
+        stream: BatchStream,
         *,
         config: TrainerConfig,
         context: DistributedContext,
+        variant: str,
+        model: nn.Module | None = None,
         checkpoints: CheckpointManager | None = None,
         logger: Logger | None = None,
         description: dict[str, Any] | None = None,
+        resume_must_match: Sequence[str] = TRAINER_RESUME_MUST_MATCH,
+        name: str = "train",
+        samples_name: str | None = None,
         log_dir: str | Path | None = None,
         log_name: str = "logs",
     ) -> None:
         self.loss = loss
+        self.model = loss if model is None else model
         self.optimizer = optimizer
         self.scheduler = scheduler
         self.stream = stream
         self.config = config
         self.context = context
+        self.variant = variant
         self.checkpoints = checkpoints
         self.logger = logger
         self.description = description or {}
+        self.resume_must_match = tuple(resume_must_match)
+        self.name = name
+        self.samples_name = samples_name
         self.log_dir = log_dir
         self.log_name = log_name
         self.step = 0
@@ -222,6 +290,15 @@ class PretrainTrainer:
             config.precision, context.device, announce=context.is_main
         )
 
+    # -- hooks ----------------------------------------------------------------------------------
+
+    def after_resume(self) -> None:
+        """Called once the state of :attr:`step` is restored (restore step counters here)."""
+
+    def progress_postfix(self, metrics: Mapping[str, float]) -> dict[str, str]:
+        """The progress bar's postfix of one log step's ``metrics`` (default: the objective)."""
+        return {"loss": f"{metrics['train/loss']:.4g}"}
+
     # -- resume ---------------------------------------------------------------------------------
 
     def _check_compatible(self, saved: Mapping[str, Any], path: Path) -> None:
@@ -229,7 +306,7 @@ class PretrainTrainer:
         saved_config = saved.get("config", {})
         diffs = [
             f"{key}: checkpoint {_dotted(saved_config, key)!r} vs now {_dotted(current, key)!r}"
-            for key in RESUME_MUST_MATCH
+            for key in self.resume_must_match
             if _dotted(saved_config, key) != _dotted(current, key)
         ]
         if diffs:
@@ -239,15 +316,58 @@ class PretrainTrainer:
                 + "\nresume with the original settings, or start a new run (another output_dir)"
             )
 
+    def start(self, *, resume: bool) -> int:
+        """Begin the run: :meth:`resume` it (``resume``), else refuse to overwrite checkpoints.
+
+        Returns:
+            The step training continues from.
+
+        Raises:
+            FileExistsError: the run directory already holds a checkpoint and ``resume`` is false.
+        """
+        if resume:
+            return self.resume()
+        latest = self.checkpoints.latest() if self.checkpoints is not None else None
+        if latest is not None:
+            raise FileExistsError(
+                f"{self.checkpoints.root.parent} already holds a run (latest checkpoint "
+                f"{latest.name}); pass resume=true to continue it, or choose another output_dir"
+            )
+        return self.step
+
+    def start_logger(
+        self,
+        logger_config: Mapping[str, Any],
+        *,
+        log_dir: str | Path,
+        config: Mapping[str, Any] | None = None,
+    ) -> None:
+        """On rank 0, set :attr:`logger` from the ``logger`` config group (after :meth:`start`:
+        a resumed W&B run continues its stream).
+
+        Args:
+            logger_config: the keyword arguments of :func:`~dlam.training.make_logger`
+                (``backend``, ``exp_name``, ...).
+
+        Keyword Args:
+            log_dir: the run's directory.
+            config: the resolved run config, logged as hyper-parameters.
+        """
+        if self.context.is_main:
+            self.logger = make_logger(
+                **logger_config, log_dir=log_dir, resume_state=self.logger_state, config=config
+            )
+
     def resume(self, path: str | Path | None = None) -> int:
         """Continue from a checkpoint (default: the run's ``latest``); returns its step.
 
-        Restores weights (with ρ), optimizer, scheduler, RNG, data stream and metric meter, and
-        drops CSV rows logged after the checkpoint. With no checkpoint yet, starts fresh.
+        Restores weights, optimizer, scheduler, RNG, data stream and metric meter, drops CSV rows
+        logged after the checkpoint, then calls :meth:`after_resume`. With no checkpoint yet,
+        starts fresh.
 
         Raises:
             CheckpointError: the checkpoint is unreadable or its config differs in one of
-                :data:`RESUME_MUST_MATCH`.
+                :attr:`resume_must_match`.
         """
         if path is None:
             path = self.checkpoints.latest() if self.checkpoints is not None else None
@@ -266,7 +386,7 @@ class PretrainTrainer:
                 self.precision.reason,
             )
         device = self.context.device
-        step = load_weights(self.loss, directory, device=device)
+        step = load_weights(self.model, directory, device=device)
         # On the CPU: the optimizer moves its state to each parameter's device, RNG states stay CPU.
         state = load_trainer_state(directory, map_location="cpu")
         self.optimizer.load_state_dict(state["optimizer"])
@@ -277,7 +397,7 @@ class PretrainTrainer:
         self.step = int(state["step"])
         if self.step != step:
             raise CheckpointError(f"{directory}: weights are from step {step}, state {self.step}")
-        self.loss.train_calls.fill_(self.step)  # one training call per step (relation warm-up)
+        self.after_resume()
         self.logger_state = dict(state.get("logger", {}))
         if self.context.is_main and self.log_dir is not None:
             truncate_csv_scalars(self.log_dir, self.log_name, self.step)
@@ -306,7 +426,7 @@ class PretrainTrainer:
             raise NonFiniteLossError(f"{err}. {advice}") from None
         raise NonFiniteLossError(f"non-finite loss at step {step} on another rank. {advice}")
 
-    def _update(self, batch: TensorDict, step: int) -> TensorDict:
+    def _update(self, batch: TensorDictBase, step: int) -> TensorDict:
         with self.precision.autocast():
             total, losses = self.objective(batch)
         self.optimizer.zero_grad(set_to_none=True)
@@ -347,25 +467,16 @@ class PretrainTrainer:
             return None
         return self.checkpoints.save(
             self.step,
-            model=self.loss,
+            model=self.model,
             trainer_state=self.trainer_state(),
             config={**self.description, "step": self.step, "precision": self.precision.describe()},
-            variant=self.loss.variant.name,
+            variant=self.variant,
         )
 
     def _log(self, metrics: dict[str, float], bar: tqdm) -> None:
         if self.logger is not None:
             self.logger.log_metrics(metrics, step=self.step)
-        bar.set_postfix(
-            {
-                "loss": f"{metrics['train/loss']:.4g}",
-                "rec": f"{metrics['train/rec_mse']:.4g}",
-                "rho": f"{metrics['train/rho']:.3f}",
-                "sigma": f"{metrics['train/sigma_mean']:.3g}",
-                "trip/s": f"{metrics['perf/triplets_per_s']:.0f}",
-            },
-            refresh=False,
-        )
+        bar.set_postfix(self.progress_postfix(metrics), refresh=False)
 
     # -- the loop -------------------------------------------------------------------------------
 
@@ -373,21 +484,20 @@ class PretrainTrainer:
         """Run from the current step to ``config.steps`` (or ``stop_after``)."""
         cfg = self.config
         self.loss.train()
-        self.stream.step = self.step + 1
         last_metrics: dict[str, float] = {}
         bar = tqdm(
             total=cfg.steps,
             initial=self.step,
-            desc=f"pretrain {self.loss.variant.name}",
+            desc=self.name,
             unit="step",
             disable=not (self.context.is_main and cfg.progress),
             dynamic_ncols=True,
         )
         if self.context.is_main:
             log.info(
-                "pretraining %s: steps %d -> %d, global batch %d over %d process(es), %s, %s, "
+                "%s: steps %d -> %d, global batch %d over %d process(es), %s, %s, "
                 "%.2f M parameters",
-                self.loss.variant.name,
+                self.name,
                 self.step,
                 cfg.steps,
                 self.stream.global_batch_size,
@@ -412,9 +522,10 @@ class PretrainTrainer:
                     self.meter.reset()
                     last_metrics["train/lr"] = self.scheduler.get_last_lr()[0]
                     last_metrics["perf/steps_per_s"] = steps_per_s
-                    last_metrics["perf/triplets_per_s"] = (
-                        steps_per_s * self.stream.global_batch_size
-                    )
+                    if self.samples_name is not None:
+                        last_metrics[f"perf/{self.samples_name}_per_s"] = (
+                            steps_per_s * self.stream.global_batch_size
+                        )
                     self._log(last_metrics, bar)
                     tic, tic_step = time.perf_counter(), step
                 if step % cfg.checkpoint_every == 0 or step == cfg.steps:

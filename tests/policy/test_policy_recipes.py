@@ -1,20 +1,52 @@
-"""The policy recipes: train (joint, action-only, on-the-fly targets, resume) and evaluate."""
+"""The policy recipes: train (joint, action-only, on-the-fly targets, resume, NaN guard, DDP) and
+evaluate."""
 
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import subprocess
+import sys
+from dataclasses import fields
 from pathlib import Path
 
 import pytest
 import torch
-from policy_helpers import compose_train, save_pretrained
+from hydra import compose, initialize_config_dir
+from policy_helpers import TINY, compose_train, save_pretrained
 
+from dlam.objectives.flow_matching import FlowMatchingLoss
 from dlam.precision import resolve_precision
+from dlam.recipes import CONFIG_DIR
 from dlam.recipes.evaluate_policy import evaluate_policy
 from dlam.recipes.label import label_dataset
 from dlam.recipes.train_policy import run
-from dlam.training import CheckpointError, load_policy, read_csv_scalars
+from dlam.training import (
+    CheckpointError,
+    NonFiniteLossError,
+    TrainerConfig,
+    load_policy,
+    read_checkpoint_config,
+    read_csv_scalars,
+)
+
+
+def train_curves(output_dir: Path) -> dict[str, dict[int, float]]:
+    """The ``train/*`` CSV curves of a run (timings under ``perf/`` differ run to run)."""
+    curves = read_csv_scalars(output_dir, "logs")
+    return {name: curve for name, curve in curves.items() if name.startswith("train/")}
+
+
+class TestConfig:
+    def test_trainer_group_with_the_policy_defaults(self):
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
+            cfg = compose("train_policy", overrides=["data_path=d"])
+        assert set(cfg.trainer) == {f.name for f in fields(TrainerConfig)}
+        assert cfg.trainer.keep_checkpoints == 3 and cfg.trainer.device == "cpu"
+        assert cfg.trainer.steps == 20000 and cfg.trainer.batch_size == 32
+        assert cfg.trainer.precision == "auto" and cfg.trainer.grad_clip == 1.0
+        assert cfg.output_dir == "runs/policy/dlam-seed0"
 
 
 class TestTrainPolicy:
@@ -68,9 +100,117 @@ class TestTrainPolicy:
         )
         assert load_policy(out).config.latent_views == ("corner2",)
 
+    def test_checkpoint_config_json(self, tiny_dataset, tmp_path):
+        summary = run(compose_train(tiny_dataset.path, tmp_path / "p", "policy=action_only"))
+        _, saved = read_checkpoint_config(summary["checkpoint"])
+        assert set(saved) == {
+            "kind",
+            "actor_config",
+            "encoder",
+            "replan_every",
+            "config",
+            "precision",
+            "step",
+        }
+        assert saved["kind"] == "dlam-policy" and saved["step"] == 4 and saved["replan_every"] == 3
+        assert saved["precision"] == resolve_precision("fp32", "cpu").describe()
+        assert saved["config"]["trainer"]["keep_checkpoints"] == 3
+        assert {"train/loss", "train/grad_norm", "train/lr"} <= set(train_curves(tmp_path / "p"))
+
     def test_pretraining_checkpoint_is_not_a_policy(self, pretrained_path):
         with pytest.raises(CheckpointError, match="not a policy checkpoint"):
             load_policy(pretrained_path)
+
+
+class TestResume:
+    # log_every=2: the step-3 checkpoint falls mid-interval (the meter state is resumed too)
+    @pytest.mark.parametrize(
+        ("latents", "log_every"),
+        [("policy=action_only", 2), ("labels", 1), ("latent_source=encoder", 1)],
+        ids=["action_only", "labels", "encoder"],
+    )
+    def test_resumed_curve_equals_uninterrupted(
+        self, latents, log_every, tiny_dataset, pretrained_path, tmp_path
+    ):
+        extra = [latents] if latents.startswith("policy=") else []
+        if latents == "labels":
+            label_dataset(pretrained_path, tiny_dataset.path, precision="fp32", progress=False)
+        elif latents.startswith("latent_source"):
+            extra = [latents, f"encoder_checkpoint={pretrained_path}", "views=[corner2]"]
+        common = [*extra, "trainer.steps=7", "trainer.checkpoint_every=3"]
+        common.append(f"trainer.log_every={log_every}")
+        run(compose_train(tiny_dataset.path, tmp_path / "full", *common))
+        # stop after step 5 as a kill would: steps 4-5 are logged but not checkpointed
+        cut = tmp_path / "cut"
+        run(compose_train(tiny_dataset.path, cut, *common, "trainer.stop_after=5"))
+        assert (cut / "checkpoints/latest").read_text().strip() == "step_00000003"
+        assert max(train_curves(cut)["train/loss_action"]) == (5 if log_every == 1 else 4)
+        run(compose_train(tiny_dataset.path, cut, *common, "resume=true"))
+        full_curves, cut_curves = train_curves(tmp_path / "full"), train_curves(cut)
+        assert full_curves.keys() == cut_curves.keys()
+        for name, curve in full_curves.items():
+            assert cut_curves[name] == curve, name  # bit-for-bit, every logged step
+        full, resumed = load_policy(tmp_path / "full"), load_policy(cut)
+        assert resumed.step == full.step == 7
+        weights = resumed.actor.state_dict()
+        for name, weight in full.actor.state_dict().items():
+            assert torch.equal(weights[name], weight), name
+
+    def test_changed_config_refuses_to_resume(self, tiny_dataset, tmp_path):
+        common = ["policy=action_only", "trainer.stop_after=2"]
+        run(compose_train(tiny_dataset.path, tmp_path, *common))
+        with pytest.raises(CheckpointError, match=r"optim.*lr.*0\.001.*0\.5"):
+            run(compose_train(tiny_dataset.path, tmp_path, *common, "optim.lr=0.5", "resume=true"))
+        with pytest.raises(CheckpointError, match="policy"):
+            run(
+                compose_train(
+                    tiny_dataset.path, tmp_path, *common, "policy.width=16", "resume=true"
+                )
+            )
+
+    def test_resume_without_a_checkpoint_starts_fresh(self, tiny_dataset, tmp_path):
+        summary = run(
+            compose_train(tiny_dataset.path, tmp_path, "policy=action_only", "resume=true")
+        )
+        assert summary["step"] == 4 and load_policy(tmp_path).step == 4
+
+
+class TestNanGuard:
+    def test_stops_before_the_update(self, tiny_dataset, tmp_path, monkeypatch):
+        forward = FlowMatchingLoss.forward
+        seen = {"calls": 0}
+
+        def poisoned(self, tensordict):
+            out = forward(self, tensordict)
+            seen["calls"] += 1
+            if seen["calls"] == 3:
+                seen["actor"] = self.actor
+                seen["before"] = {k: v.clone() for k, v in self.actor.state_dict().items()}
+                out.set("loss_action", out["loss_action"] * float("nan"))
+            return out
+
+        monkeypatch.setattr(FlowMatchingLoss, "forward", poisoned)
+        with pytest.raises(NonFiniteLossError, match=r"step 3.*loss_action=nan.*before the update"):
+            run(compose_train(tiny_dataset.path, tmp_path, "policy=action_only"))
+        after = seen["actor"].state_dict()
+        for name, weight in seen["before"].items():
+            assert torch.equal(after[name], weight), name  # the poisoned step did not update
+        assert (tmp_path / "checkpoints/latest").read_text().strip() == "step_00000002"
+        assert load_policy(tmp_path).step == 2
+
+
+def test_two_processes_train_a_policy(tiny_dataset, tmp_path):
+    """torchrun with two gloo processes: each trains on its half of the global batch."""
+    out = tmp_path / "ddp"
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2"]
+    cmd += ["-m", "dlam.recipes.train_policy", *TINY, "policy=action_only", "trainer.steps=2"]
+    cmd += [f"data_path={tiny_dataset.path}", f"output_dir={out}"]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    result = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=240)
+    assert result.returncode == 0, result.stderr[-3000:]
+    loaded = load_policy(out)
+    assert loaded.step == 2 and loaded.config.latent_views == ()
+    assert set(train_curves(out)["train/loss_action"]) == {2}
 
 
 def test_train_then_evaluate_on_reach(tmp_path):

@@ -1,6 +1,6 @@
-# The pretraining loop (fields of dlam.training.TrainerConfig).
+# The training loop of pretraining and policy training (fields of dlam.training.TrainerConfig).
 steps: 20000
-batch_size: 32          # global: split evenly over torchrun processes
+batch_size: 32          # global (triplets or action chunks): split evenly over torchrun processes
 precision: auto         # auto (bf16 autocast where the device multiplies bf16 natively, else fp32) | bf16 | fp32
 grad_clip: 1.0          # max global grad norm; null or 0 disables clipping
 checkpoint_every: 1000

@@ -1,0 +1,164 @@
+"""Factories of policy training: the latent-target source, the actor config, the checkpoint's
+``config.json`` and the config entries a resumed policy run must share.
+
+The ``train_policy`` recipe wires these with :class:`~dlam.training.data.PolicyBatchStream` and
+:class:`~dlam.training.Trainer`; :func:`~dlam.training.load_policy` reads what they describe.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from dlam.data import EpisodeDataset
+from dlam.data.policy_dataset import LatentLabels, PolicyChunkSampler, default_labels_path
+from dlam.modules.flow_actor import FlowActorConfig
+from dlam.training.policy import POLICY_KIND
+from dlam.training.pretrained import load_pretrained
+from dlam.training.trainer import TRAINER_RESUME_MUST_MATCH
+
+if TYPE_CHECKING:
+    from dlam.envs.latent_target import LatentTargetTransform
+
+__all__ = [
+    "LATENT_SOURCES",
+    "POLICY_RESUME_MUST_MATCH",
+    "LatentSource",
+    "make_actor_config",
+    "make_latent_source",
+    "policy_description",
+    "policy_variant",
+]
+
+#: Values of ``latent_source``: precomputed ``labels`` or the frozen ``encoder`` on every batch.
+LATENT_SOURCES = ("labels", "encoder")
+
+#: Config entries a resumed policy run must share with the checkpoint (dotted paths).
+POLICY_RESUME_MUST_MATCH = (
+    "policy",
+    "optim",
+    "data_path",
+    "views",
+    "split",
+    "latent_source",
+    "labels_path",
+    "encoder_checkpoint",
+    *TRAINER_RESUME_MUST_MATCH,
+)
+
+
+@dataclass
+class LatentSource:
+    """Where a joint policy's latent targets come from.
+
+    Attributes:
+        labels: precomputed labels (``latent_source=labels``), else ``None``.
+        transform: the frozen encoder writing ``("latent_target", view)`` on frame windows
+            (``latent_source=encoder``), else ``None``.
+        encoder: ``{"path", "variant", "step"}`` of the encoder (recorded in the checkpoint).
+        latent_shape: ``(K, d)`` of one latent target.
+    """
+
+    labels: LatentLabels | None
+    transform: LatentTargetTransform | None
+    encoder: dict[str, Any]
+    latent_shape: tuple[int, int]
+
+
+def make_latent_source(
+    config: Mapping[str, Any], dataset: EpisodeDataset, views: Sequence[str]
+) -> LatentSource:
+    """The latent source a ``train_policy`` config asks for.
+
+    Args:
+        config: the resolved ``train_policy`` config: ``latent_source`` (one of
+            :data:`LATENT_SOURCES`), ``labels_path`` (``None``: next to the dataset),
+            ``encoder_checkpoint`` and ``policy.horizon``.
+        dataset: the policy dataset (its path locates default labels).
+        views: the views to label.
+
+    Raises:
+        ValueError: an unknown ``latent_source``, or ``encoder`` without ``encoder_checkpoint``.
+    """
+    source = config["latent_source"]
+    if source not in LATENT_SOURCES:
+        raise ValueError(f"latent_source={source!r}; expected one of {LATENT_SOURCES}")
+    if source == "labels":
+        path = config["labels_path"] or default_labels_path(dataset.path)
+        labels = LatentLabels.load(path)
+        return LatentSource(labels, None, dict(labels.meta["encoder"]), labels.latent_shape)
+    if not config["encoder_checkpoint"]:
+        raise ValueError("latent_source=encoder needs encoder_checkpoint=<pretraining checkpoint>")
+    from dlam.envs.latent_target import LatentTargetTransform  # dlam.envs is heavy: on demand
+
+    pretrained = load_pretrained(config["encoder_checkpoint"])
+    transform = LatentTargetTransform(pretrained.encoder, views, config["policy"]["horizon"])
+    encoder = {"path": str(pretrained.path), "variant": pretrained.variant, "step": pretrained.step}
+    shape = (pretrained.model_config.num_latents, pretrained.model_config.latent_dim)
+    return LatentSource(None, transform, encoder, shape)
+
+
+def make_actor_config(
+    policy: Mapping[str, Any],
+    sampler: PolicyChunkSampler,
+    latent_shape: tuple[int, int] | None,
+    image_size: int,
+) -> FlowActorConfig:
+    """The actor config of a ``policy`` group on the sampler's data.
+
+    Args:
+        policy: the ``policy`` config group (network sizes, horizon, attention, ...).
+        sampler: gives the action and state sizes, the views and the instructions.
+        latent_shape: ``(K, d)`` of a joint policy; ``None`` for an action-only policy.
+        image_size: the dataset's frame side.
+    """
+    joint = latent_shape is not None
+    return FlowActorConfig(
+        action_dim=sampler.action_dim,
+        horizon=policy["horizon"],
+        views=sampler.views,
+        image_size=image_size,
+        instructions=sampler.instructions,
+        latent_views=sampler.views if joint else (),
+        num_latents=latent_shape[0] if joint else 0,
+        latent_dim=latent_shape[1] if joint else 0,
+        state_dim=sampler.state_dim if policy["use_state"] else None,
+        width=policy["width"],
+        depth=policy["depth"],
+        num_heads=policy["num_heads"],
+        mlp_ratio=policy["mlp_ratio"],
+        image_encoder=policy["image_encoder"],
+        patch_size=policy["patch_size"],
+        latent_tokens=policy["latent_tokens"],
+        attention=policy["attention"],
+        num_steps=policy["num_steps"],
+        action_clip=policy["action_clip"],
+    )
+
+
+def policy_description(
+    actor_config: FlowActorConfig,
+    *,
+    encoder: Mapping[str, Any] | None,
+    replan_every: int,
+    config: Mapping[str, Any],
+) -> dict[str, Any]:
+    """The ``config.json`` of a policy checkpoint (the trainer adds ``step`` and ``precision``).
+
+    Keys: ``kind`` (:data:`~dlam.training.POLICY_KIND`), ``actor_config`` (the
+    :class:`FlowActorConfig` fields), ``encoder`` (``{"path", "variant", "step"}`` or ``None``),
+    ``replan_every`` (int), ``config`` (the resolved run config).
+    """
+    return {
+        "kind": POLICY_KIND,
+        "actor_config": actor_config.to_dict(),
+        "encoder": None if encoder is None else dict(encoder),
+        "replan_every": replan_every,
+        "config": dict(config),
+    }
+
+
+def policy_variant(name: str, encoder: Mapping[str, Any] | None) -> str:
+    """``policy/<name>`` or ``policy/<name>/<encoder variant>``: a policy checkpoint's variant."""
+    return f"policy/{name}" + (f"/{encoder['variant']}" if encoder else "")
