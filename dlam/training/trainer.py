@@ -70,6 +70,11 @@ TRAINER_RESUME_MUST_MATCH = (
 )
 
 
+#: ``trainer.pt``'s key of the data stream state; policy runs written before the shared loop
+#: saved their sampler's under ``sampler`` (still read, so such runs resume).
+_DATA_STATE, _LEGACY_DATA = "data", "sampler"
+
+
 class NonFiniteLossError(FloatingPointError):
     """A loss term or the gradient norm became NaN/Inf; the message names the step and term."""
 
@@ -392,7 +397,7 @@ class Trainer:
         self.optimizer.load_state_dict(state["optimizer"])
         self.scheduler.load_state_dict(state["scheduler"])
         restore_rng_state(state["rng"])
-        self.stream.load_state_dict(state["data"])
+        self.stream.load_state_dict(state[_DATA_STATE if _DATA_STATE in state else _LEGACY_DATA])
         self.meter.load_state_dict(state["meter"], device=device)
         self.step = int(state["step"])
         if self.step != step:
@@ -455,7 +460,7 @@ class Trainer:
             "optimizer": self.optimizer.state_dict(),
             "scheduler": self.scheduler.state_dict(),
             "rng": capture_rng_state(),
-            "data": self.stream.state_dict(),
+            _DATA_STATE: self.stream.state_dict(),
             "meter": self.meter.state_dict(),
             "logger": logger_resume_state(self.logger),
             "world_size": self.context.world_size,

@@ -24,9 +24,11 @@ from dlam.recipes.label import label_dataset
 from dlam.recipes.train_policy import run
 from dlam.training import (
     CheckpointError,
+    CheckpointManager,
     NonFiniteLossError,
     TrainerConfig,
     load_policy,
+    load_trainer_state,
     read_checkpoint_config,
     read_csv_scalars,
 )
@@ -154,6 +156,29 @@ class TestResume:
         assert resumed.step == full.step == 7
         weights = resumed.actor.state_dict()
         for name, weight in full.actor.state_dict().items():
+            assert torch.equal(weights[name], weight), name
+
+    def test_resumes_a_checkpoint_of_the_former_policy_loop(self, tiny_dataset, tmp_path):
+        """Before the shared loop, trainer.pt kept the sampler state under ``sampler`` and
+        config.json had no ``step``: such a run still resumes to the uninterrupted weights."""
+        common = ["policy=action_only", "trainer.checkpoint_every=2"]
+        run(compose_train(tiny_dataset.path, tmp_path / "full", *common))
+        cut = tmp_path / "cut"
+        run(compose_train(tiny_dataset.path, cut, *common, "trainer.stop_after=2"))
+        directory, description = read_checkpoint_config(cut)
+        state = load_trainer_state(directory)
+        state["sampler"] = state.pop("data")
+        del description["step"]
+        CheckpointManager(cut / "checkpoints").save(
+            2,
+            model=load_policy(cut).actor,
+            trainer_state=state,
+            config=description,
+            variant="policy/action_only",
+        )
+        run(compose_train(tiny_dataset.path, cut, *common, "resume=true"))
+        weights = load_policy(cut).actor.state_dict()
+        for name, weight in load_policy(tmp_path / "full").actor.state_dict().items():
             assert torch.equal(weights[name], weight), name
 
     def test_changed_config_refuses_to_resume(self, tiny_dataset, tmp_path):
