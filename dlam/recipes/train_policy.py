@@ -31,20 +31,19 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from dlam.data import EpisodeDataset
-from dlam.data.policy_dataset import PolicyChunkSampler
 from dlam.modules.flow_actor import FlowMatchingActor
 from dlam.objectives.flow_matching import FlowMatchingLoss
 from dlam.recipes import CONFIG_PATH
 from dlam.training import (
     POLICY_RESUME_MUST_MATCH,
     DistributedContext,
-    PolicyBatchStream,
     Trainer,
     TrainerConfig,
     distributed_session,
     make_actor_config,
     make_latent_source,
     make_optimization,
+    make_policy_stream,
     policy_description,
     policy_variant,
     run_directory,
@@ -77,29 +76,19 @@ def _train(config: dict[str, Any], settings: TrainerConfig, context: Distributed
     dataset = EpisodeDataset.load(config["data_path"])
     views = list(config["views"] or dataset.cameras)
     latents = make_latent_source(config, dataset, views) if policy["latent_streams"] else None
-    labels = latents.labels if latents is not None else None
-    transform = latents.transform if latents is not None else None
-    sampler = PolicyChunkSampler(
+    stream = make_policy_stream(
+        config,
         dataset,
-        horizon=policy["horizon"],
-        views=views,
-        split=config["split"],
-        labels=labels,
-        latent_views=views if labels is not None else (),
-        frame_windows=transform is not None,
-        use_state=policy["use_state"],
+        views,
+        latents,
+        batch_size=settings.batch_size,
         seed=settings.seed,
-    )
-    stream = PolicyBatchStream(
-        sampler,
-        global_batch_size=settings.batch_size,
         rank=context.rank,
         world_size=context.world_size,
-        transform=None if transform is None else transform.to(context.device),
         device=context.device,
     )
     latent_shape = latents.latent_shape if latents is not None else None
-    actor_config = make_actor_config(policy, sampler, latent_shape, dataset.resolution[0])
+    actor_config = make_actor_config(policy, stream.sampler, latent_shape, dataset.resolution[0])
     actor = FlowMatchingActor(actor_config).to(context.device)
     loss = FlowMatchingLoss(actor, **policy["loss"])
     optimizer, scheduler = make_optimization(actor, config["optim"], total_steps=settings.steps)

@@ -51,6 +51,7 @@ from dlam.training.policy_training import (
     LatentSource,
     make_actor_config,
     make_latent_source,
+    make_policy_stream,
     policy_description,
     policy_variant,
 )
@@ -108,6 +109,7 @@ __all__ = [
     "make_model_config",
     "make_optimization",
     "make_optimizer",
+    "make_policy_stream",
     "make_scheduler",
     "make_triplet_source",
     "param_groups",

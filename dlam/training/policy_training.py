@@ -1,8 +1,8 @@
-"""Factories of policy training: the latent-target source, the actor config, the checkpoint's
-``config.json`` and the config entries a resumed policy run must share.
+"""Factories of policy training: the latent-target source, the batch stream, the actor config,
+the checkpoint's ``config.json`` and the config entries a resumed policy run must share.
 
-The ``train_policy`` recipe wires these with :class:`~dlam.training.data.PolicyBatchStream` and
-:class:`~dlam.training.Trainer`; :func:`~dlam.training.load_policy` reads what they describe.
+The ``train_policy`` recipe wires these with :class:`~dlam.training.Trainer`;
+:func:`~dlam.training.load_policy` reads what they describe.
 """
 
 from __future__ import annotations
@@ -11,9 +11,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import torch
+
 from dlam.data import EpisodeDataset
 from dlam.data.policy_dataset import LatentLabels, PolicyChunkSampler, default_labels_path
 from dlam.modules.flow_actor import FlowActorConfig
+from dlam.training.data import PolicyBatchStream
 from dlam.training.policy import POLICY_KIND
 from dlam.training.pretrained import load_pretrained
 from dlam.training.trainer import TRAINER_RESUME_MUST_MATCH
@@ -27,6 +30,7 @@ __all__ = [
     "LatentSource",
     "make_actor_config",
     "make_latent_source",
+    "make_policy_stream",
     "policy_description",
     "policy_variant",
 ]
@@ -97,6 +101,60 @@ def make_latent_source(
     encoder = {"path": str(pretrained.path), "variant": pretrained.variant, "step": pretrained.step}
     shape = (pretrained.model_config.num_latents, pretrained.model_config.latent_dim)
     return LatentSource(None, transform, encoder, shape)
+
+
+def make_policy_stream(
+    config: Mapping[str, Any],
+    dataset: EpisodeDataset,
+    views: Sequence[str],
+    latents: LatentSource | None,
+    *,
+    batch_size: int,
+    seed: int,
+    rank: int = 0,
+    world_size: int = 1,
+    device: torch.device | str | None = None,
+) -> PolicyBatchStream:
+    """The policy batches of a ``train_policy`` config.
+
+    A :class:`~dlam.data.PolicyChunkSampler` over ``split`` of the dataset with the
+    ``policy.horizon`` chunks (and the state when ``policy.use_state``), reading the latent
+    labels of ``views`` or frame windows for the encoder transform as ``latents`` says.
+
+    Args:
+        config: the resolved ``train_policy`` config (``split``, ``policy``).
+        dataset: the policy dataset.
+        views: the cameras read.
+        latents: the latent source of a joint policy (``None``: action-only).
+
+    Keyword Args:
+        batch_size: the global batch size.
+        seed: the sampler seed (the trainer seed).
+        rank: this process's rank.
+        world_size: number of processes.
+        device: where the batches go (the encoder transform is moved there too).
+    """
+    labels = latents.labels if latents is not None else None
+    transform = latents.transform if latents is not None else None
+    sampler = PolicyChunkSampler(
+        dataset,
+        horizon=config["policy"]["horizon"],
+        views=views,
+        split=config["split"],
+        labels=labels,
+        latent_views=views if labels is not None else (),
+        frame_windows=transform is not None,
+        use_state=config["policy"]["use_state"],
+        seed=seed,
+    )
+    return PolicyBatchStream(
+        sampler,
+        global_batch_size=batch_size,
+        rank=rank,
+        world_size=world_size,
+        transform=transform if transform is None or device is None else transform.to(device),
+        device=device,
+    )
 
 
 def make_actor_config(
