@@ -23,10 +23,10 @@ import torch
 from torchrl.envs import EnvBase, InitTracker, TransformedEnv
 
 from dlam.envs.libero import make_libero_env_from_preset
-from dlam.eval.policy_rollout import EpisodeOutcome, PolicyWorker
+from dlam.eval.policy_rollout import EpisodeOutcome, PolicyWorker, init_policy_worker
 from dlam.keys import SUCCESS_KEY, image_key
 
-__all__ = ["LiberoEpisodeJob", "LiberoPolicyWorker", "run_libero_episode"]
+__all__ = ["LiberoEpisodeJob", "LiberoPolicyWorker", "init_libero_worker", "run_libero_episode"]
 
 #: ``make_env(preset, suite, task_id, **kwargs) -> LiberoTaskEnv``, the signature of
 #: :func:`dlam.envs.make_libero_env_from_preset` (the default).
@@ -110,6 +110,25 @@ class LiberoPolicyWorker:
                 env.close()
             except Exception:  # a broken simulator may not close cleanly; it is dropped anyway
                 pass
+
+
+def init_libero_worker(
+    checkpoint: str,
+    replan_every: int,
+    num_threads: int,
+    precision: str,
+    compile_actor: bool,
+    make_env: EnvFactory | None,
+) -> LiberoPolicyWorker:
+    """A worker process's state: the policy of ``checkpoint`` and room for one LIBERO env.
+
+    Args:
+        checkpoint, replan_every, num_threads, precision, compile_actor: as
+            :func:`~dlam.eval.policy_rollout.init_policy_worker`.
+        make_env: the env factory (``None``: :func:`dlam.envs.make_libero_env_from_preset`).
+    """
+    policy = init_policy_worker(checkpoint, replan_every, num_threads, precision, compile_actor)
+    return LiberoPolicyWorker(policy, make_env=make_env)
 
 
 def run_libero_episode(worker: LiberoPolicyWorker, job: LiberoEpisodeJob) -> EpisodeOutcome:

@@ -18,8 +18,9 @@ from dlam.envs import make_metaworld_env_from_preset
 from dlam.keys import SUCCESS_KEY, image_key
 from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor, chunk_executor
 from dlam.precision import Precision, resolve_precision
+from dlam.training.policy import load_policy
 
-__all__ = ["EpisodeJob", "EpisodeOutcome", "PolicyWorker", "run_episode"]
+__all__ = ["EpisodeJob", "EpisodeOutcome", "PolicyWorker", "init_policy_worker", "run_episode"]
 
 logger = logging.getLogger(__name__)
 
@@ -78,6 +79,25 @@ class PolicyWorker:
         if compile_actor:
             actor.compile_for_inference()
         self.policy = chunk_executor(actor, horizon=config.horizon, replan_every=replan_every)
+
+
+def init_policy_worker(
+    checkpoint: str, replan_every: int, num_threads: int, precision: str, compile_actor: bool
+) -> PolicyWorker:
+    """A worker process's state: the policy of ``checkpoint`` on ``num_threads`` threads.
+
+    Args:
+        checkpoint: a policy checkpoint (see :func:`~dlam.training.load_policy`).
+        replan_every: executed actions between actor calls.
+        num_threads: torch threads of the worker.
+        precision: of the actor's passes (``"auto"``, ``"bf16"``, ``"fp32"``).
+        compile_actor: compile the actor for inference first.
+    """
+    torch.set_num_threads(num_threads)
+    loaded = load_policy(checkpoint)
+    return PolicyWorker(
+        loaded.actor, loaded.config, replan_every, precision=precision, compile_actor=compile_actor
+    )
 
 
 def run_episode(worker: PolicyWorker, job: EpisodeJob) -> EpisodeOutcome:

@@ -8,12 +8,11 @@ Examples::
 
 Writes ``<out_dir>/comparison.md`` (tables rendered by :func:`dlam.eval.render_tables`, overlay
 figures), ``comparison.json`` (``{name: metrics}``) and, with ``per_model_reports``, one
-evaluation folder per model.
+evaluation folder per model (:func:`dlam.eval.write_comparison`, :func:`dlam.eval.write_outputs`).
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -21,36 +20,20 @@ import hydra
 import torch
 from omegaconf import DictConfig
 
-from dlam.eval import evaluate, jsonable, render_tables, write_outputs
-from dlam.eval.plots import plot_reconstruction_curves, plot_relation_curves
-from dlam.precision import resolve_precision
-from dlam.recipes.evaluate import (
-    CONFIG_PATH,
-    default_name,
+from dlam.eval import (
+    evaluate,
+    jsonable,
     load_model,
     load_windows,
     settings_from_config,
+    unique_names,
+    write_comparison,
+    write_outputs,
 )
+from dlam.precision import resolve_precision
+from dlam.recipes import CONFIG_PATH
 
-__all__ = ["main", "run", "unique_names"]
-
-
-def unique_names(checkpoints: list[str], names: list[str] | None) -> list[str]:
-    """One distinct label per checkpoint (given names, else folder names with ``-2``, ``-3``…)."""
-    if names is not None:
-        if len(names) != len(checkpoints):
-            raise ValueError(f"{len(names)} names for {len(checkpoints)} checkpoints")
-        if len(set(names)) != len(names):
-            raise ValueError(f"names must be distinct, got {names}")
-        return list(names)
-    out: list[str] = []
-    for checkpoint in checkpoints:
-        base, name, i = default_name(checkpoint), default_name(checkpoint), 1
-        while name in out:
-            i += 1
-            name = f"{base}-{i}"
-        out.append(name)
-    return out
+__all__ = ["main", "run"]
 
 
 def run(cfg: DictConfig) -> dict[str, dict[str, Any]]:
@@ -78,31 +61,20 @@ def run(cfg: DictConfig) -> dict[str, dict[str, Any]]:
         if cfg.per_model_reports:
             write_outputs(result, out_dir / model.name, windows=windows, figures=bool(cfg.plots))
         print(f"[dlam-compare] {model.name}: {result.metrics['informativeness']['verdict']}")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    figures = ""
-    if cfg.plots:
-        plot_relation_curves(metrics_by_name, out_dir / "relations_vs_span.png")
-        plot_reconstruction_curves(metrics_by_name, out_dir / "psnr_vs_span.png")
-        figures = (
-            "![relation residuals](relations_vs_span.png)\n\n"
-            "![reconstruction](psnr_vs_span.png)\n\n"
-        )
-    (out_dir / "comparison.json").write_text(
-        json.dumps(metrics_by_name, indent=2, allow_nan=False) + "\n"
+    path = write_comparison(
+        metrics_by_name,
+        out_dir,
+        data_info=info,
+        num_windows=windows.batch_size[0],
+        figures=bool(cfg.plots),
     )
-    header = (
-        f"# Transition-representation comparison\n\n{len(names)} models on the same "
-        f"{info.get('source')} windows ({windows.batch_size[0]} windows, k = {info['gap']}).\n\n"
-        + figures
-    )
-    (out_dir / "comparison.md").write_text(header + render_tables(metrics_by_name))
-    print(f"[dlam-compare] wrote {out_dir / 'comparison.md'}")
+    print(f"[dlam-compare] wrote {path}")
     return metrics_by_name
 
 
 @hydra.main(config_path=CONFIG_PATH, config_name="compare", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    """Hydra entry point."""
+    """Hydra entry point (``dlam-compare``)."""
     run(cfg)
 
 

@@ -9,178 +9,22 @@ Examples::
         untrained.model.image_size=32 num_windows=16      # smoke run with random weights
 
 Writes ``<out_dir>/metrics.json``, ``report.md`` and the PNG figures (see
-:mod:`dlam.eval.report`).
+:mod:`dlam.eval.report`); what it reads comes from :mod:`dlam.eval.loading`.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import hydra
 import torch
-from omegaconf import DictConfig, OmegaConf
-from tensordict import TensorDict
+from omegaconf import DictConfig
 
-from dlam.eval import (
-    CollapseThresholds,
-    EvalModel,
-    EvalSettings,
-    evaluate,
-    sprite_eval_windows,
-    write_outputs,
-)
-from dlam.modules import ModelConfig, build_model
-from dlam.precision import Precision, resolve_precision
+from dlam.eval import evaluate, load_model, load_windows, settings_from_config, write_outputs
+from dlam.precision import resolve_precision
 from dlam.recipes import CONFIG_PATH
-from dlam.variants import get_variant
 
-__all__ = ["CONFIG_PATH", "UNTRAINED_PREFIX", "load_model", "load_windows", "main", "run"]
-
-#: ``checkpoint=untrained:<variant>`` builds a randomly initialised model (smoke runs only).
-UNTRAINED_PREFIX = "untrained:"
-#: Folder names inside a run directory that do not name the model.
-_CHECKPOINT_DIR_NAMES = ("latest", "checkpoints")
-
-
-def default_name(checkpoint: str) -> str:
-    """A label for a checkpoint: its folder name, or ``<variant>-untrained``."""
-    if checkpoint.startswith(UNTRAINED_PREFIX):
-        return f"{checkpoint[len(UNTRAINED_PREFIX) :]}-untrained"
-    path = Path(checkpoint)
-    if path.suffix:
-        path = path.parent
-    while path.name in _CHECKPOINT_DIR_NAMES and path.parent != path:
-        path = path.parent
-    return path.name or str(checkpoint)
-
-
-def load_model(
-    checkpoint: str,
-    cfg: DictConfig,
-    *,
-    name: str | None = None,
-    precision: Precision | None = None,
-) -> tuple[EvalModel, ModelConfig]:
-    """The model of ``checkpoint`` and its size config.
-
-    Args:
-        checkpoint: a path for :func:`dlam.training.load_pretrained`, or ``untrained:<variant>``.
-        cfg: the recipe config (``device``, ``precision``, ``untrained``).
-
-    Keyword Args:
-        name: label; defaults to :func:`default_name`.
-        precision: of the network passes; defaults to ``cfg.precision`` resolved on
-            ``cfg.device``.
-    """
-    name = name or default_name(checkpoint)
-    device = torch.device(cfg.device)
-    if precision is None:
-        precision = resolve_precision(cfg.precision, device, announce=False)
-    if checkpoint.startswith(UNTRAINED_PREFIX):
-        variant = get_variant(checkpoint[len(UNTRAINED_PREFIX) :])
-        model_config = ModelConfig.from_dict(OmegaConf.to_container(cfg.untrained.model))
-        encoder, decoder = build_model(model_config, variant)
-        model = EvalModel(
-            encoder.to(device).eval(),
-            decoder.to(device).eval(),
-            variant,
-            0.0,
-            name,
-            precision,
-            {"checkpoint": checkpoint, "untrained": True},
-        )
-        return model, model_config
-    try:
-        from dlam.training import load_pretrained
-    except ImportError as err:
-        raise ImportError(
-            f"loading {checkpoint!r} needs dlam.training.load_pretrained, which is not importable "
-            f"({err}); use checkpoint=untrained:<variant> for a smoke run"
-        ) from err
-    pretrained = load_pretrained(checkpoint, device=device)
-    model = EvalModel.from_pretrained(pretrained, name=name, precision=precision)
-    model.info = {**(model.info or {}), "checkpoint": str(checkpoint)}
-    return model, pretrained.model_config
-
-
-def load_windows(
-    cfg: DictConfig, *, image_size: int, num_segments: int
-) -> tuple[TensorDict, dict[str, Any]]:
-    """The held-out windows the config asks for, and their provenance.
-
-    Args:
-        cfg: the recipe config.
-
-    Keyword Args:
-        image_size: the model's frame side (synthetic windows are rendered at it; dataset frames
-            must match it).
-        num_segments: segments per window.
-
-    Returns:
-        ``(windows, data_info)``; see :func:`dlam.eval.evaluate` for the window layout.
-    """
-    synthetic = bool(cfg.synthetic) or cfg.data_path == "synthetic"
-    info: dict[str, Any] = {"gap": int(cfg.gap), "seed": int(cfg.seed)}
-    if synthetic:
-        s = cfg.synthetic_data
-        windows = sprite_eval_windows(
-            int(cfg.num_windows),
-            gap=int(cfg.gap),
-            num_segments=num_segments,
-            image_size=image_size,
-            sprite_size=int(s.sprite_size),
-            num_episodes=int(s.num_episodes),
-            num_distractors=int(s.num_distractors),
-            seed=int(s.seed),
-            video=str(s.get("video", "sprites")),
-        )
-        source = f"synthetic {s.get('video', 'sprites')}"
-        return windows, {**info, "source": source, "video_seed": int(s.seed)}
-    if cfg.data_path is None:
-        raise ValueError("set data_path=<dataset folder> or synthetic=true")
-    import dlam.data as data
-
-    missing = [f for f in ("load_dataset", "sample_eval_windows") if not hasattr(data, f)]
-    if missing:
-        raise ImportError(
-            f"dlam.data does not provide {missing} yet; evaluate on synthetic=true meanwhile"
-        )
-    dataset = data.load_dataset(cfg.data_path)
-    camera = cfg.camera
-    if camera is None:
-        if len(dataset.cameras) != 1:
-            raise ValueError(f"the dataset has cameras {list(dataset.cameras)}; set camera=<name>")
-        camera = dataset.cameras[0]
-    windows = data.sample_eval_windows(
-        dataset,
-        gap=int(cfg.gap),
-        num_segments=num_segments,
-        num_windows=int(cfg.num_windows),
-        camera=camera,
-        seed=int(cfg.seed),
-        split=cfg.split,
-    )
-    size = tuple(windows.get("pixels").shape[-2:])
-    if size != (image_size, image_size):
-        raise ValueError(
-            f"dataset frames are {size[0]}x{size[1]}; the model expects {image_size}x{image_size}"
-        )
-    return windows, {
-        **info,
-        "source": str(cfg.data_path),
-        "camera": camera,
-        "split": cfg.split,
-    }
-
-
-def settings_from_config(cfg: DictConfig) -> EvalSettings:
-    """:class:`~dlam.eval.EvalSettings` from the ``eval`` and ``thresholds`` groups."""
-    return EvalSettings(
-        **OmegaConf.to_container(cfg.eval),
-        seed=int(cfg.seed),
-        thresholds=CollapseThresholds(**OmegaConf.to_container(cfg.thresholds)),
-    )
+__all__ = ["main", "run"]
 
 
 def run(cfg: DictConfig) -> dict[str, Any]:

@@ -17,6 +17,7 @@ from dlam.eval import (
     evaluate,
     render_tables,
     sprite_eval_windows,
+    unique_names,
     write_outputs,
 )
 from dlam.eval.report import FIGURES
@@ -195,6 +196,6 @@ class TestRecipes:
             evaluate_recipe.run(cfg)
 
     def test_unique_names(self):
-        assert compare.unique_names(["runs/a/ckpt.pt", "other/a/ckpt.pt"], None) == ["a", "a-2"]
+        assert unique_names(["runs/a/ckpt.pt", "other/a/ckpt.pt"], None) == ["a", "a-2"]
         with pytest.raises(ValueError, match="distinct"):
-            compare.unique_names(["x", "y"], ["n", "n"])
+            unique_names(["x", "y"], ["n", "n"])

@@ -17,9 +17,18 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from libero_fakes import FAKE_SUITES, fake_suite_tasks, make_fake_env, make_faulty_env
+from omegaconf import OmegaConf
 from policy_helpers import compose_train, write_libero_dataset
 
-import dlam.recipes.evaluate_libero as evaluate_libero_module
+import dlam.eval.libero_benchmark as libero_benchmark_module
+from dlam.eval import (
+    POLICY_BENCHMARKS,
+    LiberoBenchmark,
+    MetaWorldBenchmark,
+    get_policy_benchmark,
+    make_policy_benchmark,
+)
+from dlam.eval.libero_benchmark import _step_limits, evaluate_libero_policy
 from dlam.eval.libero_protocol import (
     LIBERO_TABLE_SUITES,
     REDUCED_TRIALS,
@@ -30,7 +39,6 @@ from dlam.eval.libero_protocol import (
 )
 from dlam.eval.policy_protocol import TaskResult
 from dlam.recipes import CONFIG_DIR
-from dlam.recipes.evaluate_libero import _step_limits, evaluate_libero_policy
 from dlam.recipes.evaluate_policy import run as run_evaluation
 from dlam.recipes.train_policy import run as train
 
@@ -52,7 +60,7 @@ def libero_policy(tmp_path_factory) -> Path:
 
 @pytest.fixture
 def fake_suites(monkeypatch):
-    monkeypatch.setattr(evaluate_libero_module, "libero_suite_tasks", fake_suite_tasks)
+    monkeypatch.setattr(libero_benchmark_module, "libero_suite_tasks", fake_suite_tasks)
 
 
 class TestLiberoProtocol:
@@ -195,7 +203,7 @@ class TestEvaluateLibero:
         with pytest.raises(ValueError, match="task_ids \\[3\\] are not in \\[0, 3\\)"):
             evaluate(task_ids=[3])
         known = {s: texts[:2] + ["an unseen instruction"] for s, texts in FAKE_SUITES.items()}
-        monkeypatch.setattr(evaluate_libero_module, "libero_suite_tasks", lambda s: known[s])
+        monkeypatch.setattr(libero_benchmark_module, "libero_suite_tasks", lambda s: known[s])
         with pytest.raises(
             ValueError,
             match="not trained on the instructions of 4 LIBERO tasks"
@@ -238,6 +246,19 @@ class TestRecipeConfig:
     def test_unknown_benchmark(self):
         with pytest.raises(ValueError, match="benchmark='robocasa'"):
             run_evaluation({"benchmark": "robocasa", "num_threads": None})
+
+    def test_registry_holds_both_benchmarks(self):
+        """benchmark=<name> of the recipe resolves through the one registry; its config group
+        supplies every key the benchmark reads."""
+        assert POLICY_BENCHMARKS == {"metaworld": MetaWorldBenchmark, "libero": LiberoBenchmark}
+        for name, benchmark in POLICY_BENCHMARKS.items():
+            assert get_policy_benchmark(name) is benchmark and benchmark.name == name
+            config = OmegaConf.to_container(self._compose(f"benchmark={name}"))
+            assert type(make_policy_benchmark(config)) is benchmark
+        with pytest.raises(
+            ValueError, match=r"benchmark='robocasa'; expected one of \['libero', 'metaworld'\]"
+        ):
+            get_policy_benchmark("robocasa")
 
 
 @pytest.mark.mujoco

@@ -10,8 +10,8 @@ import pytest
 import torch
 from policy_helpers import compose_train, save_pretrained
 
+from dlam.eval import evaluate_policy
 from dlam.precision import resolve_precision
-from dlam.recipes.evaluate_policy import evaluate_policy
 from dlam.recipes.label import label_dataset
 from dlam.recipes.train_policy import run
 from dlam.training import CheckpointError, load_policy, read_csv_scalars
