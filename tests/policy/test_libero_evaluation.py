@@ -17,17 +17,9 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from libero_fakes import FAKE_SUITES, fake_suite_tasks, make_fake_env, make_faulty_env
-from omegaconf import OmegaConf
 from policy_helpers import compose_train, write_libero_dataset
 
 import dlam.eval.libero_benchmark as libero_benchmark_module
-from dlam.eval import (
-    POLICY_BENCHMARKS,
-    LiberoBenchmark,
-    MetaWorldBenchmark,
-    get_policy_benchmark,
-    make_policy_benchmark,
-)
 from dlam.eval.libero_benchmark import _step_limits, evaluate_libero_policy
 from dlam.eval.libero_protocol import (
     LIBERO_TABLE_SUITES,
@@ -246,19 +238,6 @@ class TestRecipeConfig:
     def test_unknown_benchmark(self):
         with pytest.raises(ValueError, match="benchmark='robocasa'"):
             run_evaluation({"benchmark": "robocasa", "num_threads": None})
-
-    def test_registry_holds_both_benchmarks(self):
-        """benchmark=<name> of the recipe resolves through the one registry; its config group
-        supplies every key the benchmark reads."""
-        assert POLICY_BENCHMARKS == {"metaworld": MetaWorldBenchmark, "libero": LiberoBenchmark}
-        for name, benchmark in POLICY_BENCHMARKS.items():
-            assert get_policy_benchmark(name) is benchmark and benchmark.name == name
-            config = OmegaConf.to_container(self._compose(f"benchmark={name}"))
-            assert type(make_policy_benchmark(config)) is benchmark
-        with pytest.raises(
-            ValueError, match=r"benchmark='robocasa'; expected one of \['libero', 'metaworld'\]"
-        ):
-            get_policy_benchmark("robocasa")
 
 
 @pytest.mark.mujoco

@@ -3,6 +3,7 @@
 # (Table 2 layout: Spatial / Object / Goal / Long). Needs the libero extra.
 # Trials run in worker processes: num_workers >= 1 processes (a crashed or hung simulator costs
 # only its trial, recorded as a failure); num_workers=0 runs them in this process.
+# dlam.eval.LiberoBenchmark.from_config reads these keys (and max_episode_steps, replan_every).
 benchmark: libero
 protocol: openpi          # openpi | univla | lerobot (dlam.eval.libero_protocol.LIBERO_POLICY_PROTOCOLS)
 suites: [libero_spatial, libero_object, libero_goal, libero_10]

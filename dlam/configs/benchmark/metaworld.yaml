@@ -1,5 +1,6 @@
 # @package _global_
 # MetaWorld MT50 / MT10: per-task success, tier means and their macro average (Table 1 layout).
+# dlam.eval.MetaWorldBenchmark.from_config reads these keys (and max_episode_steps, replan_every).
 benchmark: metaworld
 protocol: alam            # alam | lerobot | default (dlam.eval.policy_protocol.POLICY_PROTOCOLS)
 suite: mt50               # mt50 | mt10; ignored when tasks is set
