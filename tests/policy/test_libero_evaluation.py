@@ -19,7 +19,8 @@ from hydra import compose, initialize_config_dir
 from libero_fakes import FAKE_SUITES, fake_suite_tasks, make_fake_env, make_faulty_env
 from policy_helpers import compose_train, write_libero_dataset
 
-import dlam.recipes.evaluate_libero as evaluate_libero_module
+import dlam.eval.libero_benchmark as libero_benchmark_module
+from dlam.eval.libero_benchmark import _step_limits, evaluate_libero_policy
 from dlam.eval.libero_protocol import (
     LIBERO_TABLE_SUITES,
     REDUCED_TRIALS,
@@ -30,7 +31,6 @@ from dlam.eval.libero_protocol import (
 )
 from dlam.eval.policy_protocol import TaskResult
 from dlam.recipes import CONFIG_DIR
-from dlam.recipes.evaluate_libero import _step_limits, evaluate_libero_policy
 from dlam.recipes.evaluate_policy import run as run_evaluation
 from dlam.recipes.train_policy import run as train
 
@@ -52,7 +52,7 @@ def libero_policy(tmp_path_factory) -> Path:
 
 @pytest.fixture
 def fake_suites(monkeypatch):
-    monkeypatch.setattr(evaluate_libero_module, "libero_suite_tasks", fake_suite_tasks)
+    monkeypatch.setattr(libero_benchmark_module, "libero_suite_tasks", fake_suite_tasks)
 
 
 class TestLiberoProtocol:
@@ -195,7 +195,7 @@ class TestEvaluateLibero:
         with pytest.raises(ValueError, match="task_ids \\[3\\] are not in \\[0, 3\\)"):
             evaluate(task_ids=[3])
         known = {s: texts[:2] + ["an unseen instruction"] for s, texts in FAKE_SUITES.items()}
-        monkeypatch.setattr(evaluate_libero_module, "libero_suite_tasks", lambda s: known[s])
+        monkeypatch.setattr(libero_benchmark_module, "libero_suite_tasks", lambda s: known[s])
         with pytest.raises(
             ValueError,
             match="not trained on the instructions of 4 LIBERO tasks"

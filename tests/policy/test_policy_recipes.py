@@ -16,10 +16,10 @@ import torch
 from hydra import compose, initialize_config_dir
 from policy_helpers import TINY, compose_train, save_pretrained
 
+from dlam.eval import evaluate_policy
 from dlam.objectives.flow_matching import FlowMatchingLoss
 from dlam.precision import resolve_precision
 from dlam.recipes import CONFIG_DIR
-from dlam.recipes.evaluate_policy import evaluate_policy
 from dlam.recipes.label import label_dataset
 from dlam.recipes.train_policy import run
 from dlam.training import (
