@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from dlam.registry import Registry
+
 __all__ = ["VARIANTS", "VariantSpec", "get_variant"]
 
 
@@ -44,24 +46,25 @@ class VariantSpec:
         return self.head != "deterministic"
 
 
-VARIANTS: dict[str, VariantSpec] = {
-    spec.name: spec
-    for spec in (
-        VariantSpec("lam", "deterministic", None, False, False, False, "additive"),
-        VariantSpec("alam", "deterministic", "additive", True, False, False, "additive"),
-        VariantSpec("dlam_no_relations", "gaussian", None, False, True, False, "normalized"),
-        VariantSpec("dlam_mean_only", "fixed_sigma", "normalized", True, True, False, "normalized"),
-        VariantSpec("dlam_rho0", "gaussian", "normalized", True, True, False, "normalized"),
-        VariantSpec("dlam", "gaussian", "normalized", True, True, True, "normalized"),
-    )
-}
+#: Variant name -> :class:`VariantSpec`, in the order of the table above.
+VARIANTS: Registry[VariantSpec] = Registry(
+    "variant",
+    {
+        spec.name: spec
+        for spec in (
+            VariantSpec("lam", "deterministic", None, False, False, False, "additive"),
+            VariantSpec("alam", "deterministic", "additive", True, False, False, "additive"),
+            VariantSpec("dlam_no_relations", "gaussian", None, False, True, False, "normalized"),
+            VariantSpec(
+                "dlam_mean_only", "fixed_sigma", "normalized", True, True, False, "normalized"
+            ),
+            VariantSpec("dlam_rho0", "gaussian", "normalized", True, True, False, "normalized"),
+            VariantSpec("dlam", "gaussian", "normalized", True, True, True, "normalized"),
+        )
+    },
+)
 
 
 def get_variant(name: str | VariantSpec) -> VariantSpec:
-    """Look a variant up by name; unknown names list the valid ones."""
-    if isinstance(name, VariantSpec):
-        return name
-    try:
-        return VARIANTS[name]
-    except KeyError:
-        raise ValueError(f"unknown variant {name!r}; expected one of {sorted(VARIANTS)}") from None
+    """Look a variant up by name; an unknown name raises a ``ValueError`` listing the valid ones."""
+    return name if isinstance(name, VariantSpec) else VARIANTS[name]

@@ -39,6 +39,7 @@ from dlam.envs.metaworld_tasks import (
 )
 from dlam.envs.transforms import LanguageInstruction, RenderCameras
 from dlam.keys import EPISODE_KEY, STATE_KEY, SUCCESS_KEY
+from dlam.registry import Registry
 
 __all__ = [
     "FULL_STATE_KEY",
@@ -56,34 +57,37 @@ STATE_DIM = 4
 
 #: Protocol presets (keyword arguments of :func:`make_metaworld_env`); the hydra configs
 #: ``configs/env/metaworld*.yaml`` hold the same values.
-METAWORLD_PRESETS: dict[str, dict[str, Any]] = {
-    # data collection: two views, 64 px
-    "default": {
-        "cameras": ["corner2", "gripperPOV"],
-        "resolution": 64,
-        "max_episode_steps": 200,
-        "seed": 0,
-        "terminate_on_success": False,
+METAWORLD_PRESETS: Registry[dict[str, Any]] = Registry(
+    "MetaWorld preset",
+    {
+        # data collection: two views, 64 px
+        "default": {
+            "cameras": ["corner2", "gripperPOV"],
+            "resolution": 64,
+            "max_episode_steps": 200,
+            "seed": 0,
+            "terminate_on_success": False,
+        },
+        # ALAM release (the DLAM paper's comparison protocol): 10 episodes per task, replan every
+        # 5 steps (evaluation-side settings); corner2 moved to the position of the public release.
+        "alam": {
+            "cameras": ["corner2"],
+            "resolution": 64,
+            "max_episode_steps": 200,
+            "seed": 10,
+            "terminate_on_success": False,
+            "camera_positions": {"corner2": [0.75, 0.075, 0.7]},
+        },
+        # LeRobot: corner2 flipped on both axes, 10 episodes per task, 400 steps, stop on success.
+        "lerobot": {
+            "cameras": ["corner2"],
+            "resolution": 64,
+            "max_episode_steps": 400,
+            "seed": 0,
+            "terminate_on_success": True,
+        },
     },
-    # ALAM release (the DLAM paper's comparison protocol): 10 episodes per task, replan every
-    # 5 steps (evaluation-side settings); corner2 moved to the position of the public release.
-    "alam": {
-        "cameras": ["corner2"],
-        "resolution": 64,
-        "max_episode_steps": 200,
-        "seed": 10,
-        "terminate_on_success": False,
-        "camera_positions": {"corner2": [0.75, 0.075, 0.7]},
-    },
-    # LeRobot: corner2 flipped on both axes, 10 episodes per task, 400 steps, stop on success.
-    "lerobot": {
-        "cameras": ["corner2"],
-        "resolution": 64,
-        "max_episode_steps": 400,
-        "seed": 0,
-        "terminate_on_success": True,
-    },
-}
+)
 
 
 class _SuccessReader(BaseInfoDictReader):
@@ -316,8 +320,4 @@ def make_metaworld_env_from_preset(preset: str, task: str, **overrides: Any) -> 
     Raises:
         ValueError: on an unknown preset (the message lists the valid ones).
     """
-    if preset not in METAWORLD_PRESETS:
-        raise ValueError(
-            f"Unknown MetaWorld preset {preset!r}; valid presets: {sorted(METAWORLD_PRESETS)}."
-        )
     return make_metaworld_env(task, **{**METAWORLD_PRESETS[preset], **overrides})

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dlam.eval.policy_protocol import TaskResult, render_success_table, summarize_policy_results
+from dlam.registry import Registry
 
 __all__ = [
     "LIBERO_POLICY_PROTOCOLS",
@@ -74,19 +75,18 @@ class LiberoPolicyProtocol:
 
 #: Named protocols (PROTOCOLS.md, LIBERO): openpi / OpenVLA (50 trials, replan every 5),
 #: UniVLA (its longer step limits), LeRobot (10 episodes per task).
-LIBERO_POLICY_PROTOCOLS: dict[str, LiberoPolicyProtocol] = {
-    "openpi": LiberoPolicyProtocol(env_preset="openpi", trials_per_task=50, replan_every=5),
-    "univla": LiberoPolicyProtocol(env_preset="univla", trials_per_task=50),
-    "lerobot": LiberoPolicyProtocol(env_preset="lerobot", trials_per_task=10),
-}
+LIBERO_POLICY_PROTOCOLS: Registry[LiberoPolicyProtocol] = Registry(
+    "LIBERO protocol",
+    {
+        "openpi": LiberoPolicyProtocol(env_preset="openpi", trials_per_task=50, replan_every=5),
+        "univla": LiberoPolicyProtocol(env_preset="univla", trials_per_task=50),
+        "lerobot": LiberoPolicyProtocol(env_preset="lerobot", trials_per_task=10),
+    },
+)
 
 
 def get_libero_protocol(name: str) -> LiberoPolicyProtocol:
     """The protocol ``name``; an unknown name raises ``ValueError`` listing the valid ones."""
-    if name not in LIBERO_POLICY_PROTOCOLS:
-        raise ValueError(
-            f"unknown LIBERO protocol {name!r}; valid: {sorted(LIBERO_POLICY_PROTOCOLS)}"
-        )
     return LIBERO_POLICY_PROTOCOLS[name]
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from dlam.envs.metaworld_tasks import METAWORLD_TIERS, MT10_TASKS, MT50_TASKS
+from dlam.registry import Registry
 
 __all__ = [
     "POLICY_PROTOCOLS",
@@ -56,17 +57,18 @@ class PolicyProtocol:
 
 
 #: Named protocols (PROTOCOLS.md).
-POLICY_PROTOCOLS: dict[str, PolicyProtocol] = {
-    "alam": PolicyProtocol(env_preset="alam", episodes_per_task=10, replan_every=5),
-    "lerobot": PolicyProtocol(env_preset="lerobot", episodes_per_task=10),
-    "default": PolicyProtocol(env_preset="default", episodes_per_task=10),
-}
+POLICY_PROTOCOLS: Registry[PolicyProtocol] = Registry(
+    "protocol",
+    {
+        "alam": PolicyProtocol(env_preset="alam", episodes_per_task=10, replan_every=5),
+        "lerobot": PolicyProtocol(env_preset="lerobot", episodes_per_task=10),
+        "default": PolicyProtocol(env_preset="default", episodes_per_task=10),
+    },
+)
 
 
 def get_protocol(name: str) -> PolicyProtocol:
     """The protocol ``name``; an unknown name raises ``ValueError`` listing the valid ones."""
-    if name not in POLICY_PROTOCOLS:
-        raise ValueError(f"unknown protocol {name!r}; valid: {sorted(POLICY_PROTOCOLS)}")
     return POLICY_PROTOCOLS[name]
 
 

@@ -20,6 +20,8 @@ from typing import Any
 import torch
 from tensordict import TensorDict
 
+from dlam.registry import Registry
+
 __all__ = [
     "DATA_SOURCES",
     "BatchFn",
@@ -206,10 +208,11 @@ _SourceFactory = Callable[[Mapping[str, Any], int, Mapping[str, Any]], BatchFn]
 
 #: ``data.source`` → the factory of its :data:`BatchFn` ``(data_cfg, image_size, sampler_cfg)``.
 #: Every other source name (``metaworld``, ``video_folder``, ``lerobot``) is an on-disk dataset.
-DATA_SOURCES: dict[str, _SourceFactory] = {
-    "synthetic": _synthetic_batch_fn,
-    "dataset": _dataset_batch_fn,
-}
+DATA_SOURCES: Registry[_SourceFactory] = Registry(
+    "data.source",
+    {"synthetic": _synthetic_batch_fn, "dataset": _dataset_batch_fn},
+    plural="sources",
+)
 
 
 def make_triplet_source(

@@ -78,5 +78,5 @@ class TestPresets:
         assert (lerobot["max_episode_steps"], lerobot["terminate_on_success"]) == (400, True)
 
     def test_unknown_preset_lists_choices(self) -> None:
-        with pytest.raises(ValueError, match="Unknown MetaWorld preset 'libero'.*alam"):
+        with pytest.raises(ValueError, match="unknown MetaWorld preset 'libero'.*alam"):
             make_metaworld_env_from_preset("libero", "reach")
