@@ -98,6 +98,7 @@ class TestLazyEntries:
 
 #: Every registry of the package, as ``"module:name"``.
 PACKAGE_REGISTRIES = (
+    "dlam.data:COLLECTION_SOURCES",
     "dlam.envs:METAWORLD_PRESETS",
     "dlam.eval.libero_protocol:LIBERO_POLICY_PROTOCOLS",
     "dlam.eval.policy_protocol:POLICY_PROTOCOLS",

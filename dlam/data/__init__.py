@@ -1,9 +1,25 @@
-"""dlam.data: on-disk episode datasets, importers and samplers.
+"""dlam.data: on-disk episode datasets, collection sources, importers and samplers.
 
-See :mod:`dlam.data.format` for the on-disk layout.
+See :mod:`dlam.data.format` for the on-disk layout and :mod:`dlam.data.collect` for the
+collection sources (``data.source``).
 """
 
-from dlam.data.collection import ExpertSource, collect_expert_rollouts, episode_seed
+from dlam.data.collect import (
+    COLLECTION_SOURCES,
+    LIBERO_EXPERT_SUITES,
+    LIBERO_FPS,
+    ROBOSUITE_FPS,
+    CollectOptions,
+    ExpertSource,
+    collect_expert_rollouts,
+    collect_lerobot,
+    collect_libero,
+    collect_metaworld,
+    collect_robosuite,
+    collect_video_folder,
+    episode_seed,
+    libero_task_name,
+)
 from dlam.data.dataset import EpisodeDataset, load_dataset
 from dlam.data.format import (
     DatasetFormatError,
@@ -29,6 +45,11 @@ from dlam.data.video_folder import import_video_folder
 from dlam.data.writer import EpisodeDatasetWriter
 
 __all__ = [
+    "COLLECTION_SOURCES",
+    "CollectOptions",
+    "LIBERO_EXPERT_SUITES",
+    "LIBERO_FPS",
+    "ROBOSUITE_FPS",
     "VIEW_KEY",
     "EqualGapSampler",
     "TripletFrames",
@@ -45,11 +66,17 @@ __all__ = [
     "assign_splits",
     "benchmark_sampling",
     "collect_expert_rollouts",
+    "collect_lerobot",
+    "collect_libero",
+    "collect_metaworld",
+    "collect_robosuite",
+    "collect_video_folder",
     "episode_from_rollout",
     "episode_seed",
     "import_lerobot",
     "import_video_folder",
     "incomplete_path",
+    "libero_task_name",
     "load_dataset",
     "read_video",
     "resize_frames",

@@ -12,7 +12,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-from dlam.data import episode_seed, load_dataset
+from dlam.data import LIBERO_FPS, collect_libero, episode_seed, load_dataset
 from dlam.keys import ACTION_KEY, STATE_KEY, image_key
 from dlam.recipes import CONFIG_DIR, collect
 
@@ -27,7 +27,7 @@ SEED = 3
 
 
 def _collect(path, **kwargs):
-    return collect.collect_libero(
+    return collect_libero(
         path,
         suite=SUITE,
         task_ids=[TASK_ID],
@@ -85,7 +85,7 @@ class TestCollectLibero:
         language = libero_suite_tasks(SUITE)[TASK_ID]
         assert expert.init_states == [0]  # episode 0 -> init state 0
         assert dataset.cameras == CAMERAS and dataset.resolution == (RES, RES)
-        assert dataset.fps == collect.LIBERO_FPS and dataset.tasks == (TASK,)
+        assert dataset.fps == LIBERO_FPS and dataset.tasks == (TASK,)
         [record] = dataset.episodes
         assert record.source == f"libero/{TASK}/0" and record.instruction == language
         assert record.success is False  # 12 steps are too few
@@ -142,7 +142,7 @@ class TestLiberoConfigAndErrors:
                 overrides=["data=libero", f"data.path={tmp_path / 'lb'}", "data.suite=libero_10"],
             )
         assert cfg.data.source == "libero" and list(cfg.data.cameras) == list(CAMERAS)
-        assert cfg.data.fps == collect.LIBERO_FPS and cfg.data.max_episode_steps is None
+        assert cfg.data.fps == LIBERO_FPS and cfg.data.max_episode_steps is None
         with pytest.raises(ValueError, match=r"No LIBERO expert for suite 'libero_10'.*object"):
             collect.run(cfg)
         assert not (tmp_path / "lb.incomplete").exists()
@@ -160,4 +160,4 @@ class TestLiberoConfigAndErrors:
     )
     def test_bad_arguments(self, tmp_path, kwargs, match):
         with pytest.raises(ValueError, match=match):
-            collect.collect_libero(tmp_path / "lb", **kwargs)
+            collect_libero(tmp_path / "lb", **kwargs)

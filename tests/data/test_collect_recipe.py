@@ -8,7 +8,13 @@ from datagen import gray_ramp, write_video
 from hydra import compose, initialize_config_dir
 from tensordict import NonTensorStack, TensorDict
 
-from dlam.data import IncompleteDatasetError, episode_from_rollout, load_dataset
+from dlam.data import (
+    IncompleteDatasetError,
+    collect_metaworld,
+    episode_from_rollout,
+    episode_seed,
+    load_dataset,
+)
 from dlam.keys import image_key
 from dlam.recipes import CONFIG_DIR, collect
 
@@ -67,7 +73,7 @@ def _reset_policy():
 
 
 def _collect(path, **kwargs):
-    return collect.collect_metaworld(
+    return collect_metaworld(
         path,
         tasks=["reach", "push"],
         episodes_per_task=3,
@@ -104,8 +110,7 @@ class TestCollectMetaWorld:
         assert all(e.success for e in dataset.episodes)
         assert dataset.states.dtype == torch.float32
         seeds = {
-            collect.episode_seed(1, e.task, int(e.source.split("/")[-1])) % 256
-            for e in dataset.episodes
+            episode_seed(1, e.task, int(e.source.split("/")[-1])) % 256 for e in dataset.episodes
         }
         assert len(seeds) == 6  # distinct rollout seeds
         assert dataset.metadata["info"]["episodes_per_task"] == 3

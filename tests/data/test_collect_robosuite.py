@@ -10,7 +10,14 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-from dlam.data import IncompleteDatasetError, TripletSampler, episode_seed, load_dataset
+from dlam.data import (
+    ROBOSUITE_FPS,
+    IncompleteDatasetError,
+    TripletSampler,
+    collect_robosuite,
+    episode_seed,
+    load_dataset,
+)
 from dlam.data.policy_dataset import PolicyChunkSampler
 from dlam.keys import image_key
 from dlam.recipes import CONFIG_DIR, collect
@@ -57,7 +64,7 @@ class _InterruptingExpert:
 
 
 def _collect(path, **kwargs):
-    return collect.collect_robosuite(
+    return collect_robosuite(
         path,
         tasks=["Lift"],
         episodes_per_task=2,
@@ -90,7 +97,7 @@ class TestCollectRobosuite:
     def test_layout(self, lift_dataset):
         dataset = lift_dataset
         assert dataset.cameras == CAMERAS and dataset.resolution == (RES, RES)
-        assert dataset.fps == collect.ROBOSUITE_FPS and dataset.tasks == ("Lift",)
+        assert dataset.fps == ROBOSUITE_FPS and dataset.tasks == ("Lift",)
         assert [e.source for e in dataset.episodes] == ["robosuite/Lift/0", "robosuite/Lift/1"]
         assert all(e.instruction == "lift the red cube" for e in dataset.episodes)
         assert all(e.success is False for e in dataset.episodes)  # 12 steps are too few
@@ -145,6 +152,6 @@ class TestRobosuiteConfig:
                 overrides=["data=robosuite", f"data.path={tmp_path / 'rs'}", "data.tasks=[Door]"],
             )
         assert cfg.data.source == "robosuite" and list(cfg.data.cameras) == list(CAMERAS)
-        assert cfg.data.fps == collect.ROBOSUITE_FPS and cfg.data.max_episode_steps is None
+        assert cfg.data.fps == ROBOSUITE_FPS and cfg.data.max_episode_steps is None
         with pytest.raises(ValueError, match=r"No robosuite expert for tasks \['Door'\].*Lift"):
             collect.run(cfg)

@@ -75,7 +75,7 @@ class TestTrainPolicy:
 
 def test_train_then_evaluate_on_reach(tmp_path):
     """Expert reach rollouts → labels → 10 joint training steps → 1 evaluation episode."""
-    from dlam.recipes.collect import collect_metaworld
+    from dlam.data import collect_metaworld
 
     data = collect_metaworld(
         tmp_path / "mw",

@@ -1,6 +1,6 @@
 """Scripted-expert rollouts into an episode dataset: the loop every simulator source shares.
 
-A source (MetaWorld, robosuite, later LIBERO) is an :class:`ExpertSource`: a name and two
+A simulator (MetaWorld, robosuite, LIBERO) is an :class:`ExpertSource`: a name and two
 factories, one building a fresh env for an episode and one building the expert policy for that
 env. :func:`collect_expert_rollouts` runs every ``(task, episode)`` pair in a fresh env seeded
 by :func:`episode_seed`, writes each rollout with :class:`~dlam.data.EpisodeDatasetWriter`
