@@ -85,12 +85,15 @@ class CollectOptions:
 
         Raises:
             TypeError: ``options`` names a field :class:`CollectOptions` does not have (the
-                message lists the valid ones).
+                message lists the shared options).
         """
         names = [f.name for f in dataclasses.fields(cls) if f.name != "path"]
         unknown = sorted(set(options) - set(names))
         if unknown:
-            raise TypeError(f"unknown collection options {unknown}; valid options: {names}")
+            raise TypeError(
+                f"unknown collection options {unknown}; valid: the source's own options and the "
+                f"shared ones {names}"
+            )
         return cls(Path(path), **{**defaults, **options})
 
     def rollout_arguments(self) -> dict[str, Any]:
