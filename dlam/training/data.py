@@ -31,6 +31,8 @@ from tensordict import TensorDict, TensorDictBase
 if TYPE_CHECKING:
     from dlam.data.policy_dataset import PolicyChunkSampler
 
+from dlam.registry import Registry
+
 __all__ = [
     "DATA_SOURCES",
     "BatchFn",
@@ -310,10 +312,11 @@ _SourceFactory = Callable[[Mapping[str, Any], int, Mapping[str, Any]], BatchFn]
 
 #: ``data.source`` → the factory of its :data:`BatchFn` ``(data_cfg, image_size, sampler_cfg)``.
 #: Every other source name (``metaworld``, ``video_folder``, ``lerobot``) is an on-disk dataset.
-DATA_SOURCES: dict[str, _SourceFactory] = {
-    "synthetic": _synthetic_batch_fn,
-    "dataset": _dataset_batch_fn,
-}
+DATA_SOURCES: Registry[_SourceFactory] = Registry(
+    "data.source",
+    {"synthetic": _synthetic_batch_fn, "dataset": _dataset_batch_fn},
+    plural="sources",
+)
 
 
 def make_triplet_source(

@@ -240,7 +240,7 @@ def test_two_processes_train_a_policy(tiny_dataset, tmp_path):
 
 def test_train_then_evaluate_on_reach(tmp_path):
     """Expert reach rollouts → labels → 10 joint training steps → 1 evaluation episode."""
-    from dlam.recipes.collect import collect_metaworld
+    from dlam.data import collect_metaworld
 
     data = collect_metaworld(
         tmp_path / "mw",
