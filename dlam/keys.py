@@ -12,6 +12,9 @@ Pretraining (a triplet batch, batch size ``[B]``)::
     gap               int64 [B]                        the frame gap k
     ("latent", p, "loc")      float [B, K, d]          posterior mean of pair p
     ("latent", p, "log_var")  float [B, K, d]          clipped log-variance of pair p
+    ("latent", p, "code")     int64 [B, K]             VQ code indices of pair p (quantizing
+                                                       variants only)
+    ("latent", p, "vq_loss")  float [B]                VQ codebook + commitment loss of pair p
     ("recon", p)              float [B, C, H, W]       decoder output for forward pair p
 
 with ``p`` in :data:`PAIRS`; forward pairs are :data:`FORWARD_PAIRS`.
@@ -25,6 +28,8 @@ Policy (MetaWorld / LIBERO transfer)::
     ("vla_action", "chunk")           float [.., H, A]
     action_is_pad                     bool  [.., H]
     ("latent_target", <view>)         float [.., H, K, d]
+    ("frame_window", <view>)          uint8 [.., H+1, 3, H_img, W_img]   frames T … T+H
+    ("vla_action", "latent", <view>)  float [.., H, K, d]   generated latent-mean chunk
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ __all__ = [
     "ACTION_KEY",
     "EPISODE_KEY",
     "FORWARD_PAIRS",
+    "FRAME_WINDOW_KEY",
     "GAP_KEY",
     "IMAGE_KEY",
     "INDEX_KEY",
@@ -56,11 +62,15 @@ __all__ = [
     "RECON_KEY",
     "STATE_KEY",
     "SUCCESS_KEY",
+    "code_key",
+    "frame_window_key",
+    "generated_latent_key",
     "image_key",
     "latent_target_key",
     "loc_key",
     "log_var_key",
     "recon_key",
+    "vq_loss_key",
 ]
 
 #: Triplet frames ``[B, 3, C, H, W]``.
@@ -79,6 +89,8 @@ LATENT_KEY = "latent"
 RECON_KEY = "recon"
 #: Root of the per-view latent-mean targets of the policy.
 LATENT_TARGET_KEY = "latent_target"
+#: Root of the per-view frame windows ``[B, H+1, 3, H, W]``.
+FRAME_WINDOW_KEY = "frame_window"
 
 #: The four encoded pairs of a triplet, as (source, target) frame slots.
 PAIR_FRAMES: dict[str, tuple[int, int]] = {"ab": (0, 1), "bc": (1, 2), "ac": (0, 2), "ba": (1, 0)}
@@ -98,6 +110,16 @@ def log_var_key(pair: str) -> tuple[str, str, str]:
     return (LATENT_KEY, pair, "log_var")
 
 
+def code_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "code")``: VQ code indices ``int64 [B, K]`` (quantizing variants)."""
+    return (LATENT_KEY, pair, "code")
+
+
+def vq_loss_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "vq_loss")``: VQ codebook + commitment loss ``[B]``."""
+    return (LATENT_KEY, pair, "vq_loss")
+
+
 def recon_key(pair: str) -> tuple[str, str]:
     """``("recon", pair)``: reconstruction of the pair's target ``[B, C, H, W]``."""
     return (RECON_KEY, pair)
@@ -111,3 +133,13 @@ def image_key(view: str) -> tuple[str, str, str]:
 def latent_target_key(view: str) -> tuple[str, str]:
     """``("latent_target", view)``: per-view latent-mean chunk ``[.., H, K, d]``."""
     return (LATENT_TARGET_KEY, view)
+
+
+def frame_window_key(view: str) -> tuple[str, str]:
+    """``("frame_window", view)``: frames ``T … T+H`` of one view ``[B, H+1, 3, H, W]``."""
+    return (FRAME_WINDOW_KEY, view)
+
+
+def generated_latent_key(view: str) -> tuple[str, str, str]:
+    """``("vla_action", "latent", view)``: the generated latent-mean chunk ``[.., H, K, d]``."""
+    return (ACTION_CHUNK_KEY[0], "latent", view)

@@ -1,4 +1,5 @@
-"""Networks and operators: tokenizer, relational encoder, Gaussian head, decoder, quantizer."""
+"""Networks and operators: tokenizer, relational encoder, Gaussian head, decoder, quantizer,
+flow-matching actor."""
 
 from dlam.modules.config import (
     MODEL_PRESETS,
@@ -9,14 +10,19 @@ from dlam.modules.config import (
 )
 from dlam.modules.decoder import LatentScaleNorm, SourceConditionedDecoder
 from dlam.modules.encoder import RelationalEncoder, TransitionEncoder, TransitionOutput
-from dlam.modules.flow_actor import (
+from dlam.modules.flow import (
     ChunkExecutor,
     FlowActorConfig,
     FlowMatchingActor,
     InstructionEmbedding,
     block_causal_mask,
     chunk_executor,
+    compile_for_inference,
+    euler_integrate,
+    flow_interpolate,
+    flow_target_velocity,
     generated_latent_key,
+    sample_flow_time,
 )
 from dlam.modules.gaussian import HEAD_MODES, GaussianHead
 from dlam.modules.image_encoder import IMAGE_ENCODERS, ConvImageEncoder, make_image_encoder
@@ -64,7 +70,12 @@ __all__ = [
     "InstructionEmbedding",
     "block_causal_mask",
     "chunk_executor",
+    "compile_for_inference",
+    "euler_integrate",
+    "flow_interpolate",
+    "flow_target_velocity",
     "generated_latent_key",
+    "sample_flow_time",
     "IMAGE_ENCODERS",
     "ConvImageEncoder",
     "make_image_encoder",

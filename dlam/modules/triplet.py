@@ -15,7 +15,17 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from tensordict.utils import NestedKey
 
-from dlam.keys import FORWARD_PAIRS, PAIR_FRAMES, PAIRS, PIXELS_KEY, loc_key, log_var_key, recon_key
+from dlam.keys import (
+    FORWARD_PAIRS,
+    PAIR_FRAMES,
+    PAIRS,
+    PIXELS_KEY,
+    code_key,
+    loc_key,
+    log_var_key,
+    recon_key,
+    vq_loss_key,
+)
 from dlam.modules.decoder import SourceConditionedDecoder
 from dlam.modules.encoder import TransitionEncoder
 from dlam.modules.tokenizer import frames_to_float
@@ -116,7 +126,7 @@ class TripletEncoder(TensorDictModuleBase):
         for pair in self.pairs:
             out_keys += [loc_key(pair), log_var_key(pair)]
             if encoder.quantizer is not None:
-                out_keys += [(*loc_key(pair)[:2], "code"), (*loc_key(pair)[:2], "vq_loss")]
+                out_keys += [code_key(pair), vq_loss_key(pair)]
         self.out_keys = out_keys
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -133,8 +143,8 @@ class TripletEncoder(TensorDictModuleBase):
             tensordict.set(loc_key(pair), out.loc[i])
             tensordict.set(log_var_key(pair), out.log_var[i])
             if out.codes is not None:
-                tensordict.set((*loc_key(pair)[:2], "code"), out.codes[i])
-                tensordict.set((*loc_key(pair)[:2], "vq_loss"), out.vq_loss[i])
+                tensordict.set(code_key(pair), out.codes[i])
+                tensordict.set(vq_loss_key(pair), out.vq_loss[i])
         return tensordict
 
 

@@ -1,0 +1,384 @@
+"""The flow-matching actor: jointly generates the action chunk and per-view latent-mean chunks.
+
+Conditioning (computed once per chunk): the current frame of every view (a pluggable image
+encoder, :mod:`dlam.modules.image_encoder`), the language instruction (a learned embedding table
+over the instructions seen in training) and, optionally, the proprioceptive state.
+
+Generated chunk, per step ``h < H`` (interleaved in this order)::
+
+    [latent token(s) of view 1, ..., latent token(s) of view M, action token]
+
+each view's latent ``[K, d]`` is either one token (``latent_tokens="flat"``: ``K·d`` projected to
+the width) or ``K`` tokens (``"per_latent"``). Attention is block-causal over steps (a step attends
+to itself, to earlier steps and to all conditioning tokens) or full; conditioning tokens attend
+to conditioning tokens only, so they do not depend on the noisy chunk. The network predicts the
+flow velocity (:mod:`dlam.modules.flow.ode`); :meth:`FlowMatchingActor.forward` integrates it
+with Euler steps from noise and writes the chunks, reusing the conditioning's keys and values
+across the steps (:mod:`dlam.modules.flow.inference`). Only the action chunk is executed
+(:func:`~dlam.modules.chunk_executor`).
+
+Keys (batch ``[B]``; an unbatched input is accepted and answered unbatched)::
+
+    in:  ("observation", "image", <view>)   uint8 [B, 3, H, W]   every view
+         language_instruction               str / NonTensorStack of B str
+         ("observation", "state")           float [B, S]          when state_dim is set
+    out: ("vla_action", "chunk")            float [B, H, A]
+         ("vla_action", "latent", <view>)   float [B, H, K, d]    every latent view
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torch import nn
+
+from dlam.keys import ACTION_CHUNK_KEY, INSTRUCTION_KEY, STATE_KEY, generated_latent_key, image_key
+from dlam.modules.flow.config import FlowActorConfig
+from dlam.modules.flow.inference import (
+    KeyValueCache,
+    cached_chunk_pass,
+    compile_for_inference,
+    condition_cache,
+)
+from dlam.modules.flow.instructions import InstructionEmbedding, instruction_list
+from dlam.modules.flow.ode import euler_integrate
+from dlam.modules.image_encoder import make_image_encoder
+from dlam.modules.transformer import Transformer
+
+__all__ = ["FlowMatchingActor", "block_causal_mask", "time_embedding"]
+
+
+def block_causal_mask(
+    num_condition: int,
+    tokens_per_step: int,
+    horizon: int,
+    *,
+    causal: bool = True,
+    device: torch.device | str = "cpu",
+) -> torch.Tensor:
+    """Attention mask of ``[condition tokens, step 0 tokens, ..., step H−1 tokens]``.
+
+    Args:
+        num_condition: conditioning tokens (first in the sequence).
+        tokens_per_step: tokens of one chunk step.
+        horizon: chunk steps H.
+
+    Keyword Args:
+        causal: block-causal over steps (True) or full attention among chunk tokens (False).
+        device: where to build the mask.
+
+    Returns:
+        bool ``[N, N]`` (True = attend), ``N = num_condition + tokens_per_step * horizon``.
+        Conditioning tokens attend to conditioning tokens only; chunk tokens attend to every
+        conditioning token and to the chunk tokens of their own and (causal) earlier steps or
+        (full) all steps.
+    """
+    n = num_condition + tokens_per_step * horizon
+    step = torch.full((n,), -1, dtype=torch.long, device=device)
+    step[num_condition:] = torch.arange(horizon, device=device).repeat_interleave(tokens_per_step)
+    query, key = step[:, None], step[None, :]
+    is_cond_key = key < 0
+    if causal:
+        chunk = key <= query
+    else:
+        chunk = torch.ones(n, n, dtype=torch.bool, device=device)
+    return torch.where(query < 0, is_cond_key, is_cond_key | (chunk & (key >= 0)))
+
+
+def time_embedding(tau: torch.Tensor, width: int) -> torch.Tensor:
+    """Sinusoidal embedding of ``τ [B]`` in [0, 1] → ``[B, width]`` (periods 4e-3 … 4)."""
+    half = width // 2
+    freqs = torch.exp(torch.linspace(math.log(1.0), math.log(1000.0), half, device=tau.device))
+    angles = tau.float()[:, None] * freqs[None] * (2 * math.pi / 4)
+    emb = torch.cat([angles.sin(), angles.cos()], dim=-1)
+    return nn.functional.pad(emb, (0, width - 2 * half))
+
+
+class FlowMatchingActor(TensorDictModuleBase):
+    """The flow-matching policy as a TensorDict module (see the module docstring for its keys).
+
+    Args:
+        config (FlowActorConfig): sizes and choices.
+
+    Attributes:
+        latent_views: the views with a generated latent stream (empty: action-only).
+
+    Examples:
+        >>> cfg = FlowActorConfig(action_dim=4, horizon=5, views=("corner2",), image_size=32,
+        ...                       instructions=("reach the goal",), latent_views=("corner2",),
+        ...                       num_latents=2, latent_dim=8, width=32, depth=1, num_heads=2)
+        >>> actor = FlowMatchingActor(cfg)
+        >>> td = TensorDict({("observation", "image", "corner2"):
+        ...                  torch.zeros(3, 3, 32, 32, dtype=torch.uint8)}, [3])
+        >>> td.set_non_tensor("language_instruction", "reach the goal")  # doctest: +SKIP
+        >>> actor(td)["vla_action", "chunk"].shape  # doctest: +SKIP
+        torch.Size([3, 5, 4])
+    """
+
+    def __init__(self, config: FlowActorConfig) -> None:
+        super().__init__()
+        self.config = config
+        cfg = config
+        self.latent_views = cfg.latent_views
+        self.in_keys = [*(image_key(v) for v in cfg.views), INSTRUCTION_KEY] + (
+            [STATE_KEY] if cfg.state_dim else []
+        )
+        self.out_keys = [ACTION_CHUNK_KEY, *(generated_latent_key(v) for v in cfg.latent_views)]
+        width = cfg.width
+        self.image_encoders = nn.ModuleDict(
+            {
+                v: make_image_encoder(
+                    cfg.image_encoder,
+                    image_size=cfg.image_size,
+                    width=width,
+                    patch_size=cfg.patch_size,
+                )
+                for v in cfg.views
+            }
+        )
+        self.view_embed = nn.Parameter(torch.zeros(len(cfg.views), width))
+        self.instruction = InstructionEmbedding(cfg.instructions, width)
+        self.state_proj = nn.Linear(cfg.state_dim, width) if cfg.state_dim else None
+        # chunk tokens
+        self.per_latent = cfg.latent_tokens == "per_latent"
+        latent_in = cfg.latent_dim if self.per_latent else cfg.num_latents * cfg.latent_dim
+        self.latent_slots = (cfg.num_latents if self.per_latent else 1) if cfg.latent_views else 0
+        self.tokens_per_step = len(cfg.latent_views) * self.latent_slots + 1
+        self.action_in = nn.Linear(cfg.action_dim, width)
+        self.action_out = nn.Linear(width, cfg.action_dim)
+        self.latent_in = nn.ModuleDict({v: nn.Linear(latent_in, width) for v in cfg.latent_views})
+        self.latent_out = nn.ModuleDict({v: nn.Linear(width, latent_in) for v in cfg.latent_views})
+        self.slot_embed = nn.Parameter(torch.randn(self.tokens_per_step, width) * 0.02)
+        self.step_embed = nn.Parameter(torch.randn(cfg.horizon, width) * 0.02)
+        self.time_mlp = nn.Sequential(nn.Linear(width, width), nn.SiLU(), nn.Linear(width, width))
+        self.transformer = Transformer(width, cfg.depth, cfg.num_heads, mlp_ratio=cfg.mlp_ratio)
+
+    # -- conditioning -------------------------------------------------------------------------
+
+    @property
+    def num_condition_tokens(self) -> int:
+        image = sum(enc.num_tokens for enc in self.image_encoders.values())
+        return image + 1 + (1 if self.state_proj is not None else 0)
+
+    def condition(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """Conditioning tokens ``[B, Nc, width]`` of a batched tensordict ``[B]``."""
+        tokens = []
+        for i, (view, encoder) in enumerate(self.image_encoders.items()):
+            frames = tensordict.get(image_key(view), default=None)
+            if frames is None:
+                raise KeyError(
+                    f"FlowMatchingActor needs the image of view {view!r} at {image_key(view)!r}"
+                )
+            if frames.ndim != 4 or frames.shape[-2:] != (self.config.image_size,) * 2:
+                raise ValueError(
+                    f"{image_key(view)!r} has shape {tuple(frames.shape)}; expected "
+                    f"[B, 3, {self.config.image_size}, {self.config.image_size}]"
+                )
+            tokens.append(encoder(frames) + self.view_embed[i])
+        batch = tokens[0].shape[0]
+        value = tensordict.get(INSTRUCTION_KEY, default=None)
+        if value is None:
+            raise KeyError(f"FlowMatchingActor needs {INSTRUCTION_KEY!r}")
+        tokens.append(self.instruction(instruction_list(value, batch)))
+        if self.state_proj is not None:
+            state = tensordict.get(STATE_KEY, default=None)
+            if state is None or state.shape[-1] != self.config.state_dim:
+                got = None if state is None else tuple(state.shape)
+                raise ValueError(f"{STATE_KEY!r} must be [B, {self.config.state_dim}]; got {got}")
+            tokens.append(self.state_proj(state.float()).unsqueeze(1))
+        dtype = tokens[0].dtype
+        return torch.cat([t.to(dtype) for t in tokens], dim=1)
+
+    # -- velocity -----------------------------------------------------------------------------
+
+    def _check_chunk(self, name: str, x: torch.Tensor, tail: tuple[int, ...]) -> None:
+        expected = (self.config.horizon, *tail)
+        if x.ndim != len(expected) + 1 or tuple(x.shape[1:]) != expected:
+            raise ValueError(
+                f"noisy {name} chunk has shape {tuple(x.shape)}; expected "
+                f"[B, {', '.join(map(str, expected))}]"
+            )
+
+    def _embed_chunk(
+        self, action: torch.Tensor, latents: Mapping[str, torch.Tensor], tau: torch.Tensor
+    ) -> torch.Tensor:
+        """Noisy chunk → tokens ``[B, H * tokens_per_step, width]`` (step-major, interleaved)."""
+        cfg = self.config
+        self._check_chunk("action", action, (cfg.action_dim,))
+        step_tokens = []
+        for view in cfg.latent_views:
+            if view not in latents:
+                raise KeyError(f"velocity() needs the noisy latent chunk of view {view!r}")
+            z = latents[view]
+            self._check_chunk(f"latent {view!r}", z, (cfg.num_latents, cfg.latent_dim))
+            z = z if self.per_latent else z.flatten(2).unsqueeze(2)  # [B, H, slots, ·]
+            step_tokens.append(self.latent_in[view](z.float()))
+        step_tokens.append(self.action_in(action.float()).unsqueeze(2))
+        x = torch.cat(step_tokens, dim=2)  # [B, H, tokens_per_step, width]
+        time = self.time_mlp(time_embedding(tau, cfg.width))
+        x = x + self.slot_embed + self.step_embed[:, None] + time[:, None, None].to(x.dtype)
+        return x.flatten(1, 2)
+
+    def _read_chunk(self, out: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Chunk-token outputs ``[B, H * tokens_per_step, width]`` → velocities."""
+        cfg = self.config
+        batch = out.shape[0]
+        out = out.view(batch, cfg.horizon, self.tokens_per_step, cfg.width)
+        v_action = self.action_out(out[:, :, -1]).float()
+        v_latents = {}
+        for i, view in enumerate(cfg.latent_views):
+            slots = out[:, :, i * self.latent_slots : (i + 1) * self.latent_slots]
+            v = self.latent_out[view](slots).float()
+            v_latents[view] = v.reshape(batch, cfg.horizon, cfg.num_latents, cfg.latent_dim)
+        return v_action, v_latents
+
+    def _mask(self, num_condition: int, device: torch.device) -> torch.Tensor:
+        return block_causal_mask(
+            num_condition,
+            self.tokens_per_step,
+            self.config.horizon,
+            causal=self.config.attention == "block_causal",
+            device=device,
+        )
+
+    def velocity(
+        self,
+        condition: torch.Tensor,
+        action: torch.Tensor,
+        latents: Mapping[str, torch.Tensor],
+        tau: torch.Tensor,
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Predicted flow velocities (one pass over conditioning and chunk tokens).
+
+        Args:
+            condition: ``[B, Nc, width]`` from :meth:`condition`.
+            action: noisy action chunk ``[B, H, A]``.
+            latents: per latent view, the noisy latent chunk ``[B, H, K, d]``.
+            tau: flow time ``[B]``.
+
+        Returns:
+            ``(v_action [B, H, A], {view: v_latent [B, H, K, d]})``, float32.
+        """
+        x = self._embed_chunk(action, latents, tau)
+        x = torch.cat([condition.to(x.dtype), x], dim=1)
+        out = self.transformer(x, self._mask(condition.shape[1], x.device))
+        return self._read_chunk(out[:, condition.shape[1] :])
+
+    def condition_cache(self, condition: torch.Tensor) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """Per block, the keys and values of the conditioning tokens ``[B, heads, Nc, hd]``.
+
+        Conditioning tokens attend to conditioning tokens only, so their hidden states do not
+        depend on the noisy chunk: computed once, they serve every Euler step
+        (:meth:`velocity_cached`; :func:`~dlam.modules.flow.inference.condition_cache`).
+        """
+        return condition_cache(self.transformer, condition)
+
+    def velocity_cached(
+        self,
+        cache: KeyValueCache,
+        action: torch.Tensor,
+        latents: Mapping[str, torch.Tensor],
+        tau: torch.Tensor,
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """:meth:`velocity` with the conditioning read from :meth:`condition_cache`; only the
+        chunk tokens pass through the blocks (same result, fewer tokens)."""
+        x = self._embed_chunk(action, latents, tau)
+        num_condition = cache[0][0].shape[2]
+        mask = self._mask(num_condition, x.device)[num_condition:]
+        return self._read_chunk(cached_chunk_pass(self.transformer, cache, x, mask))
+
+    # -- generation ---------------------------------------------------------------------------
+
+    def compile_for_inference(self) -> FlowMatchingActor:
+        """Compile chunk generation (:func:`~dlam.modules.flow.inference.compile_for_inference`:
+        the image encoders and :meth:`denoise` of this instance, with inductor's weight
+        freezing). An evaluation switch: load the checkpoint first.
+
+        Returns:
+            ``self``.
+        """
+        return compile_for_inference(self)
+
+    def generate(
+        self,
+        tensordict: TensorDictBase,
+        *,
+        num_steps: int | None = None,
+        generator: torch.Generator | None = None,
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Euler-integrate both streams from noise (τ = 1) to data (τ = 0).
+
+        Returns:
+            ``(action chunk [B, H, A], {view: latent chunk [B, H, K, d]})``, float32; the
+            actions are clamped to ``action_clip``.
+        """
+        cfg = self.config
+        condition = self.condition(tensordict)
+        batch, device = condition.shape[0], condition.device
+        noise = torch.randn(
+            batch, cfg.horizon, sum(self._stream_sizes), device=device, generator=generator
+        )
+        chunk = self.denoise(condition, noise, num_steps or cfg.num_steps)
+        action, latents = self._unpack(chunk)
+        if cfg.action_clip is not None:
+            action = action.clamp(-cfg.action_clip, cfg.action_clip)
+        return action, latents
+
+    @property
+    def _stream_sizes(self) -> list[int]:
+        """Widths of the action and every latent stream in the flat chunk ``[B, H, Σ]``."""
+        cfg = self.config
+        return [cfg.action_dim] + [cfg.num_latents * cfg.latent_dim] * len(cfg.latent_views)
+
+    def _unpack(self, x: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Flat chunk ``[B, H, Σ]`` → ``(action [B, H, A], {view: latent [B, H, K, d]})``."""
+        cfg = self.config
+        parts = x.split(self._stream_sizes, dim=-1)
+        latents = {
+            v: p.reshape(*x.shape[:2], cfg.num_latents, cfg.latent_dim)
+            for v, p in zip(cfg.latent_views, parts[1:], strict=True)
+        }
+        return parts[0], latents
+
+    def denoise(self, condition: torch.Tensor, noise: torch.Tensor, num_steps: int) -> torch.Tensor:
+        """The flat chunk ``[B, H, Σ]`` generated from ``noise`` given the conditioning tokens
+        ``[B, Nc, width]``: :meth:`condition_cache`, then :meth:`integrate` (the part
+        :meth:`compile_for_inference` compiles, one graph per ``num_steps``)."""
+        return self.integrate(self.condition_cache(condition), noise, num_steps)
+
+    def integrate(
+        self,
+        cache: KeyValueCache,
+        noise: torch.Tensor,
+        num_steps: int,
+    ) -> torch.Tensor:
+        """Euler-integrate the flat chunk ``[B, H, Σ]`` from ``noise`` (τ = 1) to τ = 0 with the
+        velocity of :meth:`velocity_cached`."""
+
+        def velocity(x: torch.Tensor, tau: torch.Tensor) -> torch.Tensor:
+            v_action, v_latents = self.velocity_cached(cache, *self._unpack(x), tau)
+            flat = [v_action] + [v_latents[v].flatten(2) for v in self.config.latent_views]
+            return torch.cat(flat, dim=-1)
+
+        return euler_integrate(velocity, noise, num_steps)
+
+    @torch.no_grad()
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        unbatched = tensordict.batch_dims == 0
+        source = tensordict.unsqueeze(0) if unbatched else tensordict
+        if source.batch_dims != 1:
+            raise ValueError(
+                f"FlowMatchingActor takes a batch [B] or an unbatched tensordict; got batch "
+                f"size {tuple(tensordict.batch_size)}"
+            )
+        action, latents = self.generate(source)
+        if unbatched:
+            action, latents = action[0], {v: z[0] for v, z in latents.items()}
+        tensordict.set(ACTION_CHUNK_KEY, action)
+        for view, z in latents.items():
+            tensordict.set(generated_latent_key(view), z)
+        return tensordict
