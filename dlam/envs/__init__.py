@@ -8,7 +8,16 @@ A MuJoCo GL back end that cannot start (``MUJOCO_GL=osmesa`` without libosmesa6)
 
 # first: it imports mujoco, translating a GL back end that fails on import (MUJOCO_GL=egl)
 from dlam.envs._rendering import RenderingSetupError
-from dlam.envs.experts import MetaWorldExpertPolicy
+from dlam.envs.experts import (
+    LiberoPickPlaceExpert,
+    LiftExpertPolicy,
+    MetaWorldExpertPolicy,
+    PickPlaceCanExpertPolicy,
+    PlaceExpertPolicy,
+    StackExpertPolicy,
+    WaypointGains,
+    pick_place_goal,
+)
 from dlam.envs.instructions import METAWORLD_INSTRUCTIONS, metaworld_instruction
 from dlam.envs.latent_target import LatentTargetTransform, encode_latent_targets
 from dlam.envs.libero import (
@@ -23,7 +32,6 @@ from dlam.envs.libero import (
     make_libero_env_from_preset,
 )
 from dlam.envs.libero_config import LiberoSetupError, setup_libero
-from dlam.envs.libero_experts import LiberoPickPlaceExpert, pick_place_goal
 from dlam.envs.metaworld import (
     FULL_STATE_KEY,
     METAWORLD_PRESETS,
@@ -46,12 +54,6 @@ from dlam.envs.robosuite import (
     ROBOSUITE_INSTRUCTIONS,
     RobosuiteTaskEnv,
     make_robosuite_env,
-)
-from dlam.envs.robosuite_experts import (
-    LiftExpertPolicy,
-    PickPlaceCanExpertPolicy,
-    PlaceExpertPolicy,
-    StackExpertPolicy,
 )
 from dlam.envs.transforms import LanguageInstruction, RenderCameras
 
@@ -98,4 +100,5 @@ __all__ = [
     "PickPlaceCanExpertPolicy",
     "PlaceExpertPolicy",
     "StackExpertPolicy",
+    "WaypointGains",
 ]

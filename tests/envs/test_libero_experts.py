@@ -15,15 +15,16 @@ from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
 
 from dlam.envs import make_libero_env
-from dlam.envs.libero import OBJECT_GRASPED_KEY, OBJECT_POSE_KEY
-from dlam.envs.libero_experts import (
+from dlam.envs.experts import (
     PICK_PLACE_PHASES,
     LiberoPickPlaceExpert,
+    LiberoPickPlaceGains,
     PickPlaceGoal,
-    _quat_to_matrix,
-    _segment_hits_boxes,
+    WaypointGains,
     pick_place_goal,
 )
+from dlam.envs.experts.libero import _quat_to_matrix, _segment_hits_boxes
+from dlam.envs.libero import OBJECT_GRASPED_KEY, OBJECT_POSE_KEY
 from dlam.keys import SUCCESS_KEY, image_key
 
 pytestmark = pytest.mark.mujoco
@@ -89,6 +90,30 @@ class TestHelpers:
         low = torch.tensor([[0.4, -0.1], [0.4, 0.2], [1.2, -0.1]])
         high = torch.tensor([[0.6, 0.1], [0.6, 0.3], [1.3, 0.1]])
         assert _segment_hits_boxes(start, end, low, high).tolist() == [True, False, False]
+
+
+class TestLiberoPickPlaceGains:
+    """:class:`LiberoPickPlaceGains` (no extra needed)."""
+
+    def test_defaults_extend_the_shared_gains(self) -> None:
+        gains = LiberoPickPlaceGains()
+        assert isinstance(gains, WaypointGains)
+        assert (gains.hover, gains.yaw_tolerance, gains.grasp_tolerance) == (0.08, 0.1, 0.01)
+
+    def test_resolve(self) -> None:
+        gains = LiberoPickPlaceGains.resolve(None, {"hover": 0.1})
+        assert gains == LiberoPickPlaceGains(hover=0.1)
+        with pytest.raises(TypeError, match="no field 'open_width'"):
+            LiberoPickPlaceGains.resolve(gains, {"open_width": 0.07})
+        with pytest.raises(ValueError, match="missed_width must be positive"):
+            LiberoPickPlaceGains(missed_width=0.0)
+
+    def test_former_module_path(self) -> None:
+        import dlam.envs.libero_experts as former
+        from dlam.envs.experts import libero_success
+
+        assert former.LiberoPickPlaceExpert is LiberoPickPlaceExpert
+        assert former.main is libero_success.main
 
 
 class TestPrivilegedEnv:

@@ -9,13 +9,21 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+import dlam.envs.experts
 from dlam.envs import (
     OBJECT_STATE_KEY,
     LiftExpertPolicy,
     PickPlaceCanExpertPolicy,
     StackExpertPolicy,
 )
-from dlam.envs.robosuite_experts import cube_yaw, finger_yaw
+from dlam.envs.experts import (
+    LiftGains,
+    PickPlaceCanGains,
+    PlaceGains,
+    WaypointGains,
+    cube_yaw,
+    finger_yaw,
+)
 from dlam.keys import ACTION_KEY, STATE_KEY, SUCCESS_KEY
 
 # end effector pointing down with its y axis (the fingers' closing axis) along -y: the reset
@@ -51,6 +59,46 @@ def can_observation(eef: list[float], fingers: list[float], can: list[float]):
     state = torch.tensor([*eef, *DOWN, *fingers])
     object_state = torch.tensor([*can, *IDENTITY, *[0.0] * 7])
     return state, object_state
+
+
+class TestWaypointGains:
+    def test_defaults_are_positive_floats(self) -> None:
+        gains = LiftGains(gain=10)
+        assert isinstance(gains.gain, float) and gains.closed_width == 0.047
+        assert PickPlaceCanGains().closed_width == 0.057 and PlaceGains().closed_width == 0.047
+
+    def test_rejects_non_positive(self) -> None:
+        with pytest.raises(ValueError, match="rotation_gain must be positive, got -1"):
+            WaypointGains(rotation_gain=-1.0)
+
+    def test_unknown_override_lists_the_fields(self) -> None:
+        with pytest.raises(TypeError, match="LiftGains has no field 'carry_height'.*'hover'"):
+            LiftExpertPolicy(carry_height=0.1)
+
+    def test_gains_object_equals_keyword_overrides(self) -> None:
+        state, object_state = observation([0.05, 0.02, 0.95], OPEN)
+        td = TensorDict({STATE_KEY: state, OBJECT_STATE_KEY: object_state}, [])
+        by_object = LiftExpertPolicy(LiftGains(hover=0.1, gain=7.0))
+        by_keyword = LiftExpertPolicy(hover=0.1, gain=7.0)
+        assert by_object.gains == by_keyword.gains
+        assert torch.equal(by_object(td.clone())[ACTION_KEY], by_keyword(td.clone())[ACTION_KEY])
+
+    def test_experts_default_gains(self) -> None:
+        assert LiftExpertPolicy().gains == LiftGains()
+        assert StackExpertPolicy(stack_height=STACK_HEIGHT).gains == PlaceGains()
+        can = PickPlaceCanExpertPolicy(goal=CAN_GOAL, carry_height=0.3)
+        assert can.gains == PickPlaceCanGains(carry_height=0.3)
+
+    def test_former_module_paths(self) -> None:
+        import dlam.envs.experts.robosuite as robosuite_experts
+        import dlam.envs.robosuite_expert_success as former_success
+        import dlam.envs.robosuite_experts as former
+        from dlam.envs.experts import robosuite_success
+
+        for name in former.__all__:
+            assert getattr(former, name) is getattr(dlam.envs.experts, name)
+        assert former.StackExpertPolicy is robosuite_experts.StackExpertPolicy
+        assert former_success.make_expert is robosuite_success.make_expert
 
 
 class TestLiftExpertPolicy:
