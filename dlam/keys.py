@@ -30,6 +30,13 @@ Policy (MetaWorld / LIBERO transfer)::
     ("latent_target", <view>)         float [.., H, K, d]
     ("frame_window", <view>)          uint8 [.., H+1, 3, H_img, W_img]   frames T … T+H
     ("vla_action", "latent", <view>)  float [.., H, K, d]   generated latent-mean chunk
+
+Privileged env observations (what the scripted experts read)::
+
+    ("observation", "full_state")             float [.., 39]   MetaWorld's full observation
+    ("observation", "object_state")           float [.., D]    robosuite's object-state
+    ("observation", "object_pose", <name>)    float [.., 7]    LIBERO body pose, pos + quat xyzw
+    ("observation", "object_grasped", <name>) bool  [.., 1]    LIBERO: both fingers touch it
 """
 
 from __future__ import annotations
@@ -50,12 +57,16 @@ __all__ = [
     "EPISODE_KEY",
     "FORWARD_PAIRS",
     "FRAME_WINDOW_KEY",
+    "FULL_STATE_KEY",
     "GAP_KEY",
     "IMAGE_KEY",
     "INDEX_KEY",
     "INSTRUCTION_KEY",
     "LATENT_KEY",
     "LATENT_TARGET_KEY",
+    "OBJECT_GRASPED_KEY",
+    "OBJECT_POSE_KEY",
+    "OBJECT_STATE_KEY",
     "PAIRS",
     "PAIR_FRAMES",
     "PIXELS_KEY",
@@ -91,6 +102,17 @@ RECON_KEY = "recon"
 LATENT_TARGET_KEY = "latent_target"
 #: Root of the per-view frame windows ``[B, H+1, 3, H, W]``.
 FRAME_WINDOW_KEY = "frame_window"
+#: Full 39-dim MetaWorld observation ``float32 [.., 39]`` (hand, gripper, objects, previous
+#: frame, goal): what the scripted experts read.
+FULL_STATE_KEY: tuple[str, str] = ("observation", "full_state")
+#: Privileged object state ``float32 [.., D]`` (robosuite's ``object-state``; Lift: cube position
+#: [3], cube quaternion xyzw [4], gripper-to-cube vector [3]).
+OBJECT_STATE_KEY: tuple[str, str] = ("observation", "object_state")
+#: LIBERO's privileged keys (``privileged=True``): ``(*OBJECT_POSE_KEY, <name>)`` ``float32
+#: [.., 7]`` for every object, fixture and region site, ``(*OBJECT_GRASPED_KEY, <name>)``
+#: ``bool [.., 1]`` for every movable object.
+OBJECT_POSE_KEY: tuple[str, str] = ("observation", "object_pose")
+OBJECT_GRASPED_KEY: tuple[str, str] = ("observation", "object_grasped")
 
 #: The four encoded pairs of a triplet, as (source, target) frame slots.
 PAIR_FRAMES: dict[str, tuple[int, int]] = {"ab": (0, 1), "bc": (1, 2), "ac": (0, 2), "ba": (1, 0)}

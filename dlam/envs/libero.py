@@ -55,7 +55,14 @@ from dlam.envs.libero_config import (
     check_libero_setup,
     libero_config_dir,
 )
-from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
+from dlam.keys import (
+    INSTRUCTION_KEY,
+    OBJECT_GRASPED_KEY,
+    OBJECT_POSE_KEY,
+    STATE_KEY,
+    SUCCESS_KEY,
+    image_key,
+)
 
 __all__ = [
     "LIBERO_CAMERAS",
@@ -79,10 +86,6 @@ LIBERO_SUITES: dict[str, int] = {
 }
 #: Cameras of every LIBERO scene: third-person agent view and the wrist camera.
 LIBERO_CAMERAS: tuple[str, str] = ("agentview", "robot0_eye_in_hand")
-#: Privileged keys (``privileged=True``): ``(*OBJECT_POSE_KEY, <name>)`` for every object,
-#: fixture and region site, ``(*OBJECT_GRASPED_KEY, <name>)`` for every movable object.
-OBJECT_POSE_KEY: tuple[str, str] = ("observation", "object_pose")
-OBJECT_GRASPED_KEY: tuple[str, str] = ("observation", "object_grasped")
 #: The protocols' dummy action: zero end-effector delta, gripper open.
 DUMMY_ACTION: tuple[float, ...] = (0.0,) * 6 + (-1.0,)
 

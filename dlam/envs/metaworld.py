@@ -38,7 +38,7 @@ from dlam.envs.metaworld_tasks import (
     validate_cameras,
 )
 from dlam.envs.transforms import LanguageInstruction, RenderCameras
-from dlam.keys import EPISODE_KEY, STATE_KEY, SUCCESS_KEY
+from dlam.keys import EPISODE_KEY, FULL_STATE_KEY, STATE_KEY, SUCCESS_KEY
 
 __all__ = [
     "FULL_STATE_KEY",
@@ -48,9 +48,6 @@ __all__ = [
     "make_metaworld_env_from_preset",
 ]
 
-#: Full 39-dim MetaWorld observation ``float32 [.., 39]`` (hand, gripper, objects, previous
-#: frame, goal): what the scripted experts read.
-FULL_STATE_KEY: tuple[str, str] = ("observation", "full_state")
 #: Number of leading observation dims that form the proprioceptive state (hand xyz, gripper).
 STATE_DIM = 4
 

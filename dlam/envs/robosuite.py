@@ -31,7 +31,7 @@ from dlam.envs._robosuite_common import (
     read_camera,
     reset_gripper_actions,
 )
-from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
+from dlam.keys import INSTRUCTION_KEY, OBJECT_STATE_KEY, STATE_KEY, SUCCESS_KEY, image_key
 
 __all__ = [
     "OBJECT_STATE_KEY",
@@ -43,9 +43,6 @@ __all__ = [
 
 #: What to run when robosuite is missing (it comes with the ``libero`` extra).
 INSTALL_HINT = 'install the extra with `pip install -e ".[libero]"` (or `make libero`)'
-#: Privileged object state ``float32 [D]`` (robosuite's ``object-state``; Lift: cube position
-#: [3], cube quaternion xyzw [4], gripper-to-cube vector [3]).
-OBJECT_STATE_KEY: tuple[str, str] = ("observation", "object_state")
 #: Supported tasks and their instructions.
 ROBOSUITE_INSTRUCTIONS: dict[str, str] = {
     "Lift": "lift the red cube",
