@@ -47,9 +47,11 @@ from dlam.keys import (
     ACTION_CHUNK_KEY,
     ACTION_IS_PAD_KEY,
     EPISODE_KEY,
+    FRAME_WINDOW_KEY,
     INDEX_KEY,
     INSTRUCTION_KEY,
     STATE_KEY,
+    frame_window_key,
     image_key,
     latent_target_key,
 )
@@ -64,19 +66,12 @@ __all__ = [
     "frame_window_key",
 ]
 
-#: Root of the per-view frame windows ``[B, H+1, 3, H, W]``.
-FRAME_WINDOW_KEY = "frame_window"
 #: ``labels.json["format"]`` of a latent-label directory.
 LABELS_FORMAT = "dlam-latent-labels"
 LABELS_VERSION = 1
 _LABELS_META = "labels.json"
 _LABELS_DATA = "latents"
 VALID_KEY = "valid"
-
-
-def frame_window_key(view: str) -> tuple[str, str]:
-    """``("frame_window", view)``: frames ``T … T+H`` of one view ``[B, H+1, 3, H, W]``."""
-    return (FRAME_WINDOW_KEY, view)
 
 
 def default_labels_path(dataset_path: str | os.PathLike) -> Path:

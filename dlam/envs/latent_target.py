@@ -23,8 +23,7 @@ from tensordict import TensorDictBase
 from torch import nn
 from torchrl.envs.transforms import Transform
 
-from dlam.data.policy_dataset import frame_window_key
-from dlam.keys import latent_target_key
+from dlam.keys import frame_window_key, latent_target_key
 from dlam.modules.tokenizer import frames_to_float
 
 __all__ = ["LatentTargetTransform", "encode_latent_targets"]

@@ -9,23 +9,22 @@ from typing import Any
 from dlam.eval.libero_benchmark import LiberoBenchmark
 from dlam.eval.metaworld_benchmark import MetaWorldBenchmark
 from dlam.eval.policy_benchmark import PolicyBenchmark
+from dlam.registry import Registry
 
 __all__ = ["POLICY_BENCHMARKS", "get_policy_benchmark", "make_policy_benchmark"]
 
 #: Benchmark name -> its :class:`~dlam.eval.policy_benchmark.PolicyBenchmark` class.
-POLICY_BENCHMARKS: dict[str, type[PolicyBenchmark]] = {
-    benchmark.name: benchmark for benchmark in (MetaWorldBenchmark, LiberoBenchmark)
-}
+POLICY_BENCHMARKS: Registry[type[PolicyBenchmark]] = Registry(
+    "benchmark", {benchmark.name: benchmark for benchmark in (MetaWorldBenchmark, LiberoBenchmark)}
+)
 
 
 def get_policy_benchmark(name: str) -> type[PolicyBenchmark]:
     """The benchmark class registered as ``name``.
 
     Raises:
-        ValueError: an unknown name (the message lists the valid ones).
+        UnknownNameError: an unknown name (a ``ValueError``; the message lists the valid ones).
     """
-    if name not in POLICY_BENCHMARKS:
-        raise ValueError(f"benchmark={name!r}; expected one of {sorted(POLICY_BENCHMARKS)}")
     return POLICY_BENCHMARKS[name]
 
 

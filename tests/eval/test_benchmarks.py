@@ -51,7 +51,8 @@ class TestRegistry:
 
     def test_unknown_name_lists_the_valid_ones(self):
         with pytest.raises(
-            ValueError, match=r"benchmark='robocasa'; expected one of \['libero', 'metaworld'\]"
+            ValueError,
+            match=r"unknown benchmark 'robocasa'; valid benchmarks: \['libero', 'metaworld'\]",
         ):
             get_policy_benchmark("robocasa")
 

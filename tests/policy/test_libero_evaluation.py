@@ -236,7 +236,7 @@ class TestRecipeConfig:
         assert "suite" not in libero and "suites" not in metaworld
 
     def test_unknown_benchmark(self):
-        with pytest.raises(ValueError, match="benchmark='robocasa'"):
+        with pytest.raises(ValueError, match="unknown benchmark 'robocasa'"):
             run_evaluation({"benchmark": "robocasa", "num_threads": None})
 
 
