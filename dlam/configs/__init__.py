@@ -4,3 +4,59 @@ One group per concern (``model/``, ``model_size/``, ``data/``, ``env/``, ``train
 ``policy/``, ``logger/``, ``benchmark/``) and one primary config per recipe. The checkout's
 top-level ``configs`` is a link to this folder.
 """
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from importlib.resources import files
+from typing import Any
+
+from omegaconf import OmegaConf
+
+__all__ = ["load_yaml"]
+
+
+def load_yaml(group: str, name: str, *, drop: Iterable[str] = ()) -> dict[str, Any]:
+    """Reads the config ``<group>/<name>.yaml`` of this package as plain Python values.
+
+    The file is found through :mod:`importlib.resources` (so it is read from an installed wheel
+    too) and parsed as hydra parses it (OmegaConf's YAML rules), interpolations resolved;
+    mappings come back as ``dict`` and sequences as ``list``, in the file's order.
+
+    Args:
+        group (str): the config group, a folder of this package (``"env"``, ``"model_size"``).
+        name (str): the file name without ``.yaml``.
+
+    Keyword Args:
+        drop (iterable of str, optional): top-level keys to leave out, such as hydra's
+            ``_target_`` or the per-call arguments a config carries for instantiation. Each must
+            be in the file. Defaults to none.
+
+    Returns:
+        dict: the file's top-level mapping.
+
+    Raises:
+        FileNotFoundError: there is no such file (the message lists the group's files).
+        ValueError: the file is not a mapping, or lacks a key of ``drop``.
+
+    Example::
+
+        >>> from dlam.configs import load_yaml
+        >>> load_yaml("env", "metaworld_alam", drop=("_target_", "task"))["camera_positions"]
+        {'corner2': [0.75, 0.075, 0.7]}
+    """
+    folder = files(__name__) / group
+    path = folder / f"{name}.yaml"
+    if not path.is_file():
+        entries = folder.iterdir() if folder.is_dir() else ()
+        names = sorted(p.name.removesuffix(".yaml") for p in entries if p.name.endswith(".yaml"))
+        raise FileNotFoundError(f"no config {group}/{name}.yaml; {group}/ holds {names}")
+    config = OmegaConf.create(path.read_text(encoding="utf-8"))
+    values = OmegaConf.to_container(config, resolve=True)
+    if not isinstance(values, dict):
+        raise ValueError(f"config {group}/{name}.yaml is not a mapping: {values!r}")
+    drop = tuple(drop)
+    missing = [key for key in drop if key not in values]
+    if missing:
+        raise ValueError(f"config {group}/{name}.yaml has no {missing}; its keys: {list(values)}")
+    return {key: value for key, value in values.items() if key not in drop}

@@ -21,7 +21,7 @@ termination and truncation, and changes what differs in dlam:
 - no rendering at all with ``cameras=()`` (physics and control only: ~20 ms a step of the raw
   env on this machine kind, against ~120 ms with two 128 px cameras).
 
-Protocol presets (:data:`LIBERO_PRESETS`, mirrored by ``configs/env/libero_*.yaml``) fix step
+Protocol presets (:data:`LIBERO_PRESETS`, read from ``configs/env/libero*.yaml``) fix step
 limits per suite, render and output sizes, the wait and the seed.
 """
 
@@ -40,6 +40,7 @@ from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import LiberoEnv
 from torchrl.envs.libs.libero import _LiberoEnvMeta
 
+from dlam.configs import load_yaml
 from dlam.envs._rendering import rendering_setup_errors
 from dlam.envs._robosuite_common import (
     apply_render_flags,
@@ -63,6 +64,7 @@ from dlam.keys import (
     SUCCESS_KEY,
     image_key,
 )
+from dlam.registry import Registry
 
 __all__ = [
     "LIBERO_CAMERAS",
@@ -89,78 +91,27 @@ LIBERO_CAMERAS: tuple[str, str] = ("agentview", "robot0_eye_in_hand")
 #: The protocols' dummy action: zero end-effector delta, gripper open.
 DUMMY_ACTION: tuple[float, ...] = (0.0,) * 6 + (-1.0,)
 
+#: The hydra config of each protocol preset under ``dlam/configs/env/``, in table order.
+_PRESET_CONFIGS: dict[str, str] = {
+    "default": "libero",  # data collection: both cameras at 128 px, fast rendering
+    "openpi": "libero_openpi",  # openpi / OpenVLA: render 256, rotate 180, resize 224
+    "univla": "libero_univla",  # UniVLA: longer step limits, none for libero_90
+    "lerobot": "libero_lerobot",  # LeRobot: 256 px, 280 steps for libero_spatial
+}
 #: Protocol presets (keyword arguments of :func:`make_libero_env`; ``max_episode_steps`` is
-#: per suite). ``configs/env/libero_*.yaml`` hold the same values; tests check that they agree.
-#: The evaluation protocols keep robosuite's rendering (shadows, reflections) so that frames
-#: look like the demonstrations the policies were trained on; only ``default`` (data
-#: collection) uses the fast settings.
-_EVALUATION: dict[str, Any] = {
-    "cameras": list(LIBERO_CAMERAS),
-    "render_size": 256,
-    "num_steps_wait": 10,
-    "seed": 7,
-    "init_state_mode": "cycle",
-    "shadows": True,
-    "reflections": True,
-    "hard_reset": True,
-}
-LIBERO_PRESETS: dict[str, dict[str, Any]] = {
-    # data collection: both cameras at 128 px, fast rendering
-    "default": {
-        "cameras": list(LIBERO_CAMERAS),
-        "render_size": 128,
-        "resolution": 128,
-        "max_episode_steps": {
-            "libero_spatial": 220,
-            "libero_object": 280,
-            "libero_goal": 300,
-            "libero_10": 520,
-            "libero_90": 400,
-        },
-        "num_steps_wait": 10,
-        "seed": 7,
-        "init_state_mode": "fixed",
-        "shadows": False,
-        "reflections": False,
-        "hard_reset": False,
+#: per suite), read from their hydra configs ``dlam/configs/env/libero*.yaml``, the one place
+#: they are written, less ``_target_`` and the per-call ``suite``, ``task_id`` and
+#: ``init_state_id``. The files' comments give each protocol. The evaluation protocols keep
+#: robosuite's rendering (shadows, reflections) so that frames look like the demonstrations the
+#: policies were trained on; only ``default`` (data collection) uses the fast settings.
+LIBERO_PRESETS: Registry[dict[str, Any]] = Registry(
+    "LIBERO preset",
+    {
+        name: load_yaml("env", file, drop=("_target_", "suite", "task_id", "init_state_id"))
+        for name, file in _PRESET_CONFIGS.items()
     },
-    # openpi / OpenVLA: render 256, rotate 180, resize 224; 50 trials per task (one per init
-    # state), replan every 5 steps (evaluation settings); seed 7
-    "openpi": {
-        **_EVALUATION,
-        "resolution": 224,
-        "max_episode_steps": {
-            "libero_spatial": 220,
-            "libero_object": 280,
-            "libero_goal": 300,
-            "libero_10": 520,
-            "libero_90": 400,
-        },
-    },
-    # UniVLA: longer step limits (its release gives none for libero_90)
-    "univla": {
-        **_EVALUATION,
-        "resolution": 224,
-        "max_episode_steps": {
-            "libero_spatial": 240,
-            "libero_object": 300,
-            "libero_goal": 320,
-            "libero_10": 550,
-        },
-    },
-    # LeRobot: 280 steps for spatial, 10 episodes per task (evaluation setting)
-    "lerobot": {
-        **_EVALUATION,
-        "resolution": 256,
-        "max_episode_steps": {
-            "libero_spatial": 280,
-            "libero_object": 280,
-            "libero_goal": 300,
-            "libero_10": 520,
-            "libero_90": 400,
-        },
-    },
-}
+    plural="presets",  # errors read "unknown LIBERO preset ...; valid presets: [...]"
+)
 
 
 def _require_libero() -> None:
@@ -648,8 +599,4 @@ def make_libero_env_from_preset(
     Raises:
         ValueError: on an unknown preset (the message lists the valid ones).
     """
-    if preset not in LIBERO_PRESETS:
-        raise ValueError(
-            f"Unknown LIBERO preset {preset!r}; valid presets: {list(LIBERO_PRESETS)}."
-        )
     return make_libero_env(suite, task_id, **{**LIBERO_PRESETS[preset], **overrides})

@@ -30,6 +30,7 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import Compose, GymWrapper, TransformedEnv
 from torchrl.envs.gym_like import BaseInfoDictReader
 
+from dlam.configs import load_yaml
 from dlam.envs.instructions import metaworld_instruction
 from dlam.envs.metaworld_tasks import (
     FLIPPED_CAMERAS,
@@ -52,37 +53,20 @@ __all__ = [
 #: Number of leading observation dims that form the proprioceptive state (hand xyz, gripper).
 STATE_DIM = 4
 
-#: Protocol presets (keyword arguments of :func:`make_metaworld_env`); the hydra configs
-#: ``configs/env/metaworld*.yaml`` hold the same values.
+#: The hydra config of each protocol preset under ``dlam/configs/env/``, in table order.
+_PRESET_CONFIGS: dict[str, str] = {
+    "default": "metaworld",  # data collection: two views, 64 px
+    "alam": "metaworld_alam",  # ALAM release (the DLAM paper's comparison), corner2 moved
+    "lerobot": "metaworld_lerobot",  # LeRobot: corner2, 400 steps, stop on success
+}
+#: Protocol presets (keyword arguments of :func:`make_metaworld_env`), read from their hydra
+#: configs ``dlam/configs/env/metaworld*.yaml``, the one place they are written, less
+#: ``_target_`` and the per-call ``task``. The files' comments give each protocol.
 METAWORLD_PRESETS: Registry[dict[str, Any]] = Registry(
     "MetaWorld preset",
     {
-        # data collection: two views, 64 px
-        "default": {
-            "cameras": ["corner2", "gripperPOV"],
-            "resolution": 64,
-            "max_episode_steps": 200,
-            "seed": 0,
-            "terminate_on_success": False,
-        },
-        # ALAM release (the DLAM paper's comparison protocol): 10 episodes per task, replan every
-        # 5 steps (evaluation-side settings); corner2 moved to the position of the public release.
-        "alam": {
-            "cameras": ["corner2"],
-            "resolution": 64,
-            "max_episode_steps": 200,
-            "seed": 10,
-            "terminate_on_success": False,
-            "camera_positions": {"corner2": [0.75, 0.075, 0.7]},
-        },
-        # LeRobot: corner2 flipped on both axes, 10 episodes per task, 400 steps, stop on success.
-        "lerobot": {
-            "cameras": ["corner2"],
-            "resolution": 64,
-            "max_episode_steps": 400,
-            "seed": 0,
-            "terminate_on_success": True,
-        },
+        name: load_yaml("env", file, drop=("_target_", "task"))
+        for name, file in _PRESET_CONFIGS.items()
     },
 )
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
 
+from dlam.configs import load_yaml
 from dlam.modules.decoder import SourceConditionedDecoder
 from dlam.modules.encoder import RelationalEncoder, TransitionEncoder
 from dlam.modules.gaussian import GaussianHead
@@ -78,20 +79,11 @@ class ModelConfig:
         return asdict(self)
 
 
-#: CPU default (64 px, about 4 M parameters) and the paper-sized preset (ViT-B-like, K = 7, d = 128
-#: as in the public ALAM release).
+#: Model sizes, read from the hydra config group ``dlam/configs/model_size/`` (the one place they
+#: are written): ``cpu``, the CPU default (64 px, about 4 M parameters), and ``paper``, the
+#: paper-sized preset (ViT-B-like, K = 7, d = 128 as in the public ALAM release).
 MODEL_PRESETS: dict[str, ModelConfig] = {
-    "cpu": ModelConfig(),
-    "paper": ModelConfig(
-        image_size=224,
-        patch_size=16,
-        width=768,
-        encoder_depth=12,
-        decoder_depth=12,
-        num_heads=12,
-        num_latents=7,
-        latent_dim=128,
-    ),
+    name: ModelConfig.from_dict(load_yaml("model_size", name)) for name in ("cpu", "paper")
 }
 
 
