@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import importlib.util
+import inspect
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from tensordict import TensorDictBase
 from torchrl.envs.utils import check_env_specs
@@ -27,6 +29,7 @@ from dlam.envs import libero as libero_module
 from dlam.envs.libero_config import INSTALL_HINT, LiberoSetupError, check_libero_setup
 from dlam.keys import INSTRUCTION_KEY, STATE_KEY, SUCCESS_KEY, image_key
 from dlam.recipes import CONFIG_DIR
+from dlam.registry import Registry, UnknownNameError
 
 pytestmark = pytest.mark.mujoco
 
@@ -65,15 +68,35 @@ def warm_fraction(frame: torch.Tensor) -> torch.Tensor:
 
 
 class TestPresets:
-    """Presets and their hydra configs (no extra needed)."""
+    """Presets read from their hydra configs: names, builds, hand-checked values (no extra)."""
 
-    @pytest.mark.parametrize("preset", sorted(PRESET_CONFIGS))
-    def test_config_matches_preset(self, preset: str) -> None:
-        config = yaml.safe_load((ENV_CONFIG_DIR / PRESET_CONFIGS[preset]).read_text())
-        assert config.pop("_target_") == "dlam.envs.make_libero_env"
-        for key in ("suite", "task_id", "init_state_id"):
-            config.pop(key)
-        assert config == LIBERO_PRESETS[preset]
+    def test_table(self) -> None:
+        assert isinstance(LIBERO_PRESETS, Registry) and LIBERO_PRESETS.kind == "LIBERO preset"
+        assert list(LIBERO_PRESETS) == list(PRESET_CONFIGS)
+        with pytest.raises(UnknownNameError, match=r"unknown LIBERO preset 'x'; valid presets"):
+            LIBERO_PRESETS["x"]
+
+    @pytest.mark.parametrize("preset", list(PRESET_CONFIGS))
+    def test_config_builds(self, preset: str) -> None:
+        config = OmegaConf.load(ENV_CONFIG_DIR / PRESET_CONFIGS[preset])
+        factory = hydra.utils.instantiate(config, _partial_=True)
+        assert factory.func is make_libero_env
+        assert (factory.keywords["suite"], factory.keywords["task_id"]) == (SUITE, 0)
+        # every preset key is an argument of the factory or of the env it passes the rest to
+        arguments = {
+            *inspect.signature(make_libero_env).parameters,
+            *inspect.signature(libero_module.LiberoTaskEnv.__init__).parameters,
+        } - {"self", "kwargs", "suite", "task_id"}
+        assert set(LIBERO_PRESETS[preset]) <= arguments
+
+    @pytest.mark.parametrize("preset", list(PRESET_CONFIGS))
+    def test_hydra_group_composes_to_preset(self, preset: str) -> None:
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
+            config = compose(overrides=[f"+env={Path(PRESET_CONFIGS[preset]).stem}"])
+        values = OmegaConf.to_container(config.env, resolve=True)
+        assert values.pop("_target_") == "dlam.envs.make_libero_env"
+        assert [values.pop(key) for key in ("suite", "task_id", "init_state_id")] == [SUITE, 0, 0]
+        assert values == LIBERO_PRESETS[preset]
 
     def test_config_instantiates(self) -> None:
         config = OmegaConf.load(ENV_CONFIG_DIR / "libero_univla.yaml")
@@ -84,18 +107,33 @@ class TestPresets:
             factory(suite="libero_90")
 
     def test_protocol_step_limits(self) -> None:
+        suites = ("libero_spatial", "libero_object", "libero_goal", "libero_10", "libero_90")
         openpi = LIBERO_PRESETS["openpi"]["max_episode_steps"]
-        assert [
-            openpi[s]
-            for s in ("libero_spatial", "libero_object", "libero_goal", "libero_10", "libero_90")
-        ] == [220, 280, 300, 520, 400]
+        assert [openpi[s] for s in suites] == [220, 280, 300, 520, 400]
         univla = LIBERO_PRESETS["univla"]["max_episode_steps"]
-        assert list(univla.values()) == [240, 300, 320, 550]
-        assert LIBERO_PRESETS["lerobot"]["max_episode_steps"]["libero_spatial"] == 280
+        assert univla == dict(zip(suites[:4], [240, 300, 320, 550], strict=True))
+        lerobot = LIBERO_PRESETS["lerobot"]["max_episode_steps"]
+        assert [lerobot[s] for s in suites] == [280, 280, 300, 520, 400]
+        assert LIBERO_PRESETS["default"]["max_episode_steps"] == openpi
         for preset in LIBERO_PRESETS.values():
-            assert preset["num_steps_wait"] == 10
-        openpi = LIBERO_PRESETS["openpi"]
-        assert (openpi["render_size"], openpi["resolution"]) == (256, 224)
+            assert (preset["num_steps_wait"], preset["seed"]) == (10, 7)
+            assert preset["cameras"] == list(LIBERO_CAMERAS)
+
+    def test_protocol_rendering(self) -> None:
+        sizes = {name: (p["render_size"], p["resolution"]) for name, p in LIBERO_PRESETS.items()}
+        assert sizes == {
+            "default": (128, 128),
+            "openpi": (256, 224),
+            "univla": (256, 224),
+            "lerobot": (256, 256),
+        }
+        default = LIBERO_PRESETS["default"]
+        assert default["init_state_mode"] == "fixed"
+        assert not (default["shadows"] or default["reflections"] or default["hard_reset"])
+        for name in ("openpi", "univla", "lerobot"):
+            evaluation = LIBERO_PRESETS[name]
+            assert evaluation["init_state_mode"] == "cycle"
+            assert evaluation["shadows"] and evaluation["reflections"] and evaluation["hard_reset"]
 
 
 class TestErrors:

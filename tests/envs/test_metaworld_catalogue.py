@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
 
+import hydra
 import metaworld.env_dict
 import pytest
-import yaml
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 
 from dlam.envs import (
     METAWORLD_CAMERAS,
@@ -16,11 +19,13 @@ from dlam.envs import (
     MT10_TASKS,
     MT50_TASKS,
     canonical_task,
+    make_metaworld_env,
     make_metaworld_env_from_preset,
     metaworld_instruction,
     validate_cameras,
 )
 from dlam.recipes import CONFIG_DIR
+from dlam.registry import Registry
 
 ENV_CONFIG_DIR = Path(CONFIG_DIR) / "env"
 PRESET_FILES = {
@@ -65,17 +70,41 @@ class TestTasks:
 
 
 class TestPresets:
-    @pytest.mark.parametrize("preset", sorted(PRESET_FILES))
-    def test_yaml_matches_python_preset(self, preset: str) -> None:
-        config = yaml.safe_load((ENV_CONFIG_DIR / PRESET_FILES[preset]).read_text())
-        assert config.pop("_target_") == "dlam.envs.make_metaworld_env"
-        assert config.pop("task") in MT50_TASKS
-        assert config == METAWORLD_PRESETS[preset]
+    """The presets are read from their hydra configs: names, builds, hand-checked values."""
+
+    def test_table(self) -> None:
+        assert isinstance(METAWORLD_PRESETS, Registry)
+        assert METAWORLD_PRESETS.kind == "MetaWorld preset"
+        assert list(METAWORLD_PRESETS) == list(PRESET_FILES)
+
+    @pytest.mark.parametrize("preset", list(PRESET_FILES))
+    def test_config_builds(self, preset: str) -> None:
+        config = OmegaConf.load(ENV_CONFIG_DIR / PRESET_FILES[preset])
+        factory = hydra.utils.instantiate(config, _partial_=True)
+        assert factory.func is make_metaworld_env
+        assert factory.keywords["task"] in MT50_TASKS
+        # every preset key is an argument of the factory (a misspelt key fails here)
+        inspect.signature(make_metaworld_env).bind("reach", **METAWORLD_PRESETS[preset])
+
+    @pytest.mark.parametrize("preset", list(PRESET_FILES))
+    def test_hydra_group_composes_to_preset(self, preset: str) -> None:
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
+            config = compose(overrides=[f"+env={Path(PRESET_FILES[preset]).stem}"])
+        values = OmegaConf.to_container(config.env, resolve=True)
+        assert values.pop("_target_") == "dlam.envs.make_metaworld_env"
+        assert values.pop("task") == "reach"
+        assert values == METAWORLD_PRESETS[preset]
 
     def test_protocol_values(self) -> None:
+        default = METAWORLD_PRESETS["default"]
+        assert (default["cameras"], default["resolution"]) == (["corner2", "gripperPOV"], 64)
         alam, lerobot = METAWORLD_PRESETS["alam"], METAWORLD_PRESETS["lerobot"]
         assert (alam["max_episode_steps"], alam["seed"], alam["cameras"]) == (200, 10, ["corner2"])
+        assert alam["camera_positions"] == {"corner2": [0.75, 0.075, 0.7]}
+        assert alam["terminate_on_success"] is False
         assert (lerobot["max_episode_steps"], lerobot["terminate_on_success"]) == (400, True)
+        assert lerobot["cameras"] == ["corner2"] and "camera_positions" not in lerobot
+        assert all(type(preset["seed"]) is int for preset in METAWORLD_PRESETS.values())
 
     def test_unknown_preset_lists_choices(self) -> None:
         with pytest.raises(ValueError, match="unknown MetaWorld preset 'libero'.*alam"):

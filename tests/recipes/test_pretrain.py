@@ -14,10 +14,10 @@ import pytest
 import torch
 import yaml
 from hydra import compose, initialize_config_dir
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from tiny_model import TINY_MODEL_SIZES
 
-from dlam.modules import MODEL_PRESETS
+from dlam.modules import MODEL_PRESETS, ModelConfig, build_model
 from dlam.objectives import DLAMLoss
 from dlam.recipes import CONFIG_DIR
 from dlam.recipes.pretrain import run
@@ -25,6 +25,7 @@ from dlam.training import (
     CheckpointError,
     NonFiniteLossError,
     load_pretrained,
+    make_model_config,
     read_checkpoint_config,
     read_csv_scalars,
 )
@@ -65,10 +66,37 @@ def _restore_threads():
 
 
 class TestConfigs:
-    @pytest.mark.parametrize("name", sorted(MODEL_PRESETS))
-    def test_model_size_files_match_presets(self, name):
-        values = yaml.safe_load((Path(CONFIG_DIR) / "model_size" / f"{name}.yaml").read_text())
-        assert values == MODEL_PRESETS[name].to_dict()
+    def test_model_presets_are_the_model_size_group(self):
+        names = {p.stem for p in (Path(CONFIG_DIR) / "model_size").glob("*.yaml")}
+        assert list(MODEL_PRESETS) == ["cpu", "paper"] and set(MODEL_PRESETS) == names
+        assert all(isinstance(config, ModelConfig) for config in MODEL_PRESETS.values())
+
+    @pytest.mark.parametrize("name", ["cpu", "paper"])
+    def test_model_size_group_composes_to_preset(self, name):
+        """The group as hydra composes it, read as the recipe reads it."""
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
+            cfg = compose("pretrain", overrides=[f"model_size={name}"])
+        values = OmegaConf.to_container(cfg.model_size, resolve=True)
+        assert make_model_config(values) == MODEL_PRESETS[name]
+
+    def test_model_preset_values(self):
+        cpu, paper = MODEL_PRESETS["cpu"], MODEL_PRESETS["paper"]
+        assert cpu == ModelConfig()  # the CPU preset is the dataclass default
+        sizes = ("image_size", "patch_size", "width", "encoder_depth", "decoder_depth")
+        assert [getattr(paper, field) for field in sizes] == [224, 16, 768, 12, 12]
+        assert (paper.num_heads, paper.num_latents, paper.latent_dim) == (12, 7, 128)
+        assert (cpu.num_latents, cpu.latent_dim, cpu.width) == (4, 32, 192)
+        for config in (cpu, paper):
+            assert type(config.mlp_ratio) is float and type(config.log_var_min) is float
+            assert type(config.image_size) is int and config.quantize is False
+
+    @pytest.mark.parametrize("name", ["cpu", "paper"])
+    def test_model_preset_builds(self, name):
+        with torch.device("meta"):  # shapes only: the paper size without its memory
+            encoder, decoder = build_model(MODEL_PRESETS[name], "dlam")
+        width = MODEL_PRESETS[name].width
+        for network in (encoder, decoder):
+            assert sum(p.numel() for p in network.parameters()) > width * width
 
     def test_one_model_file_per_variant(self):
         names = {p.stem for p in (Path(CONFIG_DIR) / "model").glob("*.yaml")}

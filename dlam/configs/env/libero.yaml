@@ -1,6 +1,7 @@
 # LIBERO task env for data collection (dlam.envs.make_libero_env); both cameras at 128 px with
 # the fast render settings (no shadows, no reflections, soft resets). Needs the libero extra.
-# Mirrors dlam.envs.LIBERO_PRESETS["default"]; tests check that the two agree.
+# The one source of dlam.envs.LIBERO_PRESETS["default"] (read without _target_, suite, task_id
+# and init_state_id).
 # Override the task on the command line: env.suite=libero_goal env.task_id=3
 _target_: dlam.envs.make_libero_env
 suite: libero_spatial

@@ -1,5 +1,5 @@
 # LeRobot LIBERO protocol: 256 px frames, step limits 280 / 280 / 300 / 520 / 400, 10 episodes
-# per task (an evaluation setting). Mirrors dlam.envs.LIBERO_PRESETS["lerobot"].
+# per task (an evaluation setting). The one source of dlam.envs.LIBERO_PRESETS["lerobot"].
 _target_: dlam.envs.make_libero_env
 suite: libero_spatial
 task_id: 0

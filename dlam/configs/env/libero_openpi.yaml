@@ -3,7 +3,7 @@
 # limits; seed 7. 50 trials per task, one per fixed init state (init_state_mode: cycle walks
 # them in order), replan every 5 steps: evaluation settings, not env settings.
 # robosuite's own rendering (shadows, reflections, hard resets) as in the original evaluation.
-# Mirrors dlam.envs.LIBERO_PRESETS["openpi"].
+# The one source of dlam.envs.LIBERO_PRESETS["openpi"].
 _target_: dlam.envs.make_libero_env
 suite: libero_spatial
 task_id: 0

@@ -1,5 +1,6 @@
 # UniVLA LIBERO protocol: as openpi but longer step limits (240 / 300 / 320 / 550; UniVLA gives
-# none for libero_90, so that suite raises). Mirrors dlam.envs.LIBERO_PRESETS["univla"].
+# none for libero_90, so that suite raises).
+# The one source of dlam.envs.LIBERO_PRESETS["univla"].
 _target_: dlam.envs.make_libero_env
 suite: libero_spatial
 task_id: 0

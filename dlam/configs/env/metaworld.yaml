@@ -1,5 +1,5 @@
 # MetaWorld MT50 task env for data collection (dlam.envs.make_metaworld_env).
-# Mirrors dlam.envs.METAWORLD_PRESETS["default"]; tests check that the two agree.
+# The one source of dlam.envs.METAWORLD_PRESETS["default"] (read without _target_ and task).
 # Override the task on the command line: env.task=drawer-open
 _target_: dlam.envs.make_metaworld_env
 task: reach

@@ -2,7 +2,7 @@
 # seed 10, one third-person corner2 camera moved to the release's position, action horizon 5
 # replanned every 5 steps (the last two are evaluation settings, not env settings).
 # Episode success = info["success"] at any step. The resolution is not fixed by the protocol.
-# Mirrors dlam.envs.METAWORLD_PRESETS["alam"].
+# The one source of dlam.envs.METAWORLD_PRESETS["alam"].
 _target_: dlam.envs.make_metaworld_env
 task: reach
 cameras: [corner2]

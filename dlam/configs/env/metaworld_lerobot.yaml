@@ -1,6 +1,6 @@
 # LeRobot protocol: corner2 camera (flipped on both axes, as every corner camera here),
 # 10 episodes per task (evaluation setting), episode length 400, termination on success.
-# Mirrors dlam.envs.METAWORLD_PRESETS["lerobot"].
+# The one source of dlam.envs.METAWORLD_PRESETS["lerobot"].
 _target_: dlam.envs.make_metaworld_env
 task: reach
 cameras: [corner2]

@@ -1,5 +1,5 @@
 # CPU default: 64 px frames, width 192, 4 + 4 blocks, K = 4, d = 32 (about 4 M parameters).
-# Fields of dlam.modules.ModelConfig; must equal MODEL_PRESETS['cpu'] (tested).
+# Fields of dlam.modules.ModelConfig; the one source of dlam.modules.MODEL_PRESETS['cpu'].
 image_size: 64
 patch_size: 8
 channels: 3

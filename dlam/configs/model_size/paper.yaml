@@ -1,5 +1,5 @@
 # Paper-sized: 224 px, ViT-B-like width 768, 12 + 12 blocks, K = 7, d = 128 (public ALAM release).
-# Fields of dlam.modules.ModelConfig; must equal MODEL_PRESETS['paper'] (tested).
+# Fields of dlam.modules.ModelConfig; the one source of dlam.modules.MODEL_PRESETS['paper'].
 image_size: 224
 patch_size: 16
 channels: 3
