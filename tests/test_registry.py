@@ -99,7 +99,9 @@ class TestLazyEntries:
 #: Every registry of the package, as ``"module:name"``.
 PACKAGE_REGISTRIES = (
     "dlam.data:COLLECTION_SOURCES",
+    "dlam.envs:LIBERO_PRESETS",
     "dlam.envs:METAWORLD_PRESETS",
+    "dlam.eval:POLICY_BENCHMARKS",
     "dlam.eval.libero_protocol:LIBERO_POLICY_PROTOCOLS",
     "dlam.eval.policy_protocol:POLICY_PROTOCOLS",
     "dlam.training:DATA_SOURCES",
