@@ -73,6 +73,7 @@ __all__ = [
     "RECON_KEY",
     "STATE_KEY",
     "SUCCESS_KEY",
+    "VIEW_KEY",
     "code_key",
     "frame_window_key",
     "generated_latent_key",
@@ -92,6 +93,9 @@ EPISODE_KEY = "episode"
 INDEX_KEY = "index"
 #: Frame gap k ``[B]``.
 GAP_KEY = "gap"
+#: Index into the triplet sampler's ``cameras`` of the camera each triplet comes from, int64
+#: ``[B]``.
+VIEW_KEY = "view"
 #: Success flag of an env step ``[.., 1]``.
 SUCCESS_KEY = "success"
 #: Root of the per-pair posteriors.

@@ -23,7 +23,7 @@ from torchrl.data.replay_buffers.samplers import Sampler
 from torchrl.envs import Transform
 
 from dlam.data.dataset import EpisodeDataset, load_dataset
-from dlam.keys import EPISODE_KEY, GAP_KEY, INDEX_KEY, PIXELS_KEY, image_key
+from dlam.keys import EPISODE_KEY, GAP_KEY, INDEX_KEY, PIXELS_KEY, VIEW_KEY, image_key
 
 __all__ = [
     "VIEW_KEY",
@@ -36,9 +36,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-#: Index into the sampler's ``cameras`` of the camera each triplet comes from, int64 ``[B]``.
-VIEW_KEY = "view"
 
 
 @dataclass(frozen=True)

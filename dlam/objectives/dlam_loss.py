@@ -10,7 +10,7 @@ from tensordict.nn import TensorDictSequential
 from tensordict.utils import NestedKey
 from torchrl.objectives import LossModule
 
-from dlam.keys import FORWARD_PAIRS, LATENT_KEY, PAIRS, PIXELS_KEY, loc_key, log_var_key
+from dlam.keys import FORWARD_PAIRS, LATENT_KEY, PAIRS, PIXELS_KEY, code_key, loc_key, log_var_key
 from dlam.modules.decoder import SourceConditionedDecoder
 from dlam.modules.encoder import TransitionEncoder
 from dlam.modules.quantizer import VectorQuantizer
@@ -240,7 +240,7 @@ class DLAMLoss(LossModule):
             vq = torch.stack(
                 [td.get((LATENT_KEY, p, "vq_loss")).mean() for p in FORWARD_PAIRS]
             ).mean()
-            codes = torch.stack([td.get((LATENT_KEY, p, "code")) for p in FORWARD_PAIRS])
+            codes = torch.stack([td.get(code_key(p)) for p in FORWARD_PAIRS])
             out.set("loss_vq", self.vq_coef * vq)
             out.set(
                 "perplexity", VectorQuantizer.perplexity(codes, self.encoder.quantizer.num_codes)
