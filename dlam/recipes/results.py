@@ -12,6 +12,9 @@ the compact store that is committed (``docs/results/<bench>/``: ``run_info.json`
 ``seed<s>.json``, the first seed's figures). *Render* builds the document from the store alone,
 so the committed doc can be regenerated without rerunning anything. No number in the document is
 typed: the prose of ``docs/results/notes.md`` is included verbatim and carries none.
+
+Which experiments there are, their order, titles and prose are data: one config file per
+experiment under ``dlam/configs/experiment/`` (:func:`dlam.eval.load_experiments`).
 """
 
 from __future__ import annotations
@@ -25,304 +28,17 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
+from dlam.eval.experiments import Experiment, load_experiments
 from dlam.eval.results_doc import load_benchmark, policy_tables, render_benchmark
 from dlam.training.checkpoint import CHECKPOINTS_DIR
 
 __all__ = [
-    "BENCHMARKS",
-    "POLICY_BENCHMARKS",
     "gather_bench",
     "gather_benchmark",
     "gather_policies",
     "main",
     "render_document",
 ]
-
-#: The candidate protocol's environment for scripts/results/metaworld.sh (issue 7): the noisy
-#: wrist-camera data and its pretraining departures, and the same with a fifth of the paper's
-#: relation weights.
-_NOISY_DATA_ENV = "NOISE=0.5 DATA=runs/results/metaworld_gripper_noisy/data"
-_NOISY_NORM_EXTRA = "model.scale_invariant_relations=true model_size.decoder_latent_norm=true"
-_NOISY_NORM_ENV = f'{_NOISY_DATA_ENV} EXTRA="{_NOISY_NORM_EXTRA}"'
-_REL001_ENV = (
-    f'{_NOISY_DATA_ENV} EXTRA="{_NOISY_NORM_EXTRA} model.comp_coef=0.01 model.rev_coef=0.01"'
-)
-
-
-def _rel001_links(variants_by_seed: dict[int, tuple[str, ...]]) -> str:
-    """The ``REUSE`` links of scripts/results/metaworld.sh to the runs in the rel001 section's
-    folder, ``{seed: variants}`` in the script's seed-then-variant order."""
-    return " ".join(
-        f"seed{s}/{v}=runs/results/metaworld_gripper_noisy_norm_3000_rel001/seed{s}/{v}"
-        for s, variants in variants_by_seed.items()
-        for v in variants
-    )
-
-
-#: The variants with relation terms, in the scripts' order.
-_RELATION_VARIANTS = ("alam", "dlam_mean_only", "dlam_rho0", "dlam")
-
-#: ``{folder: (title, description, show the paper-style comparison)}``, in document order.
-BENCHMARKS: dict[str, tuple[str, str, bool]] = {
-    "synthetic": (
-        "Synthetic benchmark: panning video with a known displacement",
-        "A camera pans over a random texture with a per-episode velocity "
-        "(`dlam.data.make_translation_video`), so every transition has a ground-truth "
-        "displacement that composes additively and reverses by negation. Made by "
-        "`scripts/results/synthetic.sh`; held-out windows come from a video of another seed.",
-        True,
-    ),
-    "protocol": (
-        "Protocol ablation: why the encoder fuses the two frames early",
-        "The same synthetic runs (seed 0) against the same variants with the paper-style late "
-        "fusion (each frame tokenized and encoded, queries attend over both), same budget. Made by "
-        "`scripts/results/protocol.sh`.",
-        False,
-    ),
-    "metaworld": (
-        "MetaWorld MT50 scripted-expert video",
-        "All 50 MT50 tasks, scripted experts, corner2 camera, 64 px, frame gap k = 10; held-out "
-        "windows come from held-out episodes. Made by `scripts/results/metaworld.sh`.",
-        True,
-    ),
-    "metaworld_gripper": (
-        "MetaWorld with the wrist camera (gripperPOV): a protocol probe",
-        "The same data recipe (tasks, episodes, gap) as the MetaWorld benchmark, filmed by the "
-        "camera on the gripper, so that the arm's motion moves the whole frame (as the pan does "
-        "in the synthetic benchmark). It was trained for more steps than the corner2 runs (see "
-        "below), so camera and budget are confounded. Made by `CAMERA=gripperPOV "
-        "STEPS=1500 OUT=runs/results/metaworld_gripper "
-        "scripts/results/metaworld.sh`.",
-        True,
-    ),
-    "libero": (
-        "LIBERO-Object scripted-expert video",
-        "All 10 LIBERO-Object tasks, the pick-and-place expert's rollouts from fixed init "
-        "states (three per task, all successful), agent-view camera, 64 px, frame gap k = 10, "
-        "the paper's presets; held-out windows come from held-out episodes. Two variants "
-        '(lam, dlam) for the budget of one session. Made by `VARIANTS="lam dlam" '
-        "scripts/results/libero.sh`.",
-        True,
-    ),
-    "libero_policy": (
-        "LIBERO-Object demonstrations from sampled placements",
-        "The demonstrations of the LIBERO policy transfer below: the pick-and-place expert on "
-        "all 10 LIBERO-Object tasks, ten episodes per task, each from a placement LIBERO "
-        "samples with the episode's seed (not one of the 50 evaluation init states), agent "
-        "view at 64 px rendered as the openpi evaluation renders (256 px, shadows and "
-        "reflections); frame gap k = 10, the paper's presets, held-out episodes. lam and dlam "
-        "are pretrained on its video and their frozen encoders label the policies' latent "
-        "targets. Made by `scripts/results/libero_policy.sh`.",
-        True,
-    ),
-    "synthetic_scale_invariant": (
-        "Departure probe: scale-invariant relation losses on the synthetic benchmark",
-        "`model.scale_invariant_relations=true` (a departure from the paper, off in the presets): "
-        "the composition and reversal losses measure their mean error relative to the size of "
-        "the means, so that shrinking the latent towards 0 no longer satisfies them. The "
-        "variants with relation terms that the issue-7 acceptance names (alam, dlam), seed 0, "
-        "otherwise the synthetic benchmark's exact protocol and budget; compare with seed 0 of "
-        'the synthetic tables. Made by `VARIANTS="alam dlam" SEEDS=0 '
-        "EXTRA=model.scale_invariant_relations=true OUT=runs/results/synthetic_scale_invariant "
-        "scripts/results/synthetic.sh`.",
-        True,
-    ),
-    "metaworld_gripper_si": (
-        "Departure probe: scale-invariant relation losses on MetaWorld with the wrist camera",
-        "The wrist-camera probe's data, budget and seed with `model.scale_invariant_relations="
-        "true`. Only variants with relation terms change under the switch, so lam and "
-        "dlam_no_relations are the wrist-camera probe's own runs (linked, not retrained); "
-        "alam, dlam_mean_only, dlam_rho0 and dlam are retrained with it. Made by "
-        "`CAMERA=gripperPOV STEPS=1500 DATA=runs/results/metaworld_gripper/data "
-        "OUT=runs/results/metaworld_gripper_si EXTRA=model.scale_invariant_relations=true "
-        "scripts/results/metaworld.sh` (with lam and dlam_no_relations linked from "
-        "runs/results/metaworld_gripper/seed0).",
-        True,
-    ),
-    "metaworld_gripper_probes": (
-        "Wrist-camera protocol probes: budget, source masking, learning rate, the prior",
-        "One knob at a time on the wrist-camera video, everything else as in the "
-        "scale-invariant probe above, all compared on the same held-out windows: dlam with "
-        "`model.scale_invariant_relations=true` at 1500 steps (that probe's run, linked, and "
-        "runs with training seeds 1 and 2), 3000 and 6000 steps (the learning-rate schedule "
-        "spans each run), at 1500 steps with half the decoder's source tokens masked in "
-        "training (`model_size.decoder_source_mask_ratio=0.5`), with twice the learning rate "
-        "and with the prior ramped in over the first 750 steps "
-        "(`model.prior_warmup_steps=750`, KL annealing, a departure); dlam_no_relations at "
-        "1500 steps (the wrist-camera probe's run, linked), with the KL prior switched off "
-        "(`model.prior_coef=0`), which asks whether the prior is what collapses it, and with "
-        "the prior ramped in the same way. Made by "
-        "`scripts/results/wrist_probes.sh`; the 3000-step, masked and learning-rate runs were "
-        "made first by `scripts/protocol_probe.sh` with the same overrides and moved in. The "
-        "masked run was paused while the chunk-latency benchmark ran, so it has no cost row; "
-        "the others ran next to one other job, except the linked 1500-step dlam run, which "
-        "shared the two cores with several.",
-        False,
-    ),
-    "metaworld_gripper_probes2": (
-        "Wrist-camera probes: the decoder's access to the latent",
-        "lam and dlam (with `model.scale_invariant_relations=true`) on the wrist-camera video at "
-        "1500 steps, each with `model_size.decoder_latent_broadcast=true` (a departure: a "
-        "linear map of all K·d means is added to every source token of the decoder, a path to "
-        "the latent that does not wait for attention to learn to read the K latent tokens) and "
-        "without it (the wrist-camera and scale-invariant probes' own runs, linked). Made by "
-        "`ROUND=2 scripts/results/wrist_probes.sh`; the two broadcast runs were finished outside "
-        "the script (its job was stopped while they trained), so their wall times run from "
-        "their logs' first line to the end of the process.",
-        False,
-    ),
-    "metaworld_gripper_noisy": (
-        "MetaWorld with the wrist camera, experts with held action noise",
-        "The wrist-camera recipe (all 50 tasks, two episodes each, 150 steps, gripperPOV, "
-        "64 px, k = 10) with Gaussian noise of standard deviation 0.5 added to the scripted "
-        "experts' actions, each draw held for 10 steps (`data.action_noise_std=0.5 "
-        "data.action_noise_hold_steps=10`, a change of the data, not of the method). A "
-        "scripted expert is a function of the state, so on clean expert video the next frames "
-        "follow largely from the current one, and a clean episode ends in a robot that holds "
-        "still; held noise makes the motion over a gap something the source frame does not "
-        "reveal, as a human operator's is. The probe target is the executed (noisy) action. "
-        "lam, dlam_no_relations and dlam with scale-invariant relations, seed 0. Made by "
-        "`CAMERA=gripperPOV STEPS=1500 NOISE=0.5 OUT=runs/results/metaworld_gripper_noisy "
-        'EXTRA=model.scale_invariant_relations=true VARIANTS="lam dlam_no_relations dlam" '
-        "scripts/results/metaworld.sh`; the collection was run first by hand with the "
-        "script's collect overrides, and its wall time is the process's elapsed time.",
-        False,
-    ),
-    "metaworld_gripper_noisy_probes": (
-        "Noisy-expert probes: DLAM's prior, the decoder reading the means at unit scale, seeds",
-        "On the noisy-expert wrist-camera video above, against its lam and dlam runs (linked), "
-        "all dlam runs with scale-invariant relations, 1500 steps unless named: dlam with "
-        "training seed 1; dlam with its KL prior switched off (`model.prior_coef=0`); dlam with "
-        "`model_size.decoder_latent_norm=true` (a departure: the decoder divides the means by "
-        "one scalar, their root mean square over the batch in training and a running average "
-        "of it in evaluation, so that the scale to which the KL prior shrinks them does not set "
-        "how strongly the decoder can use them; z = 0 still decodes as z = 0) with training "
-        "seeds 0, 1 and 2, at 3000 steps, and with the composition and reversal weights ramped "
-        "in over the first 750 steps (`model.relation_warmup_steps=750`). Made by "
-        "`ROUND=3 scripts/results/wrist_probes.sh`.",
-        False,
-    ),
-    "metaworld_gripper_noisy_norm": (
-        "The six variants on the noisy-expert wrist-camera video, the decoder reading the means "
-        "at unit scale",
-        "The candidate protocol of issue 7, every variant with the same settings: the "
-        "noisy-expert wrist-camera video, early fusion, `model.scale_invariant_relations=true` "
-        "and `model_size.decoder_latent_norm=true` (both departures; the first changes only "
-        "variants with relation terms), 1500 steps, seed 0. The dlam row is the noisy-expert "
-        "probes' dlam_latent_norm run (linked: the same overrides; `REUSE=\"seed0/dlam=runs/"
-        'results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm"` makes the link after '
-        "checking that its saved config is this run's). Made by "
-        f"`CAMERA=gripperPOV STEPS=1500 {_NOISY_NORM_ENV} "
-        "OUT=runs/results/metaworld_gripper_noisy_norm scripts/results/metaworld.sh`.",
-        True,
-    ),
-    "metaworld_gripper_noisy_norm_3000": (
-        "The six variants under the candidate protocol at 3000 steps",
-        "The section above with twice the steps: 3000 per variant, seed 0, each variant "
-        "trained anew except dlam, whose row is the noisy-expert probes' dlam_latent_norm_3000 "
-        "run (linked by the script after checking that its saved config is this run's). Made by "
-        f"`CAMERA=gripperPOV STEPS=3000 {_NOISY_NORM_ENV} "
-        'OUT=runs/results/metaworld_gripper_noisy_norm_3000 REUSE="seed0/dlam=runs/results/'
-        'metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000" '
-        "scripts/results/metaworld.sh`.",
-        True,
-    ),
-    "metaworld_gripper_noisy_norm_3000_seeds": (
-        "LAM, ALAM and DLAM over three training seeds under the candidate protocol at 3000 steps",
-        "The section above for lam, alam and dlam (the paper's main comparison) with training "
-        "seeds 0, 1 and 2 (the data and the "
-        "held-out windows are the same in every seed; seed 0 is the section above's runs, "
-        "linked by the script after checking their saved configs). Made by "
-        f"`CAMERA=gripperPOV STEPS=3000 {_NOISY_NORM_ENV} "
-        'OUT=runs/results/metaworld_gripper_noisy_norm_3000_seeds VARIANTS="lam alam dlam" '
-        'SEEDS="0 1 2" REUSE="seed0/lam=runs/results/metaworld_gripper_noisy_norm_3000/'
-        "seed0/lam seed0/alam=runs/results/metaworld_gripper_noisy_norm_3000/seed0/alam "
-        'seed0/dlam=runs/results/metaworld_gripper_noisy_probes/seed0/dlam_latent_norm_3000" '
-        "scripts/results/metaworld.sh`.",
-        True,
-    ),
-    "metaworld_gripper_noisy_norm_3000_rel001": (
-        "ALAM and DLAM with a fifth of the paper's relation weights, three training seeds",
-        "The section above's alam and dlam with the composition and reversal weights at 0.01 "
-        "instead of the paper's 0.05 (`model.comp_coef=0.01 model.rev_coef=0.01`), training "
-        "seeds 0, 1 and 2, everything else the same. With `scale_invariant_relations` each "
-        "relation term is a relative error, not the paper's absolute discrepancy between means "
-        "whose size the prior sets, so the paper's weight does not carry over to it; and in the "
-        "section above ALAM, which is LAM with relation terms, has the smaller gap over z = 0 "
-        f"in every seed. Made by `CAMERA=gripperPOV STEPS=3000 {_REL001_ENV} "
-        'OUT=runs/results/metaworld_gripper_noisy_norm_3000_rel001 VARIANTS="alam dlam" '
-        'SEEDS="0 1 2" scripts/results/metaworld.sh` (run as one job per variant with '
-        "`PRETRAIN_ONLY=1`, then once more for the comparisons).",
-        True,
-    ),
-    "metaworld_gripper_noisy_norm_3000_rel001_ablation": (
-        "The four variants with relation terms at a fifth of the paper's relation weights "
-        "(seeds 0 and 1)",
-        "The section above's seeds 0 and 1 with dlam_mean_only and dlam_rho0 trained the same "
-        "way, so that the ablation rows share the weights (alam and dlam are the section "
-        "above's runs; the script links every run after checking its saved config). Made by "
-        f"`CAMERA=gripperPOV STEPS=3000 {_REL001_ENV} "
-        "OUT=runs/results/metaworld_gripper_noisy_norm_3000_rel001_ablation "
-        'VARIANTS="alam dlam_mean_only dlam_rho0 dlam" SEEDS="0 1" REUSE="'
-        + _rel001_links({0: _RELATION_VARIANTS, 1: _RELATION_VARIANTS})
-        + '" scripts/results/metaworld.sh` (dlam_mean_only and dlam_rho0 were pretrained into '
-        "the section above's folder with `PRETRAIN_ONLY=1`).",
-        True,
-    ),
-    "metaworld_gripper_candidate": (
-        "The six variants under the candidate protocol at a fifth of the paper's relation "
-        "weights, three training seeds",
-        "The candidate protocol of issue 7 as one table: all six variants, the noisy-expert "
-        "wrist-camera video, early fusion, `model.scale_invariant_relations=true`, "
-        "`model_size.decoder_latent_norm=true`, relation weights 0.01 (inert for lam and "
-        "dlam_no_relations, which have no relation terms), 3000 steps, training seeds 0, 1 and "
-        "2, every seed compared on the same held-out windows. alam and dlam (every seed) and "
-        "dlam_mean_only and dlam_rho0 (seeds 0 and 1) are the two sections above's runs, linked "
-        "by the script after checking their saved configs; lam, dlam_no_relations and seed 2 "
-        "of dlam_mean_only and dlam_rho0 were pretrained for it, in two jobs side by side with "
-        "`PRETRAIN_ONLY=1`. Made by "
-        f"`CAMERA=gripperPOV STEPS=3000 {_REL001_ENV} "
-        'OUT=runs/results/metaworld_gripper_candidate SEEDS="0 1 2" REUSE="'
-        + _rel001_links({0: _RELATION_VARIANTS, 1: _RELATION_VARIANTS, 2: ("alam", "dlam")})
-        + '" scripts/results/metaworld.sh`.',
-        True,
-    ),
-}
-
-#: ``{store folder: (source folder under runs/results, encoder benchmark, title, description)}``:
-#: the policy evaluations, after the pretraining benchmarks; the encoder benchmark's collapse
-#: verdicts label the latent streams.
-POLICY_BENCHMARKS: dict[str, tuple[str, str, str, str]] = {
-    "policy": (
-        "policy",
-        "metaworld",
-        "Policy transfer on MetaWorld",
-        "Flow-matching policies trained on the expert episodes of the MetaWorld benchmark "
-        "above (same data, steps and seed), the joint ones with the latent means of that "
-        "benchmark's frozen encoders as extra targets; only actions are executed. Made by "
-        "`scripts/results/policy.sh`.",
-    ),
-    "policy_mt50": (
-        "policy_mt50",
-        "metaworld",
-        "Policy transfer on MetaWorld: all four tiers (MT50)",
-        "The policies of the section above, not retrained, evaluated on all 50 MT50 tasks "
-        "(fewer episodes per task), so that every tier of the paper's Table 1 has a value. "
-        "Made by `TRAINED=runs/results/policy SUITE=mt50 EPISODES=2 "
-        "OUT=runs/results/policy_mt50 scripts/results/policy.sh`.",
-    ),
-    "libero_policy_eval": (
-        "libero_policy/policies",
-        "libero_policy",
-        "Policy transfer on LIBERO-Object",
-        "Flow-matching policies trained on the LIBERO-Object demonstrations of the benchmark "
-        "above (sampled placements, so the evaluation's fixed init states are unseen; same "
-        "data, steps and seed), the joint ones with the latent means of its frozen encoders "
-        "as extra targets, evaluated with the openpi protocol's reduced trials; only actions "
-        "are executed. Goal and Long have no scripted expert, so no demonstrations and no "
-        "evaluation. Made by `scripts/results/libero_policy.sh`.",
-    ),
-}
 
 _FIGURES = {
     "relations_vs_span.png": "relations_vs_span.png",
@@ -498,8 +214,19 @@ def _experts_section(folder: Path) -> str:
     )
 
 
-def render_document(store: Path, doc: Path) -> str:
-    """The whole document from the store (benchmarks without a folder are left out)."""
+def render_document(
+    store: Path, doc: Path, experiments: tuple[Experiment, ...] | None = None
+) -> str:
+    """The whole document from the store, one section per experiment in document order
+    (experiments without a folder in the store are left out).
+
+    Args:
+        store (Path): the results store (``docs/results``).
+        doc (Path): where the document will be written (figure links are relative to its folder).
+        experiments (tuple of Experiment, optional): defaults to :func:`load_experiments`.
+    """
+    if experiments is None:
+        experiments = load_experiments()
     notes = store / "notes.md"
     parts = [
         "# Results",
@@ -513,24 +240,29 @@ def render_document(store: Path, doc: Path) -> str:
     if notes.is_file():
         parts.append(notes.read_text().strip())
     encoders: dict[str, dict[str, str]] = {}
-    for name, (title, description, comparison) in BENCHMARKS.items():
-        folder = store / name
+    for experiment in experiments:
+        folder = store / experiment.name
         if not (folder / "run_info.json").is_file():
+            continue
+        if experiment.kind == "policy":
+            collapsed = encoders.get(str(experiment.encoder_benchmark), {})
+            parts.append(
+                _policy_section(folder, collapsed, experiment.title, experiment.description)
+            )
             continue
         bench = load_benchmark(folder, figures_relative_to=doc.parent)
         parts.append(
-            render_benchmark(bench, title=title, description=description, comparison=comparison)
+            render_benchmark(
+                bench,
+                title=experiment.title,
+                description=experiment.description,
+                comparison=experiment.comparison,
+            )
         )
-        encoders[name] = {
+        encoders[experiment.name] = {
             v: f"collapsed in {c}/{len(bench.seeds)} seeds"
             for v, c in ((v, bench.collapsed_count(v)) for v in bench.variants)
         }
-    for name, (_, encoder_bench, title, description) in POLICY_BENCHMARKS.items():
-        if (store / name / "run_info.json").is_file():
-            section = _policy_section(
-                store / name, encoders.get(encoder_bench, {}), title, description
-            )
-            parts.append(section)
     if any((store / "experts").glob("*.txt")):
         parts.append(_experts_section(store / "experts"))
     if any((store / "bench").glob("*/*.txt")):
@@ -547,15 +279,19 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-gather", action="store_true", help="render from the store only")
     args = parser.parse_args(argv)
     if not args.no_gather:
-        for name in BENCHMARKS:
-            source = args.runs / name
-            if (source / "run_info.json").is_file():
-                found = gather_benchmark(source, args.store / name)
-                print(f"[dlam-results] {name}: {found} seed(s) from {source}")
-        for name, (source, *_) in POLICY_BENCHMARKS.items():
-            if (args.runs / source / "run_info.json").is_file():
-                found = gather_policies(args.runs / source, args.store / name)
-                print(f"[dlam-results] {name}: {found} seed(s) of policies from {source}")
+        for experiment in load_experiments():
+            name = experiment.name
+            if experiment.kind == "policy":
+                source = args.runs / str(experiment.source)
+                if (source / "run_info.json").is_file():
+                    found = gather_policies(source, args.store / name)
+                    print(
+                        f"[dlam-results] {name}: {found} seed(s) of policies from "
+                        f"{experiment.source}"
+                    )
+            elif (args.runs / name / "run_info.json").is_file():
+                found = gather_benchmark(args.runs / name, args.store / name)
+                print(f"[dlam-results] {name}: {found} seed(s) from {args.runs / name}")
         found = gather_bench(args.runs / "bench", args.store / "bench")
         print(f"[dlam-results] bench: {found} printout(s)")
     args.out.parent.mkdir(parents=True, exist_ok=True)
