@@ -144,3 +144,28 @@ class TestValidation:
         (tmp_path / "_order.yaml").write_text("order: [p, a]\n")
         with pytest.raises(ValueError, match=r"p\.yaml.*encoder_benchmark 'a'"):
             load_experiments(tmp_path)
+
+
+def test_main_gathers_each_experiment_and_renders_the_committed_doc(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    """``main`` walks the experiments: a pretrain one from ``runs/results/<name>``, a policy one
+    from its ``source``; with no seeds there, the store is untouched and renders the same doc."""
+    import json
+    import shutil
+
+    from dlam.recipes.results import main
+
+    if not (REPO / "docs" / "RESULTS.md").is_file():
+        pytest.skip("no docs/RESULTS.md in this checkout")
+    shutil.copytree(STORE, tmp_path / "docs" / "results")
+    policy = next(e for e in EXPERIMENTS if e.kind == "policy" and e.source != e.name)
+    for folder in ("synthetic", str(policy.source)):
+        (tmp_path / "runs" / "results" / folder).mkdir(parents=True)
+        (tmp_path / "runs" / "results" / folder / "run_info.json").write_text(json.dumps({}))
+    monkeypatch.chdir(tmp_path)
+    main([])
+    printed = capsys.readouterr().out
+    assert "[dlam-results] synthetic: 0 seed(s) from runs/results/synthetic" in printed
+    assert f"[dlam-results] {policy.name}: 0 seed(s) of policies from {policy.source}" in printed
+    assert (tmp_path / "docs" / "RESULTS.md").read_text() == (REPO / "docs/RESULTS.md").read_text()
