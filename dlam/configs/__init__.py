@@ -1,8 +1,9 @@
 """The hydra configs of the recipes, shipped inside the package (``pkg://dlam.configs``).
 
 One group per concern (``model/``, ``model_size/``, ``data/``, ``env/``, ``trainer/``, ``optim/``,
-``policy/``, ``logger/``, ``benchmark/``) and one primary config per recipe. The checkout's
-top-level ``configs`` is a link to this folder.
+``policy/``, ``logger/``, ``benchmark/``) and one primary config per recipe; ``experiment/``
+holds one file per experiment of ``docs/RESULTS.md`` (:func:`dlam.eval.load_experiments`). The
+checkout's top-level ``configs`` is a link to this folder.
 """
 
 from __future__ import annotations
