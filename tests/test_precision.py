@@ -92,10 +92,10 @@ def test_cuda_follows_native_bf16(monkeypatch: pytest.MonkeyPatch, native: bool,
 
 def test_slowdown_probe_measures_this_cpu() -> None:
     threads = torch.get_num_threads()
-    ratio = bf16_slowdown(size=128, repeats=3)
+    ratio = bf16_slowdown(size=256, repeats=5)
     assert torch.get_num_threads() == threads  # the probe's one thread is undone
     features = precision_module.cpu_features()
     if bf16_support("cpu").native:
         assert ratio < 3.0, ratio  # native bf16 is not much slower than fp32
     elif features["capability"] == "AVX2":
-        assert ratio > 2.0, ratio  # emulated: measured 13x (128) to 80x (1024) on an AVX2 EPYC
+        assert ratio > 2.0, ratio  # emulated: measured 51-80x at 256 on an AVX2 EPYC
