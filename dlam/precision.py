@@ -42,6 +42,7 @@ __all__ = [
     "bf16_slowdown",
     "cpu_features",
     "resolve_precision",
+    "slow_bf16_message",
 ]
 
 log = logging.getLogger(__name__)
@@ -203,20 +204,30 @@ def resolve_precision(
         else:
             precision = Precision("bf16", "bf16", device.type, f"requested bf16: {support.reason}")
             if not support.native and announce:
-                _warn_slow_bf16(device, support)
+                _warn_slow_bf16(device)
     if announce:
         log.info("%s", precision)
     return precision
 
 
-def _warn_slow_bf16(device: torch.device, support: Bf16Support) -> None:
+def slow_bf16_message(device: str | torch.device = "cpu") -> str | None:
+    """Why bf16 on ``device`` will be slow, with the slowdown measured on this CPU
+    (:func:`bf16_slowdown`), or ``None`` where bf16 is native."""
+    device = torch.device(device)
+    support = bf16_support(device)
+    if support.native:
+        return None
     if device.type == "cpu":
         slower = f"a bf16 matmul measured {bf16_slowdown():.0f}x slower than fp32 here"
     else:
         slower = "bf16 is emulated there"
-    warnings.warn(
+    return (
         f"precision=bf16 on a device without native bf16 ({support.reason}): {slower}; "
-        "precision=auto or precision=fp32 runs in fp32",
-        RuntimeWarning,
-        stacklevel=3,
+        "precision=auto or precision=fp32 runs in fp32"
     )
+
+
+def _warn_slow_bf16(device: torch.device) -> None:
+    message = slow_bf16_message(device)
+    if message is not None:
+        warnings.warn(message, RuntimeWarning, stacklevel=3)

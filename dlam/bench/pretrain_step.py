@@ -54,7 +54,7 @@ from dlam.data.synthetic import make_sprite_video, sample_sprite_triplets
 from dlam.modules import MODEL_PRESETS, ModelConfig, build_model
 from dlam.modules.transformer import Transformer
 from dlam.objectives.dlam_loss import DLAMLoss
-from dlam.precision import PRECISIONS, Precision, bf16_slowdown, bf16_support, resolve_precision
+from dlam.precision import PRECISIONS, Precision, resolve_precision, slow_bf16_message
 
 __all__ = [
     "StepBreakdown",
@@ -370,11 +370,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(machine_line())
     config = _config(args)
     precision = resolve_precision(args.precision, "cpu", announce=False)
-    if args.precision == "bf16" and not bf16_support("cpu").native:
-        print(
-            f"warning: bf16 is not native on this CPU: a bf16 matmul measured "
-            f"{bf16_slowdown():.0f}x slower than fp32 here; --precision auto runs fp32"
-        )
+    # printed, not only warned: the printout is the benchmark's record
+    slow = slow_bf16_message("cpu") if precision.bf16 else None
+    if slow is not None:
+        print(f"warning: {slow}")
     print(
         f"torch={torch.__version__} threads={threads} model_size={args.model_size} "
         f"variant={args.variant} attn={config.attn_impl} batch_size={args.batch_size} "

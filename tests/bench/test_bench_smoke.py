@@ -7,7 +7,7 @@ import re
 import pytest
 import torch
 
-from dlam.bench import pretrain_step
+import dlam.precision as precision_module
 from dlam.bench.__main__ import main as bench_main
 
 TINY = ["--image-size", "16", "--width", "48", "--depth", "1", "--batch-size", "2"]
@@ -54,7 +54,7 @@ def test_pretrain_step_forced_bf16_warns_without_native_bf16(
     fake_cpu, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     fake_cpu("avx2")
-    monkeypatch.setattr(pretrain_step, "bf16_slowdown", lambda: 80.0)
+    monkeypatch.setattr(precision_module, "bf16_slowdown", lambda: 80.0)
     bench_main(["pretrain-step", *TINY, "--steps", "1", "--warmup", "0", "--precision", "bf16"])
     lines = _lines(capsys)
     assert any("80x slower than fp32" in line for line in lines)
