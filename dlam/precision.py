@@ -164,7 +164,10 @@ class Precision:
         }
 
     def __str__(self) -> str:
-        return f"precision={self.name} (requested {self.requested}: {self.reason})"
+        # an explicit request's reason already starts with "requested <name>"
+        if self.requested == "auto":
+            return f"precision={self.name} (requested auto: {self.reason})"
+        return f"precision={self.name} ({self.reason})"
 
 
 def resolve_precision(

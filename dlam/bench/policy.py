@@ -129,7 +129,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         config, repeats=args.repeats, compiled=not args.no_compile, precisions=precisions
     )
     print(f"threads={threads}")
-    print(f"precision={precision.name} (requested {precision.requested}: {precision.reason})")
+    print(precision)
     if "bf16" not in precisions:
         print(
             f"bf16 not timed: not native on this CPU ({support.reason}); --precision bf16 forces it"

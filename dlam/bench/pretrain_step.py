@@ -382,7 +382,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         f"compile={args.compile}{f' mode={args.compile_mode}' if args.compile_mode else ''}"
     )
     start = time.perf_counter()
-    print(f"precision={precision.name} (requested {precision.requested}: {precision.reason})")
+    print(precision)
     result = run(
         config,
         precision=precision,
