@@ -171,7 +171,7 @@ BENCH_CPU_KINDS = {
     "amx": (
         "Intel Xeon with AMX",
         "`precision=auto` runs bf16 here. These printouts predate the line naming the CPU; their "
-        "one-thread bf16 matmul peak of about 1 TFLOP/s is AMX's.",
+        "one-thread bf16 matmul peak, far above the fp32 rate of any AVX CPU, is AMX's.",
     ),
     "avx512_bf16": ("CPU with AVX512-BF16", "`precision=auto` runs bf16 here."),
     "avx512": ("CPU with AVX-512, no native bf16", "`precision=auto` runs fp32 here."),
