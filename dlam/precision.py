@@ -65,6 +65,10 @@ class Bf16Support:
     reason: str
 
 
+#: The CPU features that multiply bf16 natively: :func:`cpu_features` key -> name.
+_NATIVE_BF16_FEATURES = {"amx": "AMX", "avx512_bf16": "AVX512-BF16"}
+
+
 def cpu_features() -> dict[str, Any]:
     """What torch reports about this CPU: ``capability`` (``"AVX2"``, ``"AVX512"``, ...),
     ``amx`` and ``avx512_bf16``."""
@@ -91,14 +95,8 @@ def bf16_support(device: str | torch.device = "cpu") -> Bf16Support:
         return Bf16Support(native, f"CUDA {name} (compute capability {major}.{minor}): {kind}")
     if device.type == "cpu":
         features = cpu_features()
-        found = [
-            name for key, name in (("amx", "AMX"), ("avx512_bf16", "AVX512-BF16")) if features[key]
-        ]
-        missing = [
-            f"no {name}"
-            for key, name in (("amx", "AMX"), ("avx512_bf16", "AVX512-BF16"))
-            if not features[key]
-        ]
+        found = [name for key, name in _NATIVE_BF16_FEATURES.items() if features[key]]
+        missing = [f"no {name}" for key, name in _NATIVE_BF16_FEATURES.items() if not features[key]]
         reason = ", ".join([f"CPU capability {features['capability']}", *found, *missing])
         return Bf16Support(bool(found), reason)
     return Bf16Support(False, f"{device.type} device: bf16 autocast not assumed native")
