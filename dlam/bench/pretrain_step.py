@@ -55,6 +55,7 @@ from dlam.modules import MODEL_PRESETS, ModelConfig, build_model
 from dlam.modules.transformer import Transformer
 from dlam.objectives.dlam_loss import DLAMLoss
 from dlam.precision import PRECISIONS, Precision, resolve_precision, slow_bf16_message
+from dlam.training.optim import gradient_step
 
 __all__ = [
     "StepBreakdown",
@@ -155,7 +156,8 @@ def build_step(
             ``"auto"`` on the CPU.
 
     Returns:
-        ``(step, loss)``: calling ``step()`` does forward, backward and an AdamW update.
+        ``(step, loss)``: calling ``step()`` does forward, backward, the gradient-norm measurement
+        and an AdamW update (:func:`dlam.training.gradient_step`, as the trainer does).
     """
     if precision is None:
         precision = resolve_precision("auto", "cpu", announce=False)
@@ -174,9 +176,7 @@ def build_step(
     def step() -> None:
         with precision.autocast():
             total = DLAMLoss.total(loss(batch))
-        optimizer.zero_grad(set_to_none=True)
-        total.backward()
-        optimizer.step()
+        gradient_step(total, optimizer)
 
     return step, loss
 

@@ -39,6 +39,7 @@ from dlam.training.metrics import MetricMeter
 from dlam.training.model import LOSS_OPTIONS, make_loss, make_model_config, split_model_group
 from dlam.training.optim import (
     WarmupCosine,
+    gradient_step,
     make_optimization,
     make_optimizer,
     make_scheduler,
@@ -97,6 +98,7 @@ __all__ = [
     "checkpoint_description",
     "cleanup_distributed",
     "distributed_session",
+    "gradient_step",
     "init_distributed",
     "load_policy",
     "load_pretrained",

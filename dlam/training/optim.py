@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import torch
@@ -12,6 +12,7 @@ from torch import nn
 __all__ = [
     "SCHEDULES",
     "WarmupCosine",
+    "gradient_step",
     "make_optimization",
     "make_optimizer",
     "make_scheduler",
@@ -163,3 +164,39 @@ def make_optimization(
         **{k: cfg[k] for k in _SCHEDULE_OPTIONS if k in cfg},
     )
     return optimizer, scheduler
+
+
+def gradient_step(
+    total: torch.Tensor,
+    optimizer: torch.optim.Optimizer,
+    params: Sequence[torch.Tensor] | None = None,
+    *,
+    max_norm: float = math.inf,
+    before_update: Callable[[torch.Tensor], None] | None = None,
+) -> torch.Tensor:
+    """One optimiser update from a scalar loss: zero the gradients, backward, clip, update.
+
+    The one place dlam calls ``optimizer.step()`` (the trainer and the step benchmark use it).
+
+    Args:
+        total: the scalar loss of the batch.
+        optimizer: steps ``params``.
+        params: whose gradient norm is clipped (default: every parameter of ``optimizer``).
+
+    Keyword Args:
+        max_norm: gradient-norm clip (``inf``: measure the norm, clip nothing).
+        before_update: called with the pre-clip gradient norm after backward and before the
+            update; raising there (the trainer's non-finite check) leaves the weights untouched.
+
+    Returns:
+        The gradient norm before clipping (a 0-dim tensor).
+    """
+    if params is None:
+        params = [p for group in optimizer.param_groups for p in group["params"]]
+    optimizer.zero_grad(set_to_none=True)
+    total.backward()
+    grad_norm = torch.nn.utils.clip_grad_norm_(params, max_norm)
+    if before_update is not None:
+        before_update(grad_norm)
+    optimizer.step()
+    return grad_norm

@@ -46,6 +46,7 @@ from dlam.training.data import BatchStream
 from dlam.training.distributed import DistributedContext, all_reduce_sum, wrap_ddp
 from dlam.training.logging import logger_resume_state, make_logger, truncate_csv_scalars
 from dlam.training.metrics import MetricMeter
+from dlam.training.optim import gradient_step
 
 __all__ = [
     "PRECISIONS",
@@ -434,21 +435,27 @@ class Trainer:
     def _update(self, batch: TensorDictBase, step: int) -> TensorDict:
         with self.precision.autocast():
             total, losses = self.objective(batch)
-        self.optimizer.zero_grad(set_to_none=True)
-        total.backward()
-        max_norm = self.config.grad_clip if self.config.grad_clip else math.inf
-        grad_norm = torch.nn.utils.clip_grad_norm_(self._params, max_norm)
         losses = losses.detach()
         losses.set("loss", total.detach())
-        losses.set("grad_norm", grad_norm.detach())
         cfg = self.config
-        if (
+        checked = (
             step % cfg.nan_check_every == 0
             or step % cfg.log_every == 0
             or (step % cfg.checkpoint_every == 0 or step == cfg.steps)
-        ):
-            self._check_finite(losses, step)
-        self.optimizer.step()
+        )
+
+        def before_update(grad_norm: torch.Tensor) -> None:
+            losses.set("grad_norm", grad_norm.detach())
+            if checked:
+                self._check_finite(losses, step)
+
+        gradient_step(
+            total,
+            self.optimizer,
+            self._params,
+            max_norm=cfg.grad_clip if cfg.grad_clip else math.inf,
+            before_update=before_update,
+        )
         self.scheduler.step()
         return losses
 

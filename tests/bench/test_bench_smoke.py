@@ -45,9 +45,15 @@ def test_pretrain_step_runs_in_the_chosen_precision(
     lines = _lines(capsys)
     (chosen,) = [line for line in lines if line.startswith("precision=")]
     assert chosen.split()[0] == f"precision={expected}"
-    mfu = _value(lines, "achieved_gflops") / _value(lines, f"peak_{expected}_matmul_gflops")
-    # both printed values are rounded to 0.1 GFLOP/s
-    assert _value(lines, "mfu") == pytest.approx(mfu, rel=0.05, abs=2e-3)
+    achieved = _value(lines, "achieved_gflops")
+    peak = _value(lines, f"peak_{expected}_matmul_gflops")
+    # both printed rates are rounded to 0.1 GFLOP/s (bf16 without AMX peaks near 1 GFLOP/s, where
+    # that rounding alone moves the ratio by ~10 %); the printed MFU has three decimals
+    low, high = (
+        max(achieved - 0.05, 0.0) / (peak + 0.05),
+        (achieved + 0.05) / max(peak - 0.05, 1e-9),
+    )
+    assert low - 1e-3 <= _value(lines, "mfu") <= high + 1e-3
 
 
 def test_pretrain_step_forced_bf16_warns_without_native_bf16(
