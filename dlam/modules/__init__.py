@@ -26,6 +26,12 @@ from dlam.modules.flow import (
 )
 from dlam.modules.gaussian import HEAD_MODES, GaussianHead
 from dlam.modules.image_encoder import IMAGE_ENCODERS, ConvImageEncoder, make_image_encoder
+from dlam.modules.normalization import (
+    NORMALIZATION_MODES,
+    FeatureStats,
+    Normalizer,
+    compute_feature_stats,
+)
 from dlam.modules.operators import (
     compose_additive,
     compose_gaussians,
@@ -40,6 +46,10 @@ from dlam.modules.triplet import TripletDecoder, TripletEncoder, check_frames
 __all__ = [
     "HEAD_MODES",
     "MODEL_PRESETS",
+    "NORMALIZATION_MODES",
+    "FeatureStats",
+    "Normalizer",
+    "compute_feature_stats",
     "Attention",
     "GaussianHead",
     "LatentScaleNorm",

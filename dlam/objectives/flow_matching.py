@@ -7,6 +7,9 @@ target velocity ``u = noise − x``) and its Euler integration live in
 
 The loss is ``λ_u L_FM^u + Σ_m λ_m L_FM^m``: one per-element L1 (the public ALAM release) or MSE
 term per stream, averaged over the valid (non-padded) chunk steps and the stream's features.
+The targets are taken in the actor's units (:meth:`FlowVelocityModel.normalize_targets`: per-
+dimension normalised with ``normalization="mean_std"``, raw with ``"none"``), so every stream's
+loss weight means the same whatever the scale of its data.
 """
 
 from __future__ import annotations
@@ -93,6 +96,11 @@ class FlowVelocityModel(Protocol):
     """
 
     latent_views: tuple[str, ...]
+
+    def normalize_targets(
+        self, action: torch.Tensor, latents: Mapping[str, torch.Tensor]
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """The targets ``[B, H, A]`` and ``{view: [B, H, K, d]}`` in the velocity's units."""
 
     def condition(self, tensordict: TensorDictBase) -> torch.Tensor:
         """Conditioning tokens ``[B, Nc, width]`` from images, instruction and state."""
@@ -234,6 +242,10 @@ class FlowMatchingLoss(LossModule):
                     f"[B, H, K, d] with [B, H] = {tuple(action.shape[:2])} like the action chunk"
                 )
             targets[view] = latent
+        action, latents = self.actor.normalize_targets(
+            action, {v: targets[v] for v in self.latent_views}
+        )
+        targets = {"action": action, **latents}
         noise, tau = self.draw(targets)
         noisy = {name: flow_interpolate(x, noise[name], tau) for name, x in targets.items()}
         condition = self.actor.condition(tensordict)

@@ -83,6 +83,9 @@ class OracleActor(nn.Module):
     def condition(self, td):
         return torch.zeros(td.shape[0], 1, 1)
 
+    def normalize_targets(self, action, latents):
+        return action, dict(latents)
+
     def _velocity(self, x_tau, x, tau, offset, pad):
         u = (x_tau - x) / tau.view(-1, *([1] * (x.ndim - 1)))
         wrong = pad.view(*pad.shape, *([1] * (x.ndim - 2))).float() * 1e4

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from dlam.modules.image_encoder import IMAGE_ENCODERS
+from dlam.modules.normalization import NORMALIZATION_MODES
 
 __all__ = ["ATTENTION_MODES", "LATENT_TOKEN_MODES", "FlowActorConfig"]
 
@@ -38,11 +39,15 @@ class FlowActorConfig:
         attention: ``"block_causal"`` or ``"full"``.
         num_steps: Euler steps at inference.
         action_clip: generated actions are clamped to ``[-action_clip, action_clip]``
-            (``None``: no clamp).
+            (``None``: no clamp), in the data's units (after unnormalisation).
+        normalization: ``"mean_std"`` (actions, state and latent targets normalised per
+            dimension by the statistics of the actor's :class:`~dlam.modules.Normalizer`) or
+            ``"none"`` (raw values; the default, so older checkpoints rebuild unchanged).
 
     Raises:
         ValueError: no views, latent views outside ``views``, latent sizes below 1 with latent
-            views, an unknown ``attention`` / ``latent_tokens`` / ``image_encoder`` (the
+            views, an unknown ``attention`` / ``latent_tokens`` / ``image_encoder`` /
+            ``normalization`` (the
             message lists the choices), or ``horizon`` / ``action_dim`` below 1.
     """
 
@@ -65,6 +70,7 @@ class FlowActorConfig:
     attention: str = "block_causal"
     num_steps: int = 10
     action_clip: float | None = 1.0
+    normalization: str = "none"
 
     def __post_init__(self) -> None:
         self.views = tuple(self.views)
@@ -84,6 +90,7 @@ class FlowActorConfig:
             ("attention", self.attention, ATTENTION_MODES),
             ("latent_tokens", self.latent_tokens, LATENT_TOKEN_MODES),
             ("image_encoder", self.image_encoder, IMAGE_ENCODERS),
+            ("normalization", self.normalization, NORMALIZATION_MODES),
         ):
             if value not in choices:
                 raise ValueError(f"{name}={value!r}; expected one of {choices}")

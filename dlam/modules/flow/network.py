@@ -17,6 +17,12 @@ with Euler steps from noise and writes the chunks, reusing the conditioning's ke
 across the steps (:mod:`dlam.modules.flow.inference`). Only the action chunk is executed
 (:func:`~dlam.modules.chunk_executor`).
 
+Units: with ``normalization="mean_std"`` the network works on normalised values — the state is
+normalised inside :meth:`FlowMatchingActor.condition`, training targets pass through
+:meth:`FlowMatchingActor.normalize_targets`, and generated chunks are unnormalised before they are
+returned (then clamped to ``action_clip``), so every key below is in the data's units. The
+statistics are buffers of :attr:`FlowMatchingActor.normalizer` (in the weights file).
+
 Keys (batch ``[B]``; an unbatched input is accepted and answered unbatched)::
 
     in:  ("observation", "image", <view>)   uint8 [B, 3, H, W]   every view
@@ -47,6 +53,12 @@ from dlam.modules.flow.inference import (
 from dlam.modules.flow.instructions import InstructionEmbedding, instruction_list
 from dlam.modules.flow.ode import euler_integrate
 from dlam.modules.image_encoder import make_image_encoder
+from dlam.modules.normalization import (
+    ACTION_FEATURE,
+    STATE_FEATURE,
+    Normalizer,
+    latent_feature,
+)
 from dlam.modules.transformer import Transformer
 
 __all__ = ["FlowMatchingActor", "block_causal_mask", "time_embedding"]
@@ -106,6 +118,9 @@ class FlowMatchingActor(TensorDictModuleBase):
 
     Attributes:
         latent_views: the views with a generated latent stream (empty: action-only).
+        normalizer: the :class:`~dlam.modules.Normalizer` of ``action``, ``state`` and
+            ``latent/<view>`` (mode ``config.normalization``; fill it with
+            :meth:`~dlam.modules.Normalizer.set_stats` before training).
 
     Examples:
         >>> cfg = FlowActorConfig(action_dim=4, horizon=5, views=("corner2",), image_size=32,
@@ -156,6 +171,29 @@ class FlowMatchingActor(TensorDictModuleBase):
         self.step_embed = nn.Parameter(torch.randn(cfg.horizon, width) * 0.02)
         self.time_mlp = nn.Sequential(nn.Linear(width, width), nn.SiLU(), nn.Linear(width, width))
         self.transformer = Transformer(width, cfg.depth, cfg.num_heads, mlp_ratio=cfg.mlp_ratio)
+        self.normalizer = Normalizer(self.feature_shapes, mode=cfg.normalization)
+
+    @property
+    def feature_shapes(self) -> dict[str, tuple[int, ...]]:
+        """``{feature: shape}`` of what the normalizer covers: ``action`` ``(A,)``, ``state``
+        ``(S,)`` when the state is used, ``latent/<view>`` ``(K, d)`` per latent view."""
+        cfg = self.config
+        shapes: dict[str, tuple[int, ...]] = {ACTION_FEATURE: (cfg.action_dim,)}
+        if cfg.state_dim:
+            shapes[STATE_FEATURE] = (cfg.state_dim,)
+        for view in cfg.latent_views:
+            shapes[latent_feature(view)] = (cfg.num_latents, cfg.latent_dim)
+        return shapes
+
+    def normalize_targets(
+        self, action: torch.Tensor, latents: Mapping[str, torch.Tensor]
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Training targets in the network's units: ``(action [B, H, A], {view: [B, H, K, d]})``
+        normalised per dimension (unchanged with ``normalization="none"``)."""
+        norm = self.normalizer
+        return norm.normalize(ACTION_FEATURE, action), {
+            v: norm.normalize(latent_feature(v), z) for v, z in latents.items()
+        }
 
     # -- conditioning -------------------------------------------------------------------------
 
@@ -189,7 +227,8 @@ class FlowMatchingActor(TensorDictModuleBase):
             if state is None or state.shape[-1] != self.config.state_dim:
                 got = None if state is None else tuple(state.shape)
                 raise ValueError(f"{STATE_KEY!r} must be [B, {self.config.state_dim}]; got {got}")
-            tokens.append(self.state_proj(state.float()).unsqueeze(1))
+            state = self.normalizer.normalize(STATE_FEATURE, state.float())
+            tokens.append(self.state_proj(state).unsqueeze(1))
         dtype = tokens[0].dtype
         return torch.cat([t.to(dtype) for t in tokens], dim=1)
 
@@ -313,8 +352,8 @@ class FlowMatchingActor(TensorDictModuleBase):
         """Euler-integrate both streams from noise (τ = 1) to data (τ = 0).
 
         Returns:
-            ``(action chunk [B, H, A], {view: latent chunk [B, H, K, d]})``, float32; the
-            actions are clamped to ``action_clip``.
+            ``(action chunk [B, H, A], {view: latent chunk [B, H, K, d]})``, float32, in the
+            data's units (unnormalised); the actions are then clamped to ``action_clip``.
         """
         cfg = self.config
         condition = self.condition(tensordict)
@@ -324,6 +363,8 @@ class FlowMatchingActor(TensorDictModuleBase):
         )
         chunk = self.denoise(condition, noise, num_steps or cfg.num_steps)
         action, latents = self._unpack(chunk)
+        action = self.normalizer.unnormalize(ACTION_FEATURE, action)
+        latents = {v: self.normalizer.unnormalize(latent_feature(v), z) for v, z in latents.items()}
         if cfg.action_clip is not None:
             action = action.clamp(-cfg.action_clip, cfg.action_clip)
         return action, latents
