@@ -23,10 +23,18 @@ Precomputed labels (``python -m dlam.recipes.label``) live next to the dataset::
 
     <dataset>.latents/
         labels.json                    format, version, dataset, views, K, d, encoder (path,
-                                       variant, step), number of frames
+                                       variant, step), number of frames, gap, departures (from
+                                       the paper's protocol), informativeness (per view), stats
+                                       (what stats.safetensors was computed on)
         latents/                       a memory-mapped TensorDict, batch [N]
-            latent_target/<view>.memmap  float32 [N, K, d]   row T = μ(T → T+1)
+            latent_target/<view>.memmap  float32 [N, K, d]   row T = μ(T → min(T+gap, last))
             valid.memmap                 bool    [N]         False on each episode's last frame
+        stats.safetensors              per-view latent statistics (``latent/<view>``; see
+                                       :mod:`dlam.modules.normalization`)
+
+Normalisation statistics (:meth:`PolicyChunkSampler.normalization_stats`): the actions and the
+state over the sampler's start rows (its split), computed when a policy run starts; the latent
+targets' from the labels' ``stats.safetensors`` (written at label time on the training split).
 """
 
 from __future__ import annotations
@@ -55,6 +63,15 @@ from dlam.keys import (
     image_key,
     latent_target_key,
 )
+from dlam.modules.normalization import (
+    ACTION_FEATURE,
+    STATE_FEATURE,
+    FeatureStats,
+    compute_feature_stats,
+    latent_feature,
+    load_stats,
+    save_stats,
+)
 
 __all__ = [
     "FRAME_WINDOW_KEY",
@@ -71,6 +88,7 @@ LABELS_FORMAT = "dlam-latent-labels"
 LABELS_VERSION = 1
 _LABELS_META = "labels.json"
 _LABELS_DATA = "latents"
+_LABELS_STATS = "stats.safetensors"
 VALID_KEY = "valid"
 
 
@@ -119,6 +137,17 @@ class LatentLabels:
         """bool ``[N]``: whether row T has a pair T → T+1 inside its episode."""
         return self.data.get(VALID_KEY)
 
+    @property
+    def gap(self) -> int:
+        """Frames between the source and the target of a label (1 when not recorded)."""
+        return int(self.meta.get("gap", 1))
+
+    def stats(self) -> dict[str, FeatureStats] | None:
+        """``{"latent/<view>": FeatureStats}`` written with the labels, or ``None`` (labels of
+        an older version)."""
+        path = self.path / _LABELS_STATS
+        return load_stats(path) if path.is_file() else None
+
     @classmethod
     def load(cls, path: str | os.PathLike) -> LatentLabels:
         """Open a label directory.
@@ -149,9 +178,11 @@ class LatentLabels:
         valid: torch.Tensor,
         *,
         meta: Mapping[str, Any],
+        stats: Mapping[str, FeatureStats] | None = None,
     ) -> LatentLabels:
-        """Write labels (``latents[view]`` float ``[N, K, d]``, ``valid`` bool ``[N]``) and
-        ``labels.json`` (``meta`` plus format, version, views, K, d, N); returns them opened."""
+        """Write labels (``latents[view]`` float ``[N, K, d]``, ``valid`` bool ``[N]``),
+        ``labels.json`` (``meta`` plus format, version, views, K, d, N) and, when given, the
+        per-feature ``stats`` (``stats.safetensors``); returns them opened."""
         path = Path(path)
         first = next(iter(latents.values()))
         data = TensorDict(
@@ -160,6 +191,8 @@ class LatentLabels:
         )
         path.mkdir(parents=True, exist_ok=True)
         data.memmap(path / _LABELS_DATA, existsok=True)
+        if stats is not None:
+            save_stats(path / _LABELS_STATS, stats)
         write_json_atomic(
             path / _LABELS_META,
             {
@@ -269,6 +302,26 @@ class PolicyChunkSampler:
 
     def state_dict(self) -> dict[str, Any]:
         return {"generator": self.generator.get_state()}
+
+    def normalization_stats(self) -> dict[str, FeatureStats]:
+        """Statistics of every feature the sampler writes, for the actor's normalizer.
+
+        ``action`` (``[A]``) and ``state`` (``[S]``, when used) over the sampler's start rows
+        (every frame of its split's episodes but the last, the rows chunk targets and
+        conditioning states come from); ``latent/<view>`` (``[K, d]``) from the labels'
+        ``stats.safetensors``, or over the same rows of the labels when they hold none.
+        """
+        out = {ACTION_FEATURE: compute_feature_stats(self.dataset.actions[self._t].float())}
+        if self.use_state:
+            out[STATE_FEATURE] = compute_feature_stats(self.dataset.states[self._t].float())
+        if self.latent_views:
+            stored = self.labels.stats() or {}
+            for view in self.latent_views:
+                name = latent_feature(view)
+                out[name] = stored.get(name) or compute_feature_stats(
+                    self.labels.latents(view)[self._t]
+                )
+        return out
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         self.generator.set_state(state["generator"])
