@@ -263,6 +263,7 @@ class PolicyChunkSampler:
             for view in self.latent_views:
                 labels.latents(view)
         self.frame_windows = frame_windows
+        self.split = split
         self.use_state = use_state and dataset.states is not None
         episodes = (
             dataset.episodes

@@ -40,6 +40,7 @@ from dlam.training import (
     Trainer,
     TrainerConfig,
     distributed_session,
+    fit_normalizer,
     make_actor_config,
     make_latent_source,
     make_optimization,
@@ -56,7 +57,8 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     """Train from a composed ``train_policy`` config.
 
     Order: trainer settings and process group → threads and seed → dataset, latent source and
-    sampler → actor and loss → optimizer → checkpoints → trainer (→ resume) → logger → loop.
+    sampler → actor, its normalisation statistics and loss → optimizer → checkpoints → trainer
+    (→ resume) → logger → loop.
 
     Returns:
         ``{"step", "checkpoint", "metrics"}``: the final step, its checkpoint directory and the
@@ -90,6 +92,7 @@ def _train(config: dict[str, Any], settings: TrainerConfig, context: Distributed
     latent_shape = latents.latent_shape if latents is not None else None
     actor_config = make_actor_config(policy, stream.sampler, latent_shape, dataset.resolution[0])
     actor = FlowMatchingActor(actor_config).to(context.device)
+    normalization = fit_normalizer(actor, stream, latents)
     loss = FlowMatchingLoss(actor, **policy["loss"])
     optimizer, scheduler = make_optimization(actor, config["optim"], total_steps=settings.steps)
 
@@ -105,7 +108,11 @@ def _train(config: dict[str, Any], settings: TrainerConfig, context: Distributed
         variant=policy_variant(policy["name"], encoder),
         model=actor,
         description=policy_description(
-            actor_config, encoder=encoder, replan_every=policy["replan_every"], config=config
+            actor_config,
+            encoder=encoder,
+            replan_every=policy["replan_every"],
+            config=config,
+            normalization=normalization,
         ),
         resume_must_match=POLICY_RESUME_MUST_MATCH,
         name="train_policy",

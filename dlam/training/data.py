@@ -31,6 +31,7 @@ from tensordict import TensorDict, TensorDictBase
 if TYPE_CHECKING:
     from dlam.data.policy_dataset import PolicyChunkSampler
 
+from dlam.keys import ACTION_IS_PAD_KEY, latent_target_key
 from dlam.registry import Registry
 
 __all__ = [
@@ -226,6 +227,41 @@ class PolicyBatchStream:
     def state_dict(self) -> dict[str, Any]:
         """The sampler's state (``{"generator"}``)."""
         return self.sampler.state_dict()
+
+    @torch.no_grad()
+    def transformed_latents(
+        self, views: tuple[str, ...] | list[str], *, num_samples: int = 256, seed: int = 0
+    ) -> dict[str, torch.Tensor]:
+        """The transform's latent targets of a fixed, seeded set of start rows (the stream's
+        own generator is not touched), valid chunk steps only.
+
+        Args:
+            views: the views whose ``("latent_target", view)`` the transform writes.
+
+        Keyword Args:
+            num_samples: start rows drawn (without replacement; all when fewer exist).
+            seed: seed of the draw.
+
+        Returns:
+            ``{view: float32 [M, K, d]}`` on the CPU: every valid step of the drawn chunks.
+
+        Raises:
+            ValueError: the stream has no transform.
+        """
+        if self.transform is None:
+            raise ValueError("the stream has no transform writing latent targets")
+        generator = torch.Generator().manual_seed(seed)
+        rows = torch.randperm(len(self.sampler), generator=generator)[:num_samples]
+        parts: dict[str, list[torch.Tensor]] = {v: [] for v in views}
+        for start in range(0, rows.numel(), self.local_batch_size):
+            batch = self.sampler.get(rows[start : start + self.local_batch_size])
+            if self.device is not None:
+                batch = batch.to(self.device)
+            batch = self.transform(batch)
+            valid = ~batch.get(ACTION_IS_PAD_KEY)
+            for view in views:
+                parts[view].append(batch.get(latent_target_key(view))[valid].float().cpu())
+        return {view: torch.cat(p) for view, p in parts.items()}
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Continue from a :meth:`state_dict`."""

@@ -1,5 +1,6 @@
 """Factories of policy training: the latent-target source, the batch stream, the actor config,
-the checkpoint's ``config.json`` and the config entries a resumed policy run must share.
+the normalisation statistics, the checkpoint's ``config.json`` and the config entries a resumed
+policy run must share.
 
 The ``train_policy`` recipe wires these with :class:`~dlam.training.Trainer`;
 :func:`~dlam.training.load_policy` reads what they describe.
@@ -15,7 +16,13 @@ import torch
 
 from dlam.data import EpisodeDataset
 from dlam.data.policy_dataset import LatentLabels, PolicyChunkSampler, default_labels_path
-from dlam.modules.flow_actor import FlowActorConfig
+from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor
+from dlam.modules.normalization import (
+    ABSOLUTE_STD_FLOOR,
+    RELATIVE_STD_FLOOR,
+    compute_feature_stats,
+    latent_feature,
+)
 from dlam.training.data import PolicyBatchStream
 from dlam.training.policy import POLICY_KIND
 from dlam.training.pretrained import load_pretrained
@@ -28,6 +35,7 @@ __all__ = [
     "LATENT_SOURCES",
     "POLICY_RESUME_MUST_MATCH",
     "LatentSource",
+    "fit_normalizer",
     "make_actor_config",
     "make_latent_source",
     "make_policy_stream",
@@ -60,7 +68,10 @@ class LatentSource:
         labels: precomputed labels (``latent_source=labels``), else ``None``.
         transform: the frozen encoder writing ``("latent_target", view)`` on frame windows
             (``latent_source=encoder``), else ``None``.
-        encoder: ``{"path", "variant", "step"}`` of the encoder (recorded in the checkpoint).
+        encoder: ``{"path", "variant", "step", "label_gap", "informativeness"}`` of the encoder
+            (recorded in the checkpoint): ``label_gap`` is the frames from source to target of
+            the latent targets (1 for the on-the-fly transform), ``informativeness`` the labels'
+            per-view PSNR gaps (true z − z = 0, true z − another pair's z; dB), or ``None``.
         latent_shape: ``(K, d)`` of one latent target.
     """
 
@@ -91,16 +102,35 @@ def make_latent_source(
     if source == "labels":
         path = config["labels_path"] or default_labels_path(dataset.path)
         labels = LatentLabels.load(path)
-        return LatentSource(labels, None, dict(labels.meta["encoder"]), labels.latent_shape)
+        encoder = {
+            **labels.meta["encoder"],
+            "label_gap": labels.gap,
+            "informativeness": _informativeness_record(labels.meta.get("informativeness")),
+        }
+        return LatentSource(labels, None, encoder, labels.latent_shape)
     if not config["encoder_checkpoint"]:
         raise ValueError("latent_source=encoder needs encoder_checkpoint=<pretraining checkpoint>")
     from dlam.envs.latent_target import LatentTargetTransform  # dlam.envs is heavy: on demand
 
     pretrained = load_pretrained(config["encoder_checkpoint"])
     transform = LatentTargetTransform(pretrained.encoder, views, config["policy"]["horizon"])
-    encoder = {"path": str(pretrained.path), "variant": pretrained.variant, "step": pretrained.step}
+    encoder = {
+        "path": str(pretrained.path),
+        "variant": pretrained.variant,
+        "step": pretrained.step,
+        "label_gap": 1,
+        "informativeness": None,
+    }
     shape = (pretrained.model_config.num_latents, pretrained.model_config.latent_dim)
     return LatentSource(None, transform, encoder, shape)
+
+
+def _informativeness_record(info: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    """The per-view gaps of ``labels.json["informativeness"]`` (``None`` when not measured)."""
+    if not info or info.get("status") != "ok":
+        return None
+    keys = ("num_pairs", "gap_zero_db", "gap_shuffled_db", "psnr_true_z", "collapsed")
+    return {view: {k: v[k] for k in keys} for view, v in info["views"].items()}
 
 
 def make_policy_stream(
@@ -192,7 +222,50 @@ def make_actor_config(
         attention=policy["attention"],
         num_steps=policy["num_steps"],
         action_clip=policy["action_clip"],
+        normalization=policy["normalization"],
     )
+
+
+def fit_normalizer(
+    actor: FlowMatchingActor,
+    stream: PolicyBatchStream,
+    latents: LatentSource | None,
+    *,
+    latent_samples: int = 256,
+) -> dict[str, Any]:
+    """Fill the actor's normalizer with the statistics of the training data.
+
+    Actions and state: over the sampler's split (:meth:`~dlam.data.PolicyChunkSampler.
+    normalization_stats`). Latent targets: the labels' (written at label time), or, with the
+    on-the-fly encoder, the transform's targets on ``latent_samples`` seeded start rows.
+
+    Returns:
+        The ``normalization`` entry of the checkpoint's ``config.json``: ``mode``,
+        ``std_floor`` (``absolute``, ``relative``) and per feature ``shape``, ``count`` and
+        ``source`` (the values themselves are buffers in the weights file). ``{"mode": "none"}``
+        when the actor does not normalise.
+    """
+    if not actor.normalizer.enabled:
+        return {"mode": actor.normalizer.mode}
+    sampler = stream.sampler
+    stats = sampler.normalization_stats()
+    sources = {name: f"split {sampler.split!r} of {sampler.dataset.path}" for name in stats}
+    for view in sampler.latent_views:
+        sources[latent_feature(view)] = f"labels {sampler.labels.path}"
+    if latents is not None and latents.transform is not None:
+        targets = stream.transformed_latents(actor.latent_views, num_samples=latent_samples)
+        for view, z in targets.items():
+            stats[latent_feature(view)] = compute_feature_stats(z)
+            sources[latent_feature(view)] = "the frozen encoder on seeded training chunks"
+    actor.normalizer.set_stats(stats)
+    return {
+        **actor.normalizer.describe(),
+        "std_floor": {"absolute": ABSOLUTE_STD_FLOOR, "relative": RELATIVE_STD_FLOOR},
+        "features": {
+            name: {"shape": list(shape), "count": stats[name].count, "source": sources[name]}
+            for name, shape in actor.normalizer.shapes.items()
+        },
+    }
 
 
 def policy_description(
@@ -201,12 +274,14 @@ def policy_description(
     encoder: Mapping[str, Any] | None,
     replan_every: int,
     config: Mapping[str, Any],
+    normalization: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The ``config.json`` of a policy checkpoint (the trainer adds ``step`` and ``precision``).
 
     Keys: ``kind`` (:data:`~dlam.training.POLICY_KIND`), ``actor_config`` (the
-    :class:`FlowActorConfig` fields), ``encoder`` (``{"path", "variant", "step"}`` or ``None``),
-    ``replan_every`` (int), ``config`` (the resolved run config).
+    :class:`FlowActorConfig` fields), ``encoder`` (:attr:`LatentSource.encoder` or ``None``),
+    ``replan_every`` (int), ``config`` (the resolved run config) and, when given,
+    ``normalization`` (:func:`fit_normalizer`).
     """
     return {
         "kind": POLICY_KIND,
@@ -214,6 +289,7 @@ def policy_description(
         "encoder": None if encoder is None else dict(encoder),
         "replan_every": replan_every,
         "config": dict(config),
+        **({} if normalization is None else {"normalization": dict(normalization)}),
     }
 
 

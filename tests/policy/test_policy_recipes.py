@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
-from policy_helpers import TINY, compose_train, save_pretrained
+from policy_helpers import LENGTHS, TINY, compose_train, save_pretrained
 
 from dlam.eval import evaluate_policy
 from dlam.objectives.flow_matching import FlowMatchingLoss
@@ -113,7 +113,13 @@ class TestTrainPolicy:
             "config",
             "precision",
             "step",
+            "normalization",
         }
+        assert saved["normalization"]["mode"] == "mean_std"
+        assert set(saved["normalization"]["features"]) == {"action", "state"}
+        assert saved["normalization"]["features"]["action"]["count"] == sum(
+            n - 1 for n in LENGTHS
+        )
         assert saved["kind"] == "dlam-policy" and saved["step"] == 4 and saved["replan_every"] == 3
         assert saved["precision"] == resolve_precision("fp32", "cpu").describe()
         assert saved["config"]["trainer"]["keep_checkpoints"] == 3

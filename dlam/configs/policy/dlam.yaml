@@ -14,7 +14,10 @@ latent_tokens: flat  # flat (K*d -> one token per view and step) | per_latent (K
 attention: block_causal  # block_causal | full
 num_steps: 10        # Euler steps at inference
 use_state: true
-action_clip: 1.0     # MetaWorld actions lie in [-1, 1]; null disables the clamp
+action_clip: 1.0     # MetaWorld actions lie in [-1, 1]; null disables the clamp (data units)
+normalization: mean_std  # mean_std: actions, state and latent targets per-dimension normalised
+                         # (stats: the split's actions/state, the labels' latents; stored in the
+                         # checkpoint) | none: raw values, the former behaviour
 loss:
   error: l1          # l1 (public ALAM release) | mse
   action_coef: 1.0   # lambda_u
