@@ -117,9 +117,7 @@ class TestTrainPolicy:
         }
         assert saved["normalization"]["mode"] == "mean_std"
         assert set(saved["normalization"]["features"]) == {"action", "state"}
-        assert saved["normalization"]["features"]["action"]["count"] == sum(
-            n - 1 for n in LENGTHS
-        )
+        assert saved["normalization"]["features"]["action"]["count"] == sum(n - 1 for n in LENGTHS)
         assert saved["kind"] == "dlam-policy" and saved["step"] == 4 and saved["replan_every"] == 3
         assert saved["precision"] == resolve_precision("fp32", "cpu").describe()
         assert saved["config"]["trainer"]["keep_checkpoints"] == 3
