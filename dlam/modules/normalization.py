@@ -155,6 +155,12 @@ class _Affine(nn.Module):
         self.register_buffer("scale", torch.ones(shape))
 
 
+def _refresh_fitted(module: Normalizer, incompatible_keys: Any) -> None:
+    """Load-state-dict post hook: copy the loaded ``fitted`` buffer to the host-side flag."""
+    if module.enabled:
+        module._fitted = bool(module.fitted)
+
+
 class Normalizer(nn.Module):
     """Normalises and unnormalises named features with per-dimension statistics.
 
@@ -190,6 +196,9 @@ class Normalizer(nn.Module):
             for name, shape in self.shapes.items():
                 self.features[_module_key(name)] = _Affine(shape)
             self.register_buffer("fitted", torch.tensor(False))
+        # a host-side copy of ``fitted``: no device sync per call (refreshed on load)
+        self._fitted = False
+        self.register_load_state_dict_post_hook(_refresh_fitted)
 
     @property
     def enabled(self) -> bool:
@@ -199,7 +208,7 @@ class Normalizer(nn.Module):
     def _affine(self, name: str) -> _Affine:
         if name not in self.shapes:
             raise KeyError(f"unknown feature {name!r}; the normalizer holds {list(self.shapes)}")
-        if not bool(self.fitted):
+        if not self._fitted:
             raise RuntimeError(
                 "the normalizer has no statistics yet: call set_stats (a policy run does it "
                 "before training; a checkpoint carries them)"
@@ -237,6 +246,7 @@ class Normalizer(nn.Module):
                 stats[name].scale(absolute_floor=absolute_floor, relative_floor=relative_floor)
             )
         self.fitted.fill_(True)
+        self._fitted = True
 
     def normalize(self, name: str, x: torch.Tensor) -> torch.Tensor:
         """``(x − mean) / scale`` of feature ``name`` (``x`` itself in ``none`` mode)."""
