@@ -11,9 +11,11 @@ from omegaconf import DictConfig
 from tiny_model import TINY_MODEL_SIZES
 
 from dlam.data import EpisodeDataset, EpisodeDatasetWriter
+from dlam.data.policy_dataset import LatentLabels
 from dlam.envs import metaworld_instruction
 from dlam.modules import FlowActorConfig, ModelConfig
 from dlam.recipes import CONFIG_DIR
+from dlam.recipes.label import label_dataset
 from dlam.training import CheckpointManager, checkpoint_description, make_loss
 
 #: Two views at 16 px (the tiny encoder's size).
@@ -50,6 +52,13 @@ def compose_train(data: Path, out: Path, *overrides: str) -> DictConfig:
         return compose(
             "train_policy", overrides=[*TINY, f"data_path={data}", f"output_dir={out}", *overrides]
         )
+
+
+def write_labels(pretrained: Path, dataset: EpisodeDataset, **options) -> LatentLabels:
+    """:func:`~dlam.recipes.label.label_dataset` in fp32 without a progress bar; no
+    informativeness measurement unless ``informativeness_pairs`` is given."""
+    options = {"informativeness_pairs": 0, **options}
+    return label_dataset(pretrained, dataset.path, precision="fp32", progress=False, **options)
 
 
 def tiny_model_config() -> ModelConfig:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
-from policy_helpers import LENGTHS, VIEWS, actor_config
+from policy_helpers import LENGTHS, VIEWS, actor_config, write_labels
 from tensordict import TensorDict
 
 from dlam.data.policy_dataset import LatentLabels, PolicyChunkSampler
@@ -21,7 +21,6 @@ from dlam.modules import FlowMatchingActor
 from dlam.modules.normalization import latent_feature
 from dlam.modules.tokenizer import frames_to_float
 from dlam.recipes import CONFIG_DIR
-from dlam.recipes.label import label_dataset
 from dlam.recipes.label import main as label_main
 from dlam.training import LatentSource, PolicyBatchStream, fit_normalizer, load_pretrained
 
@@ -41,14 +40,8 @@ class TestGapLabels:
     def test_rows_pair_frames_gap_apart_and_departure_is_recorded(
         self, tiny_dataset, pretrained_path
     ):
-        labels = label_dataset(
-            pretrained_path,
-            tiny_dataset.path,
-            gap=GAP,
-            informativeness_pairs=PAIRS,
-            seed=3,
-            precision="fp32",
-            progress=False,
+        labels = write_labels(
+            pretrained_path, tiny_dataset, gap=GAP, informativeness_pairs=PAIRS, seed=3
         )
         meta = LatentLabels.load(labels.path).meta
         assert meta["gap"] == GAP and labels.gap == GAP
@@ -64,14 +57,8 @@ class TestGapLabels:
             torch.testing.assert_close(labels.latents(view)[rows], direct, rtol=1e-4, atol=1e-5)
 
     def test_informativeness_matches_direct_decoder_calls(self, tiny_dataset, pretrained_path):
-        labels = label_dataset(
-            pretrained_path,
-            tiny_dataset.path,
-            gap=GAP,
-            informativeness_pairs=PAIRS,
-            seed=3,
-            precision="fp32",
-            progress=False,
+        labels = write_labels(
+            pretrained_path, tiny_dataset, gap=GAP, informativeness_pairs=PAIRS, seed=3
         )
         info = labels.meta["informativeness"]
         assert info["status"] == "ok" and info["gap"] == GAP and info["seed"] == 3
@@ -107,13 +94,7 @@ class TestGapLabels:
         assert again == info["views"][VIEWS[-1]]
 
     def test_gap_one_is_the_paper_and_zero_pairs_skip(self, tiny_dataset, pretrained_path):
-        labels = label_dataset(
-            pretrained_path,
-            tiny_dataset.path,
-            informativeness_pairs=0,
-            precision="fp32",
-            progress=False,
-        )
+        labels = write_labels(pretrained_path, tiny_dataset)
         assert labels.meta["gap"] == 1 and labels.meta["departures"] == []
         assert labels.meta["informativeness"]["status"] == "skipped"
 
@@ -160,13 +141,7 @@ def test_encoder_source_latent_stats_weight_rows_by_chunk_steps(
     chunks: every start row here (fewer than 256), so label row r counts min(H, r − start + 1)
     times."""
     horizon = 3
-    labels = label_dataset(
-        pretrained_path,
-        tiny_dataset.path,
-        precision="fp32",
-        progress=False,
-        informativeness_pairs=0,
-    )
+    labels = write_labels(pretrained_path, tiny_dataset)
     transform = LatentTargetTransform(load_pretrained(pretrained_path).encoder, VIEWS, horizon)
     sampler = PolicyChunkSampler(
         tiny_dataset, horizon=horizon, views=VIEWS, frame_windows=True, split=None

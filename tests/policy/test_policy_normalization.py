@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from policy_helpers import LENGTHS, RES, VIEWS, actor_config, compose_train
+from policy_helpers import LENGTHS, RES, VIEWS, actor_config, compose_train, write_labels
 
 from dlam.data import EpisodeDataset, EpisodeDatasetWriter
 from dlam.data.policy_dataset import LatentLabels, PolicyChunkSampler
@@ -17,7 +17,6 @@ from dlam.keys import ACTION_CHUNK_KEY, ACTION_IS_PAD_KEY, STATE_KEY, latent_tar
 from dlam.modules import FlowMatchingActor
 from dlam.modules.normalization import compute_feature_stats, latent_feature
 from dlam.objectives.flow_matching import FlowMatchingLoss
-from dlam.recipes.label import label_dataset
 from dlam.recipes.train_policy import run
 from dlam.training import PolicyBatchStream, fit_normalizer, load_policy, read_checkpoint_config
 
@@ -113,13 +112,7 @@ class TestStatistics:
             np.testing.assert_allclose(stats[name].max.numpy(), x.max(0), rtol=1e-6)
 
     def test_label_stats_match_numpy_and_reach_the_sampler(self, tiny_dataset, pretrained_path):
-        labels = label_dataset(
-            pretrained_path,
-            tiny_dataset.path,
-            precision="fp32",
-            progress=False,
-            informativeness_pairs=0,
-        )
+        labels = write_labels(pretrained_path, tiny_dataset)
         stored = LatentLabels.load(labels.path).stats()
         valid = labels.valid.numpy()
         sampler = PolicyChunkSampler(tiny_dataset, horizon=H, views=VIEWS, labels=labels)
@@ -253,14 +246,7 @@ def test_briefly_trained_policy_generates_in_data_units(tmp_path):
 
 
 def test_checkpoint_round_trip_keeps_the_stats(tiny_dataset, pretrained_path, tmp_path):
-    labels = label_dataset(
-        pretrained_path,
-        tiny_dataset.path,
-        gap=2,
-        informativeness_pairs=6,
-        precision="fp32",
-        progress=False,
-    )
+    labels = write_labels(pretrained_path, tiny_dataset, gap=2, informativeness_pairs=6)
     summary = run(compose_train(tiny_dataset.path, tmp_path / "p", "trainer.steps=2"))
     loaded = load_policy(summary["checkpoint"])
     assert loaded.config.normalization == "mean_std"
