@@ -166,7 +166,12 @@ def label_dataset(
         progress: show a tqdm bar.
 
     Returns:
-        The written :class:`~dlam.data.policy_dataset.LatentLabels`.
+        The written :class:`~dlam.data.policy_dataset.LatentLabels`. Besides the dataset,
+        encoder and precision, ``labels.json`` holds ``gap``; ``departures`` (list of str, empty
+        at gap 1); ``informativeness``: ``gap``, ``requested_pairs``, ``seed``, ``status``
+        (``"ok"`` / ``"skipped"``, with a ``note``) and ``views``: ``{view:``
+        :func:`label_informativeness` ``}``; ``stats``: ``file``, ``rows``, ``count`` and
+        ``rms_per_element`` per view (the values: ``stats.safetensors``, ``latent/<view>``).
 
     Raises:
         FileExistsError: labels exist at ``labels_path`` and ``overwrite`` is False.
