@@ -1,6 +1,6 @@
 # Evaluate several checkpoints on the SAME windows and write comparison tables.
 #   python -m dlam.recipes.compare checkpoints=[runs/alam/checkpoint.pt,runs/dlam/checkpoint.pt] \
-#       names=[ALAM,DLAM] data_path=data/mt50 out_dir=eval/compare
+#       names=[ALAM,DLAM] data_path=data/mt50 output_dir=eval/compare
 # Window, network and measurement settings are those of evaluate.yaml.
 defaults:
   - evaluate
@@ -9,5 +9,5 @@ defaults:
 checkpoint: null
 checkpoints: ???         # list of checkpoints (or "untrained:<variant>" entries)
 names: null              # one label per checkpoint; defaults to their folder names
-out_dir: outputs/compare
-per_model_reports: true  # also write <out_dir>/<name>/{metrics.json,report.md,*.png}
+output_dir: outputs/compare
+per_model_reports: true  # also write <output_dir>/<name>/{metrics.json,report.md,*.png}

@@ -1,6 +1,6 @@
 # Evaluate one pretrained transition model on held-out windows (paper §4.2 + informativeness).
-#   python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt data_path=data/mt50 out_dir=eval/dlam
-#   python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt synthetic=true out_dir=eval/dlam_sprites
+#   python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt data_path=data/mt50 output_dir=eval/dlam
+#   python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt synthetic=true output_dir=eval/dlam_sprites
 #   python -m dlam.recipes.evaluate checkpoint=untrained:dlam synthetic=true \
 #       untrained.model.image_size=32 num_windows=16      # smoke run, random weights
 defaults:
@@ -9,7 +9,7 @@ defaults:
 
 checkpoint: ???          # what dlam.training.load_pretrained opens, or "untrained:<variant>"
 name: null               # label in tables and plots; defaults to the checkpoint's folder name
-out_dir: outputs/evaluate
+output_dir: outputs/evaluate
 plots: true              # PNG figures (report.md shows them); false: metrics.json + report.md only
 
 # --- windows ---------------------------------------------------------------------------------------
@@ -52,6 +52,6 @@ thresholds:
 
 hydra:
   run:
-    dir: ${out_dir}
+    dir: ${output_dir}
   job:
     chdir: false

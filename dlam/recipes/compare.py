@@ -3,10 +3,10 @@
 Examples::
 
     python -m dlam.recipes.compare checkpoints=[runs/alam/ckpt.pt,runs/dlam/ckpt.pt] \
-        names=[ALAM,DLAM] data_path=data/mt50 out_dir=eval/compare
+        names=[ALAM,DLAM] data_path=data/mt50 output_dir=eval/compare
     python -m dlam.recipes.compare checkpoints=[untrained:alam,untrained:dlam] synthetic=true
 
-Writes ``<out_dir>/comparison.md`` (tables rendered by :func:`dlam.eval.render_tables`, overlay
+Writes ``<output_dir>/comparison.md`` (tables rendered by :func:`dlam.eval.render_tables`, overlay
 figures), ``comparison.json`` (``{name: metrics}``) and, with ``per_model_reports``, one
 evaluation folder per model (:func:`dlam.eval.write_comparison`, :func:`dlam.eval.write_outputs`).
 """
@@ -43,7 +43,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, Any]]:
         raise ValueError("checkpoints is empty")
     names = unique_names(checkpoints, list(cfg.names) if cfg.names is not None else None)
     settings = settings_from_config(cfg)
-    out_dir = Path(cfg.out_dir)
+    output_dir = Path(cfg.output_dir)
     precision = resolve_precision(cfg.precision, cfg.device)
     models = [
         load_model(c, cfg, name=n, precision=precision)
@@ -59,11 +59,11 @@ def run(cfg: DictConfig) -> dict[str, dict[str, Any]]:
         result = evaluate(model, windows, settings, data_info=info)
         metrics_by_name[model.name] = jsonable(result.metrics)
         if cfg.per_model_reports:
-            write_outputs(result, out_dir / model.name, windows=windows, figures=bool(cfg.plots))
+            write_outputs(result, output_dir / model.name, windows=windows, figures=bool(cfg.plots))
         print(f"[dlam-compare] {model.name}: {result.metrics['informativeness']['verdict']}")
     path = write_comparison(
         metrics_by_name,
-        out_dir,
+        output_dir,
         data_info=info,
         num_windows=windows.batch_size[0],
         figures=bool(cfg.plots),

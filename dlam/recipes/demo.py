@@ -75,7 +75,7 @@ def demo_stages(
             "camera=corner2",
             "num_windows=64",
             f"precision={precision}",
-            f"out_dir={out / 'evaluate'}",
+            f"output_dir={out / 'evaluate'}",
         ],
     ]
 

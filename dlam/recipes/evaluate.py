@@ -3,12 +3,12 @@
 Examples::
 
     python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt data_path=data/mt50 \
-        camera=corner2 out_dir=eval/dlam
+        camera=corner2 output_dir=eval/dlam
     python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt synthetic=true
     python -m dlam.recipes.evaluate checkpoint=untrained:dlam synthetic=true \
         untrained.model.image_size=32 num_windows=16      # smoke run with random weights
 
-Writes ``<out_dir>/metrics.json``, ``report.md`` and the PNG figures (see
+Writes ``<output_dir>/metrics.json``, ``report.md`` and the PNG figures (see
 :mod:`dlam.eval.report`); what it reads comes from :mod:`dlam.eval.loading`.
 """
 
@@ -37,7 +37,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         cfg, image_size=model_config.image_size, num_segments=settings.num_segments
     )
     result = evaluate(model, windows, settings, data_info=info)
-    paths = write_outputs(result, cfg.out_dir, windows=windows, figures=bool(cfg.plots))
+    paths = write_outputs(result, cfg.output_dir, windows=windows, figures=bool(cfg.plots))
     print(f"[dlam-evaluate] {result.metrics['informativeness']['verdict']}")
     print(f"[dlam-evaluate] wrote {paths['metrics']} and {paths['report']}")
     return result.metrics

@@ -133,7 +133,7 @@ class TestRecipes:
     def test_evaluate_recipe(self, tmp_path):
         cfg = _compose(
             "evaluate",
-            ["checkpoint=untrained:dlam", f"out_dir={tmp_path}", "plots=false", *RECIPE_OVERRIDES],
+            ["checkpoint=untrained:dlam", f"output_dir={tmp_path}", "plots=false", *RECIPE_OVERRIDES],
         )
         metrics = evaluate_recipe.run(cfg)
         assert metrics["model"]["untrained"] is True
@@ -144,7 +144,7 @@ class TestRecipes:
             "compare",
             [
                 "checkpoints=[untrained:alam,untrained:dlam]",
-                f"out_dir={tmp_path}",
+                f"output_dir={tmp_path}",
                 "per_model_reports=false",
                 *RECIPE_OVERRIDES,
             ],
@@ -180,7 +180,7 @@ class TestRecipes:
             [
                 "checkpoint=untrained:alam",
                 f"data_path={tmp_path / 'data'}",
-                f"out_dir={tmp_path / 'out'}",
+                f"output_dir={tmp_path / 'out'}",
                 "plots=false",
                 *overrides,
             ],
