@@ -4,7 +4,6 @@ the policy benchmarks (MetaWorld, LIBERO) behind one skeleton."""
 from dlam.eval.action_probe import action_probe, fit_ridge, linear_probe, r2_score
 from dlam.eval.benchmarks import POLICY_BENCHMARKS, get_policy_benchmark, make_policy_benchmark
 from dlam.eval.comparison import write_comparison
-from dlam.eval.experiments import EXPERIMENT_KINDS, Experiment, load_experiments
 from dlam.eval.informativeness import (
     CollapseThresholds,
     active_dimensions,
@@ -53,7 +52,6 @@ from dlam.eval.windows import sprite_eval_windows
 
 __all__ = [
     "COPY_SOURCE",
-    "EXPERIMENT_KINDS",
     "LPIPS_NOTE",
     "POLICY_BENCHMARKS",
     "UNTRAINED_PREFIX",
@@ -62,7 +60,6 @@ __all__ = [
     "EvalModel",
     "EvalResult",
     "EvalSettings",
-    "Experiment",
     "LiberoBenchmark",
     "MetaWorldBenchmark",
     "PolicyBenchmark",
@@ -89,7 +86,6 @@ __all__ = [
     "latent_norms",
     "length_aware_compose",
     "linear_probe",
-    "load_experiments",
     "load_model",
     "load_windows",
     "lpips_status",

@@ -5,7 +5,7 @@ Two steps, both run by default::
     python -m dlam.recipes.results                 # gather runs/results into docs/results, render
     python -m dlam.recipes.results --no-gather     # render from the committed store only
 
-*Gather* reads the experiment folders that ``scripts/results/*.sh`` write
+*Gather* reads the experiment folders that ``dlam-experiment <name>`` writes
 (``runs/results/<bench>/``: ``run_info.json``, ``seed<s>/<variant>/`` pretraining runs,
 ``seed<s>/compare/comparison.json``; policies: ``seed<s>/<policy>/eval/results.json``) and writes
 the compact store that is committed (``docs/results/<bench>/``: ``run_info.json``,
@@ -13,8 +13,9 @@ the compact store that is committed (``docs/results/<bench>/``: ``run_info.json`
 so the committed doc can be regenerated without rerunning anything. No number in the document is
 typed: the prose of ``docs/results/notes.md`` is included verbatim and carries none.
 
-Which experiments there are, their order, titles and prose are data: one config file per
-experiment under ``dlam/configs/experiment/`` (:func:`dlam.eval.load_experiments`).
+Which experiments there are, their order, titles and prose, and the document's title and
+introduction are data: one config file per experiment under ``dlam/configs/experiment/`` and its
+``_document.yaml`` (:func:`dlam.experiments.load_experiments`, :func:`~dlam.experiments.load_document`).
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from dlam.eval.experiments import Experiment, load_experiments
 from dlam.eval.results_doc import load_benchmark, policy_tables, render_benchmark
+from dlam.experiments import Document, Experiment, load_document, load_experiments
 from dlam.training.checkpoint import CHECKPOINTS_DIR
 
 __all__ = [
@@ -165,42 +166,16 @@ def _printouts(folder: Path) -> list[str]:
     return blocks
 
 
-#: How the bench section names each kind of CPU (:func:`dlam.bench.timing.cpu_kind`): a heading
-#: and what ``precision=auto`` runs there.
-BENCH_CPU_KINDS = {
-    "amx": (
-        "Intel Xeon with AMX",
-        "`precision=auto` runs bf16 here. These printouts predate the line naming the CPU; their "
-        "one-thread bf16 matmul peak, far above the fp32 rate of any AVX CPU, is AMX's.",
-    ),
-    "avx512_bf16": ("CPU with AVX512-BF16", "`precision=auto` runs bf16 here."),
-    "avx512": ("CPU with AVX-512, no native bf16", "`precision=auto` runs fp32 here."),
-    "avx2": ("AMD EPYC with AVX2 only", "`precision=auto` runs fp32 here (bf16 is emulated)."),
-}
-
-
-def _bench_section(folder: Path) -> str:
+def _bench_section(folder: Path, experiment: Experiment) -> str:
+    """The printouts of ``folder`` (``<cpu kind>/<name>.txt``), one subsection per kind of CPU,
+    named by the experiment's ``cpu_kinds``."""
     kinds = sorted(path for path in folder.iterdir() if path.is_dir() and any(path.glob("*.txt")))
     blocks = []
     for kind in kinds:
-        heading, note = BENCH_CPU_KINDS.get(kind.name, (kind.name, ""))
-        blocks.extend([f"### {heading}", *([note] if note else []), *_printouts(kind)])
-    return "\n\n".join(
-        [
-            "## Throughput, MFU and chunk latency",
-            "The printout of `scripts/results/bench.sh` (one run per block), one subsection per "
-            "kind of CPU, each in the precision `precision=auto` chooses there (timings compare "
-            "only within a subsection): the pretraining configuration of the tables above "
-            "(early fusion, batch 16, one thread) and the CPU preset as shipped (late fusion, "
-            "batch 32) at one and two threads and compiled; `time_outside_matmuls` is the share "
-            "of a profiled step spent in element-wise ops, copies and reductions, "
-            "`matmul_only_mfu` the MFU if those took no time. `policy_chunk_latency` is the "
-            "flow-matching actor's chunk generation at batch 1 (eager and compiled, in fp32 and, "
-            "where the printout has them, bf16, alternating in one run). The wall-clock "
-            "throughput of the actual runs is in each benchmark's cost table.",
-            *blocks,
-        ]
-    )
+        named = experiment.cpu_kinds.get(kind.name, {"heading": kind.name, "note": ""})
+        note = named["note"]
+        blocks.extend([f"### {named['heading']}", *([note] if note else []), *_printouts(kind)])
+    return "\n\n".join([f"## {experiment.title}", experiment.description, *blocks])
 
 
 def _experts_section(folder: Path) -> str:
@@ -215,7 +190,10 @@ def _experts_section(folder: Path) -> str:
 
 
 def render_document(
-    store: Path, doc: Path, experiments: tuple[Experiment, ...] | None = None
+    store: Path,
+    doc: Path,
+    experiments: tuple[Experiment, ...] | None = None,
+    document: Document | None = None,
 ) -> str:
     """The whole document from the store, one section per experiment in document order
     (experiments without a folder in the store are left out).
@@ -224,24 +202,24 @@ def render_document(
         store (Path): the results store (``docs/results``).
         doc (Path): where the document will be written (figure links are relative to its folder).
         experiments (tuple of Experiment, optional): defaults to :func:`load_experiments`.
+        document (Document, optional): the title and introduction; defaults to
+            :func:`load_document`.
     """
     if experiments is None:
         experiments = load_experiments()
+    if document is None:
+        document = load_document()
     notes = store / "notes.md"
-    parts = [
-        "# Results",
-        "Generated by `python -m dlam.recipes.results` from the metrics files under "
-        f"`{store.as_posix()}/` (one `seed<s>.json` per seed with every variant's `metrics.json`, "
-        "and `run_info.json` with the commit, hardware and exact overrides). Rerun the "
-        "experiments with `scripts/results/{synthetic,protocol,metaworld,libero,libero_policy,"
-        "policy,bench}.sh`. "
-        "Across seeds a cell is mean ± sample standard deviation.",
-    ]
+    parts = [f"# {document.title}", document.intro.replace("{store}", store.as_posix())]
     if notes.is_file():
         parts.append(notes.read_text().strip())
     encoders: dict[str, dict[str, str]] = {}
     for experiment in experiments:
         folder = store / experiment.name
+        if experiment.kind == "bench":
+            if any(folder.glob("*/*.txt")):
+                parts.append(_bench_section(folder, experiment))
+            continue
         if not (folder / "run_info.json").is_file():
             continue
         if experiment.kind == "policy":
@@ -265,8 +243,6 @@ def render_document(
         }
     if any((store / "experts").glob("*.txt")):
         parts.append(_experts_section(store / "experts"))
-    if any((store / "bench").glob("*/*.txt")):
-        parts.append(_bench_section(store / "bench"))
     return "\n\n".join(parts) + "\n"
 
 
@@ -281,7 +257,10 @@ def main(argv: list[str] | None = None) -> None:
     if not args.no_gather:
         for experiment in load_experiments():
             name = experiment.name
-            if experiment.kind == "policy":
+            if experiment.kind == "bench":
+                found = gather_bench(args.runs / name, args.store / name)
+                print(f"[dlam-results] {name}: {found} printout(s)")
+            elif experiment.kind == "policy":
                 source = args.runs / str(experiment.source)
                 if (source / "run_info.json").is_file():
                     found = gather_policies(source, args.store / name)
@@ -292,8 +271,6 @@ def main(argv: list[str] | None = None) -> None:
             elif (args.runs / name / "run_info.json").is_file():
                 found = gather_benchmark(args.runs / name, args.store / name)
                 print(f"[dlam-results] {name}: {found} seed(s) from {args.runs / name}")
-        found = gather_bench(args.runs / "bench", args.store / "bench")
-        print(f"[dlam-results] bench: {found} printout(s)")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(render_document(args.store, args.out))
     print(f"[dlam-results] wrote {args.out}")

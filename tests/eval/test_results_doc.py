@@ -368,8 +368,9 @@ def test_gap_by_span_shows_the_gap_and_the_zero_z_psnr_per_span() -> None:
 
 
 def test_bench_printouts_render_one_subsection_per_cpu_kind(tmp_path) -> None:
-    """gather_bench keeps each CPU kind's printouts apart, and the section names each kind."""
-    from dlam.recipes.results import BENCH_CPU_KINDS, gather_bench
+    """gather_bench keeps each CPU kind's printouts apart, and the section names each kind as the
+    bench experiment's cpu_kinds do."""
+    from dlam.recipes.results import gather_bench
 
     source, store = tmp_path / "runs", tmp_path / "store"
     printouts = {
@@ -384,6 +385,7 @@ def test_bench_printouts_render_one_subsection_per_cpu_kind(tmp_path) -> None:
         (source / kind / f"{name}.txt").write_text(text + "\n")
     assert gather_bench(source, store / "bench") == 2
     section = render_document(store, tmp_path / "RESULTS.md").split("## Throughput")[1]
-    amx, avx2 = (section.index(f"### {BENCH_CPU_KINDS[kind][0]}\n") for kind in ("amx", "avx2"))
+    headings = ("Intel Xeon with AMX", "AMD EPYC with AVX2 only")
+    amx, avx2 = (section.index(f"### {heading}\n") for heading in headings)
     assert amx < section.index("mfu=0.225") < avx2 < section.index("mfu=0.700")
     assert "```text\nprecision=fp32\nmfu=0.700\n```" in section

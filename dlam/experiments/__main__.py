@@ -1,0 +1,68 @@
+"""``dlam-experiment``: run one experiment of ``docs/RESULTS.md`` from its config file.
+
+Examples::
+
+    dlam-experiment metaworld --dry-run         # every command, in order, nothing run
+    dlam-experiment metaworld                   # run it (resumable: finished steps are skipped)
+    dlam-experiment synthetic --seeds 0         # another seed list than the file's
+    dlam-experiment metaworld_gripper_noisy_norm_3000_rel001 --only alam   # one run's jobs
+    dlam-experiment metaworld_gripper_probes --only dlam_6000 dlam_3000    # a subset, no compare
+
+Run it from the checkout's root (the experiments' folders are relative to it); then
+``python -m dlam.recipes.results`` regenerates ``docs/RESULTS.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from dlam.experiments.catalog import load_experiment
+from dlam.experiments.plan import plan, select
+from dlam.experiments.runner import execute
+
+__all__ = ["main"]
+
+
+def main(argv: list[str] | None = None) -> None:
+    """The ``dlam-experiment`` entry point."""
+    parser = argparse.ArgumentParser(
+        prog="dlam-experiment",
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="\n".join(__doc__.splitlines()[2:]),
+    )
+    parser.add_argument("name", help="the experiment (dlam/configs/experiment/<name>.yaml)")
+    parser.add_argument("--dry-run", action="store_true", help="print the steps, run nothing")
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        default=(),
+        metavar="PART",
+        help="run only the steps of these parts (collect, pretrain, compare, label, "
+        "train_policy, evaluate_policy, bench), step names (seed0/dlam) or runs",
+    )
+    parser.add_argument("--seeds", nargs="+", type=int, help="the training seeds (run.seeds)")
+    parser.add_argument(
+        "--python", default=sys.executable, help="the interpreter of the recipes (default: this)"
+    )
+    args = parser.parse_args(argv)
+    overrides = {} if args.seeds is None else {"run.seeds": list(args.seeds)}
+    experiment = load_experiment(args.name, overrides=overrides)
+    if experiment.made_by is not None:
+        print(f"[dlam-experiment] {args.name} is made by the run of {experiment.made_by}")
+        experiment = load_experiment(experiment.made_by, overrides=overrides)
+    assert experiment.run is not None  # from_dict: a run or made_by
+    try:
+        steps = select(plan(experiment.run), args.only)
+    except ValueError as error:
+        parser.error(str(error))
+    if args.dry_run:
+        for step in steps:
+            print(f"[{step.name}] {step.describe()}")
+        return
+    execute(experiment.run, steps, python=args.python)
+
+
+if __name__ == "__main__":
+    main()

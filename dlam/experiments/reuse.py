@@ -1,0 +1,156 @@
+"""Reuse of a finished run: link it in place of a new run once their configs are checked equal.
+
+A run of an experiment may be the identical run of another experiment (``links`` of the run
+definition). Instead of training it again, the runner links its folder to the finished run, after
+checking that the finished run's saved config (``.hydra/config.yaml``) is the config the new run
+would be trained with, ``output_dir`` aside. The new run's config is what the pretraining recipe
+resolves for its overrides (``--cfg job``); a key the saved config lacks is a field added to the
+code after that run, which matches only when the new run keeps its default (fields are added with
+a default that reproduces the old behaviour).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from omegaconf import OmegaConf
+
+__all__ = ["IGNORED", "ReuseRefused", "differences", "flatten", "link_run", "saved_config_differences"]
+
+#: Keys never compared: where a run writes is not how it was trained.
+IGNORED = frozenset({"output_dir"})
+_ABSENT = "<absent>"
+_PRETRAIN = "dlam.recipes.pretrain"
+_SAVED_CONFIG = Path(".hydra") / "config.yaml"
+
+
+class ReuseRefused(RuntimeError):
+    """A finished run may not stand in for a new one (unfinished, or trained otherwise)."""
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}``."""
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        if isinstance(value, Mapping):
+            out.update(flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def differences(
+    wanted: Mapping[str, Any], saved: Mapping[str, Any], defaults: Mapping[str, Any]
+) -> list[str]:
+    """One line per dotted key on which ``saved`` does not match ``wanted``.
+
+    Args:
+        wanted (mapping): the config the new run would be trained with.
+        saved (mapping): the finished run's saved config.
+        defaults (mapping): the config with the same group choices and no value overrides: the
+            value a key the saved config lacks must keep.
+
+    Returns:
+        list of str: empty when the configs match (``output_dir`` is never compared).
+    """
+    wanted, saved, defaults = flatten(wanted), flatten(saved), flatten(defaults)
+    lines = []
+    for key in sorted((wanted.keys() | saved.keys()) - IGNORED):
+        want = wanted.get(key, _ABSENT)
+        have = saved[key] if key in saved else defaults.get(key, _ABSENT)
+        if want == have:
+            continue
+        if key in saved:
+            lines.append(f"{key}: wanted {want!r}, the saved run has {saved[key]!r}")
+        else:
+            lines.append(f"{key}: wanted {want!r}, the saved run predates it (default {have!r})")
+    return lines
+
+
+def _job_config(
+    python: str, overrides: Sequence[str], env: Mapping[str, str] | None
+) -> dict[str, Any]:
+    """What the pretraining recipe resolves for ``overrides`` (``--cfg job``), as plain values."""
+    command = [python, "-m", _PRETRAIN, *overrides, "--cfg", "job"]
+    done = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
+    if done.returncode != 0:
+        raise ReuseRefused(f"{' '.join(command)} failed ({done.returncode}): {done.stderr}")
+    values = OmegaConf.to_container(OmegaConf.create(done.stdout))
+    if not isinstance(values, dict):
+        raise ReuseRefused(f"{' '.join(command)} printed no config mapping: {done.stdout!r}")
+    return values
+
+
+def saved_config_differences(
+    source: str | Path,
+    overrides: Sequence[str],
+    *,
+    python: str,
+    env: Mapping[str, str] | None = None,
+) -> list[str]:
+    """How ``source``'s saved config differs from the one ``overrides`` would train with.
+
+    Args:
+        source (path): a finished pretraining run's folder.
+        overrides (sequence of str): the new run's pretraining overrides.
+
+    Keyword Args:
+        python (str): the interpreter that runs the recipe.
+        env (mapping, optional): its environment (default: this process's).
+
+    Returns:
+        list of str: one line per differing key (see :func:`differences`); empty when equal.
+    """
+    groups = [o for o in overrides if "." not in o.partition("=")[0]]
+    wanted = _job_config(python, overrides, env)
+    defaults = _job_config(python, groups, env)
+    saved = OmegaConf.to_container(OmegaConf.load(Path(source) / _SAVED_CONFIG))
+    if not isinstance(saved, dict):
+        raise ReuseRefused(f"{Path(source) / _SAVED_CONFIG} is not a config mapping")
+    return differences(wanted, saved, defaults)
+
+
+def link_run(
+    directory: str | Path,
+    source: str | Path,
+    overrides: Sequence[str],
+    *,
+    python: str,
+    env: Mapping[str, str] | None = None,
+) -> bool:
+    """Link ``directory`` to the finished run ``source`` instead of training it.
+
+    Args:
+        directory (path): the new run's folder; nothing happens when it exists already.
+        source (path): the finished run (a folder with ``done`` and ``.hydra/config.yaml``).
+        overrides (sequence of str): the overrides ``directory`` would be trained with.
+
+    Keyword Args:
+        python (str): the interpreter that resolves the configs.
+        env (mapping, optional): its environment.
+
+    Returns:
+        bool: whether a link was made (``False``: ``directory`` existed).
+
+    Raises:
+        ReuseRefused: ``source`` is not finished, or was trained with another config; the
+            message lists every differing key.
+    """
+    directory, source = Path(directory), Path(source)
+    if directory.exists():
+        return False
+    if not (source / "done").exists():
+        raise ReuseRefused(f"{source} is not a finished run (no {source / 'done'})")
+    lines = saved_config_differences(source, overrides, python=python, env=env)
+    if lines:
+        raise ReuseRefused(
+            f"{source} was trained with another config than {directory} would be:\n"
+            + "\n".join(lines)
+        )
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    os.symlink(os.path.realpath(source), directory)
+    return True
