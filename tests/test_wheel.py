@@ -34,6 +34,7 @@ SCRIPTS = {
     "dlam-results": "dlam.recipes.results:main",
     "dlam-demo": "dlam.recipes.demo:main",
     "dlam-bench": "dlam.bench.__main__:main",
+    "dlam-experiment": "dlam.experiments.__main__:main",
 }
 
 

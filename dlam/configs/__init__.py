@@ -2,8 +2,8 @@
 
 One group per concern (``model/``, ``model_size/``, ``data/``, ``env/``, ``trainer/``, ``optim/``,
 ``policy/``, ``logger/``, ``benchmark/``) and one primary config per recipe; ``experiment/``
-holds one file per experiment of ``docs/RESULTS.md`` (:func:`dlam.eval.load_experiments`). The
-checkout's top-level ``configs`` is a link to this folder.
+holds one file per experiment of ``docs/RESULTS.md`` (:func:`dlam.experiments.load_experiments`).
+The checkout's top-level ``configs`` is a link to this folder.
 """
 
 from __future__ import annotations

@@ -52,7 +52,8 @@ def main(argv: list[str] | None = None) -> None:
     if experiment.made_by is not None:
         print(f"[dlam-experiment] {args.name} is made by the run of {experiment.made_by}")
         experiment = load_experiment(experiment.made_by, overrides=overrides)
-    assert experiment.run is not None  # from_dict: a run or made_by
+    if experiment.run is None:
+        parser.error(f"{experiment.name} has no run definition")
     try:
         steps = select(plan(experiment.run), args.only)
     except ValueError as error:

@@ -224,9 +224,7 @@ def load_experiment(
         raise ValueError(f"{paths[name]}: not a mapping: {values!r}")
     experiment = Experiment.from_dict(values, origin=str(paths[name]))
     if experiment.name != name:
-        raise ValueError(
-            f"{paths[name]}: name is {experiment.name!r}, not the file name {name!r}"
-        )
+        raise ValueError(f"{paths[name]}: name is {experiment.name!r}, not the file name {name!r}")
     return experiment
 
 

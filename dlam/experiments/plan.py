@@ -213,7 +213,9 @@ def _pretraining(spec: RunSpec) -> list[Step]:
             if key in spec.links:
                 steps.append(Link(key, name, directory, spec.links[key], args))
             else:
-                steps.append(Command("pretrain", key, name, f"{_RECIPES}.pretrain", args, directory))
+                steps.append(
+                    Command("pretrain", key, name, f"{_RECIPES}.pretrain", args, directory)
+                )
         if spec.compare is None:
             continue
         first = "true" if seed == spec.seeds[0] else "false"
@@ -280,7 +282,9 @@ def _policies(spec: RunSpec) -> list[Step]:
                 f"output_dir={evaluation}",
             )
             module = f"{_RECIPES}.evaluate_policy"
-            steps.append(Command("evaluate_policy", f"{name}/eval", policy, module, args, evaluation))
+            steps.append(
+                Command("evaluate_policy", f"{name}/eval", policy, module, args, evaluation)
+            )
     return steps
 
 

@@ -19,7 +19,14 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-__all__ = ["IGNORED", "ReuseRefused", "differences", "flatten", "link_run", "saved_config_differences"]
+__all__ = [
+    "IGNORED",
+    "ReuseRefused",
+    "differences",
+    "flatten",
+    "link_run",
+    "saved_config_differences",
+]
 
 #: Keys never compared: where a run writes is not how it was trained.
 IGNORED = frozenset({"output_dir"})

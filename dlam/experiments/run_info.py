@@ -55,7 +55,9 @@ def collect_run_info(
         else f"{cpu}, {os.cpu_count()} cores, no GPU",
         "threads": int(env.get("OMP_NUM_THREADS", 0)) or torch.get_num_threads(),
         "torch": torch.__version__,
-        "precision": resolve_precision("auto", "cuda" if cuda else "cpu", announce=False).describe(),
+        "precision": resolve_precision(
+            "auto", "cuda" if cuda else "cpu", announce=False
+        ).describe(),
         "settings": dict(settings),
     }
 

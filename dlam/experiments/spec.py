@@ -1,4 +1,4 @@
-"""The run definition of an experiment: the ``run:`` block of ``dlam/configs/experiment/<name>.yaml``.
+"""The run definition of an experiment, the ``run:`` block of its config file.
 
 A run definition names every recipe command of an experiment as data. :func:`dlam.experiments.plan`
 turns it into steps, :func:`dlam.experiments.execute` runs them. Every list of overrides is passed
@@ -123,7 +123,9 @@ class RunDefinition:
                 f"{origin}: run.runs.{name} must be {{variant, overrides}} or {{path}}, got "
                 f"{values!r}"
             )
-        if ("path" in values) == ("variant" in values) or ("path" in values and "overrides" in values):
+        if ("path" in values) == ("variant" in values) or (
+            "path" in values and "overrides" in values
+        ):
             raise ValueError(
                 f"{origin}: run.runs.{name} needs either a variant (and overrides) or a path"
             )

@@ -15,7 +15,8 @@ typed: the prose of ``docs/results/notes.md`` is included verbatim and carries n
 
 Which experiments there are, their order, titles and prose, and the document's title and
 introduction are data: one config file per experiment under ``dlam/configs/experiment/`` and its
-``_document.yaml`` (:func:`dlam.experiments.load_experiments`, :func:`~dlam.experiments.load_document`).
+``_document.yaml`` (:func:`dlam.experiments.load_experiments`,
+:func:`~dlam.experiments.load_document`).
 """
 
 from __future__ import annotations

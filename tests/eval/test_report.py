@@ -133,7 +133,12 @@ class TestRecipes:
     def test_evaluate_recipe(self, tmp_path):
         cfg = _compose(
             "evaluate",
-            ["checkpoint=untrained:dlam", f"output_dir={tmp_path}", "plots=false", *RECIPE_OVERRIDES],
+            [
+                "checkpoint=untrained:dlam",
+                f"output_dir={tmp_path}",
+                "plots=false",
+                *RECIPE_OVERRIDES,
+            ],
         )
         metrics = evaluate_recipe.run(cfg)
         assert metrics["model"]["untrained"] is True

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import shlex
 from importlib.resources import files
 from pathlib import Path
 
 import pytest
 
-from dlam.eval import EXPERIMENT_KINDS, Experiment, load_experiments
+from dlam.experiments import EXPERIMENT_KINDS, Experiment, RunSpec, load_document, load_experiments
 from dlam.recipes.results import render_document
 
 REPO = Path(__file__).resolve().parents[2]
@@ -20,31 +19,39 @@ name: {name}
 kind: pretrain
 title: "A title"
 description: >-
-  Some prose. Made by `STEPS=10 scripts/results/synthetic.sh`.
+  Some prose. Made by `dlam-experiment {name}`.
 comparison: true
+run:
+  output: runs/{name}
+  variants: [dlam]
 """
 
 
 def _folder(tmp_path: Path, texts: dict[str, str]) -> Path:
-    """A folder of experiment files ``{name: yaml}`` with an ``_order.yaml`` listing them."""
+    """A folder of experiment files ``{name: yaml}`` with a ``_document.yaml`` listing them."""
     for name, text in texts.items():
         (tmp_path / f"{name}.yaml").write_text(text)
-    order = "".join(f"  - {name}\n" for name in texts)
-    (tmp_path / "_order.yaml").write_text(f"order:\n{order}")
+    _order(tmp_path, list(texts))
     return tmp_path
 
 
-def _made_by(experiment: Experiment) -> list[str]:
-    """The words of the description's "Made by" command."""
-    _, _, after = experiment.description.partition("Made by `")
-    return shlex.split(after.partition("`")[0])
+def _order(folder: Path, names: list[str]) -> None:
+    """Write ``folder/_document.yaml`` with the document order ``names``."""
+    order = "".join(f"  - {name}\n" for name in names)
+    (folder / "_document.yaml").write_text(f"title: T\nintro: I {{store}}\norder:\n{order}")
+
+
+def _runner_commands(experiment: Experiment) -> list[str]:
+    """The ``dlam-experiment`` commands the description quotes."""
+    quoted = experiment.description.split("`")[1::2]
+    return [" ".join(q.split()) for q in quoted if q.startswith("dlam-experiment")]
 
 
 class TestPackagedExperiments:
     def test_every_file_loads_once_in_order(self) -> None:
         folder = files("dlam.configs") / "experiment"
         names = sorted(
-            p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name != "_order.yaml"
+            p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name != "_document.yaml"
         )
         assert sorted(e.name for e in EXPERIMENTS) == names
         assert len({e.name for e in EXPERIMENTS}) == len(EXPERIMENTS)
@@ -52,17 +59,19 @@ class TestPackagedExperiments:
     def test_kinds_and_order(self) -> None:
         assert {e.kind for e in EXPERIMENTS} == set(EXPERIMENT_KINDS)
         kinds = [e.kind for e in EXPERIMENTS]
-        # the pretraining sections first, then the policy evaluations
-        assert kinds == sorted(kinds, key=lambda kind: kind == "policy")
+        # the pretraining sections first, then the policy evaluations, then the benchmarks
+        rank = {"pretrain": 0, "policy": 1, "bench": 2}
+        assert kinds == sorted(kinds, key=rank.__getitem__)
         assert EXPERIMENTS[0].name == "synthetic"
 
     @pytest.mark.parametrize("experiment", EXPERIMENTS, ids=lambda e: e.name)
-    def test_made_by_command_matches_the_structured_settings(self, experiment: Experiment) -> None:
-        """``script`` and ``environment`` are the description's "Made by" command, word for word."""
-        assert experiment.script is not None
-        assert (REPO / experiment.script).is_file()
-        words = [f"{key}={value}" for key, value in experiment.environment.items()]
-        assert _made_by(experiment) == [*words, experiment.script]
+    def test_made_by_command_is_the_runner_on_the_experiment_that_runs_it(
+        self, experiment: Experiment
+    ) -> None:
+        """The description quotes the command that runs this file (or the one its made_by names)."""
+        name = experiment.made_by or experiment.name
+        assert _runner_commands(experiment) == [f"dlam-experiment {name}"]
+        assert "scripts/results" not in experiment.description
 
     @pytest.mark.parametrize(
         "experiment",
@@ -90,9 +99,12 @@ class TestValidation:
             name="a",
             kind="pretrain",
             title="A title",
-            description="Some prose. Made by `STEPS=10 scripts/results/synthetic.sh`.",
+            description="Some prose. Made by `dlam-experiment a`.",
             comparison=True,
+            run=RunSpec(output="runs/a", runs=experiment.run.runs),
         )
+        assert list(experiment.run.runs) == ["dlam"]
+        assert experiment.run.runs["dlam"].variant == "dlam"
 
     def test_unknown_key_is_refused_naming_file_and_key(self, tmp_path: Path) -> None:
         text = PRETRAIN.format(name="a") + "sauce: 1\n"
@@ -111,7 +123,7 @@ class TestValidation:
 
     def test_unknown_kind_lists_the_kinds(self, tmp_path: Path) -> None:
         text = PRETRAIN.format(name="a").replace("kind: pretrain", "kind: bake")
-        with pytest.raises(ValueError, match=r"a\.yaml.*'bake'.*\['policy', 'pretrain'\]"):
+        with pytest.raises(ValueError, match=r"a\.yaml.*'bake'.*\['bench', 'policy', 'pretrain'\]"):
             load_experiments(_folder(tmp_path, {"a": text}))
 
     def test_name_must_be_the_file_name(self, tmp_path: Path) -> None:
@@ -126,24 +138,56 @@ class TestValidation:
     def test_order_must_list_every_file_once(self, tmp_path: Path) -> None:
         folder = _folder(tmp_path, {"a": PRETRAIN.format(name="a")})
         (folder / "b.yaml").write_text(PRETRAIN.format(name="b"))
-        with pytest.raises(ValueError, match=r"_order\.yaml.*\['b'\]"):
+        with pytest.raises(ValueError, match=r"_document\.yaml.*\['b'\]"):
             load_experiments(folder)
-        (folder / "_order.yaml").write_text("order: [a, b, a]\n")
-        with pytest.raises(ValueError, match=r"_order\.yaml.*\['a'\] more than once"):
+        _order(folder, ["a", "b", "a"])
+        with pytest.raises(ValueError, match=r"_document\.yaml.*\['a'\] more than once"):
             load_experiments(folder)
 
     def test_policy_needs_an_earlier_pretrain_encoder_benchmark(self, tmp_path: Path) -> None:
         policy = (
             "name: p\nkind: policy\ntitle: P\ndescription: Prose.\nsource: p\n"
-            "encoder_benchmark: a\n"
+            "encoder_benchmark: a\nmade_by: a\n"
         )
         (experiment, _) = load_experiments(
             _folder(tmp_path, {"a": PRETRAIN.format(name="a"), "p": policy})
         )
         assert experiment.name == "a"
-        (tmp_path / "_order.yaml").write_text("order: [p, a]\n")
+        _order(tmp_path, ["p", "a"])
         with pytest.raises(ValueError, match=r"p\.yaml.*encoder_benchmark 'a'"):
             load_experiments(tmp_path)
+
+    def test_run_and_made_by_are_exclusive(self, tmp_path: Path) -> None:
+        text = PRETRAIN.format(name="a") + "made_by: a\n"
+        with pytest.raises(ValueError, match=r"a\.yaml.*either run.*or made_by"):
+            load_experiments(_folder(tmp_path, {"a": text}))
+
+    def test_made_by_must_name_an_experiment_with_a_run(self, tmp_path: Path) -> None:
+        text = PRETRAIN.format(name="b").split("run:")[0] + "made_by: c\n"
+        with pytest.raises(ValueError, match=r"b\.yaml.*made_by 'c'.*\['a'\]"):
+            load_experiments(_folder(tmp_path, {"a": PRETRAIN.format(name="a"), "b": text}))
+
+    def test_unknown_run_key_lists_the_valid_ones(self, tmp_path: Path) -> None:
+        text = PRETRAIN.format(name="a") + "  steps: 10\n"
+        with pytest.raises(ValueError, match=r"a\.yaml.*unknown run key.*'steps'.*'output'"):
+            load_experiments(_folder(tmp_path, {"a": text}))
+
+    def test_a_link_must_name_a_trained_run(self, tmp_path: Path) -> None:
+        text = PRETRAIN.format(name="a") + "  links: {seed0/alam: runs/elsewhere}\n"
+        with pytest.raises(ValueError, match=r"a\.yaml.*links names \['seed0/alam'\]"):
+            load_experiments(_folder(tmp_path, {"a": text}))
+
+    def test_vars_interpolate_into_the_run(self, tmp_path: Path) -> None:
+        text = PRETRAIN.format(name="a").replace("output: runs/a", "output: ${vars.root}/a")
+        (experiment,) = load_experiments(_folder(tmp_path, {"a": text + "vars: {root: /x}\n"}))
+        assert experiment.run.output == "/x/a"
+
+    def test_the_document_frame_comes_from_its_file(self, tmp_path: Path) -> None:
+        folder = _folder(tmp_path, {"a": PRETRAIN.format(name="a")})
+        document = load_document(folder)
+        assert (document.title, document.intro, document.order) == ("T", "I {store}", ("a",))
+        text = render_document(tmp_path / "store", tmp_path / "doc.md", (), document)
+        assert text == f"# T\n\nI {(tmp_path / 'store').as_posix()}\n"
 
 
 def test_main_gathers_each_experiment_and_renders_the_committed_doc(

@@ -1,0 +1,51 @@
+"""A fake interpreter for the runner's tests: it records each call and runs nothing."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+FAKE = '''#!{python}
+"""Records argv (and the thread setting) to $FAKE_LOG; ``--cfg job`` prints the overrides as a
+config tree (value overrides nested by their dots, group choices under ``groups``); exits 3 when
+$FAKE_FAIL is one of the arguments."""
+import json, os, sys
+
+args = sys.argv[1:]
+with open(os.environ["FAKE_LOG"], "a") as log:
+    log.write(json.dumps({{"argv": args, "threads": os.environ.get("OMP_NUM_THREADS")}}) + "\\n")
+if args[-2:] == ["--cfg", "job"]:
+    tree = {{"groups": {{}}}}
+    for override in args[2:-2]:
+        key, _, value = override.partition("=")
+        if "." not in key:
+            tree["groups"][key] = value
+            continue
+        node = tree
+        *parents, leaf = key.split(".")
+        for parent in parents:
+            node = node.setdefault(parent, {{}})
+        node[leaf] = value
+    print(json.dumps(tree))
+elif os.environ.get("FAKE_FAIL") in args:
+    sys.exit(3)
+elif args[:2] == ["-m", "dlam.bench"]:
+    print("a printout line")
+    print("last=" + args[2])
+'''
+
+
+def fake_python(folder: Path) -> tuple[str, Path]:
+    """Write the fake interpreter into ``folder``; returns its path and its log file."""
+    path = folder / "fake_python"
+    path.write_text(FAKE.format(python=sys.executable))
+    path.chmod(0o755)
+    return str(path), folder / "calls.jsonl"
+
+
+def calls(log: Path) -> list[dict]:
+    """Every recorded call, oldest first (``[]`` before the first)."""
+    if not log.is_file():
+        return []
+    return [json.loads(line) for line in log.read_text().splitlines()]

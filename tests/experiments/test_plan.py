@@ -1,0 +1,407 @@
+"""dlam.experiments.plan: the steps of a run definition, written out by hand, and the dry run of
+every committed experiment."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from dlam.experiments import (
+    Command,
+    Link,
+    Printout,
+    Require,
+    RunInfo,
+    load_experiment,
+    load_experiments,
+    plan,
+    select,
+)
+from dlam.experiments.__main__ import main
+
+PRETRAIN = """\
+name: small
+kind: pretrain
+title: T
+description: D
+comparison: true
+vars:
+  data: runs/small/data
+run:
+  output: runs/small
+  env: {MUJOCO_GL: osmesa}
+  run_info:
+    steps: "20"
+    seeds: "{seeds}"
+    pretrain: "{pretrain}"
+    evaluate: "{compare}"
+    reuse: "{links}"
+  collect: ["data.path=${vars.data}", "data.cameras=[corner2]"]
+  pretrain: ["data.path=${vars.data}", "trainer.steps=20"]
+  variants: [lam, dlam]
+  run_overrides: ["trainer.checkpoint_every=5"]
+  seeds: [0, 1]
+  links:
+    seed1/dlam: runs/other/seed1/dlam
+  compare: ["data_path=${vars.data}", "gap=2"]
+  compare_options: ["plots={first_seed}"]
+"""
+
+POLICY = """\
+name: pol
+kind: policy
+title: T
+description: D
+source: pol
+encoder_benchmark: small
+run:
+  output: runs/pol
+  run_info: {policies: "{policies}"}
+  policies: [action_only, dlam]
+  pretrained: runs/small
+  policy_data: runs/small/data
+  trained_root: runs/trained
+  policy_train: ["data_path=runs/small/data", "trainer.steps=7"]
+  policy_evaluate: ["protocol=alam", "suite=mt10"]
+  workers: 3
+"""
+
+PROBES = """\
+name: probes
+kind: pretrain
+title: T
+description: D
+comparison: false
+run:
+  output: runs/probes
+  pretrain: ["trainer.batch_size=4"]
+  runs:
+    early: {path: runs/synthetic/seed0/dlam}
+    late:
+      variant: dlam
+      overrides: ["trainer.steps=9", "model_size.fusion=late"]
+  compare: ["gap=4"]
+  compare_options: ["plots=false"]
+"""
+
+BENCH = """\
+name: bench
+kind: bench
+title: T
+description: D
+cpu_kinds: {}
+run:
+  output: runs/bench
+  bench:
+    one: pretrain-step --threads 1 --steps 2
+    two: policy --repeats 3
+"""
+
+ONE_THREAD_PRETRAIN = (
+    "trainer.num_threads=1",
+    "trainer.checkpoint_every=250",
+    "trainer.log_every=50",
+    "trainer.progress=false",
+)
+
+
+def _experiment(tmp_path: Path, text: str, name: str):
+    (tmp_path / f"{name}.yaml").write_text(text)
+    return load_experiment(name, tmp_path)
+
+
+def _pretrain(variant: str, seed: int, directory: str) -> tuple[str, ...]:
+    return (
+        f"model={variant}",
+        "data.path=runs/small/data",
+        "trainer.steps=20",
+        f"trainer.seed={seed}",
+        *ONE_THREAD_PRETRAIN,
+        "trainer.checkpoint_every=5",
+        f"output_dir={directory}",
+        "resume=true",
+    )
+
+
+def test_pretrain_experiment_plan(tmp_path: Path) -> None:
+    steps = plan(_experiment(tmp_path, PRETRAIN, "small").run, cpu_kind="unused")
+    expected = [
+        RunInfo(
+            "runs/small/run_info.json",
+            {
+                "steps": "20",
+                "seeds": "0 1",
+                "pretrain": "data.path=runs/small/data trainer.steps=20",
+                "evaluate": "data_path=runs/small/data gap=2",
+                "reuse": "seed1/dlam=runs/other/seed1/dlam",
+            },
+        ),
+        Command(
+            "collect",
+            "collect",
+            None,
+            "dlam.recipes.collect",
+            ("data.path=runs/small/data", "data.cameras=[corner2]", "progress=false"),
+            "runs/small/collect",
+        ),
+        Command(
+            "pretrain",
+            "seed0/lam",
+            "lam",
+            "dlam.recipes.pretrain",
+            _pretrain("lam", 0, "runs/small/seed0/lam"),
+            "runs/small/seed0/lam",
+        ),
+        Command(
+            "pretrain",
+            "seed0/dlam",
+            "dlam",
+            "dlam.recipes.pretrain",
+            _pretrain("dlam", 0, "runs/small/seed0/dlam"),
+            "runs/small/seed0/dlam",
+        ),
+        Command(
+            "compare",
+            "seed0/compare",
+            None,
+            "dlam.recipes.compare",
+            (
+                "checkpoints=[runs/small/seed0/lam,runs/small/seed0/dlam]",
+                "names=[lam,dlam]",
+                "data_path=runs/small/data",
+                "gap=2",
+                "plots=true",
+                "output_dir=runs/small/seed0/compare",
+            ),
+            "runs/small/seed0/compare",
+        ),
+        Command(
+            "pretrain",
+            "seed1/lam",
+            "lam",
+            "dlam.recipes.pretrain",
+            _pretrain("lam", 1, "runs/small/seed1/lam"),
+            "runs/small/seed1/lam",
+        ),
+        Link(
+            "seed1/dlam",
+            "dlam",
+            "runs/small/seed1/dlam",
+            "runs/other/seed1/dlam",
+            _pretrain("dlam", 1, "runs/small/seed1/dlam"),
+        ),
+        Command(
+            "compare",
+            "seed1/compare",
+            None,
+            "dlam.recipes.compare",
+            (
+                "checkpoints=[runs/small/seed1/lam,runs/small/seed1/dlam]",
+                "names=[lam,dlam]",
+                "data_path=runs/small/data",
+                "gap=2",
+                "plots=false",
+                "output_dir=runs/small/seed1/compare",
+            ),
+            "runs/small/seed1/compare",
+        ),
+    ]
+    assert steps == expected
+
+
+def test_policy_experiment_plan(tmp_path: Path) -> None:
+    steps = plan(_experiment(tmp_path, POLICY, "pol").run, cpu_kind="unused")
+    train_tail = (
+        "data_path=runs/small/data",
+        "trainer.steps=7",
+        "trainer.seed=0",
+        "trainer.num_threads=1",
+        "trainer.checkpoint_every=500",
+        "trainer.progress=false",
+    )
+    eval_tail = ("protocol=alam", "suite=mt10", "num_workers=3", "num_threads=1")
+    expected = [
+        RunInfo("runs/pol/run_info.json", {"policies": "action_only dlam"}),
+        Command(
+            "train_policy",
+            "seed0/action_only/train",
+            "action_only",
+            "dlam.recipes.train_policy",
+            (
+                "policy=action_only",
+                *train_tail,
+                "output_dir=runs/trained/seed0/action_only",
+                "resume=true",
+            ),
+            "runs/trained/seed0/action_only",
+        ),
+        Command(
+            "evaluate_policy",
+            "seed0/action_only/eval",
+            "action_only",
+            "dlam.recipes.evaluate_policy",
+            (
+                "checkpoint=runs/trained/seed0/action_only",
+                *eval_tail,
+                "progress=false",
+                "num_videos=1",
+                "output_dir=runs/pol/seed0/action_only/eval",
+            ),
+            "runs/pol/seed0/action_only/eval",
+        ),
+        Command(
+            "label",
+            "labels/dlam",
+            "dlam",
+            "dlam.recipes.label",
+            (
+                "checkpoint=runs/small/seed0/dlam",
+                "data_path=runs/small/data",
+                "labels_path=runs/trained/labels/dlam/latents",
+                "num_threads=1",
+                "progress=false",
+            ),
+            "runs/trained/labels/dlam",
+        ),
+        Command(
+            "train_policy",
+            "seed0/dlam/train",
+            "dlam",
+            "dlam.recipes.train_policy",
+            (
+                "policy=dlam",
+                "policy.name=dlam",
+                "labels_path=runs/trained/labels/dlam/latents",
+                *train_tail,
+                "output_dir=runs/trained/seed0/dlam",
+                "resume=true",
+            ),
+            "runs/trained/seed0/dlam",
+        ),
+        Command(
+            "evaluate_policy",
+            "seed0/dlam/eval",
+            "dlam",
+            "dlam.recipes.evaluate_policy",
+            (
+                "checkpoint=runs/trained/seed0/dlam",
+                *eval_tail,
+                "progress=false",
+                "num_videos=1",
+                "output_dir=runs/pol/seed0/dlam/eval",
+            ),
+            "runs/pol/seed0/dlam/eval",
+        ),
+    ]
+    assert steps == expected
+
+
+def test_a_run_in_place_is_required_and_compared_but_not_trained(tmp_path: Path) -> None:
+    steps = plan(_experiment(tmp_path, PROBES, "probes").run, cpu_kind="unused")
+    late = "runs/probes/seed0/late"
+    assert steps == [
+        Require("early", "runs/synthetic/seed0/dlam"),
+        Command(
+            "pretrain",
+            "seed0/late",
+            "late",
+            "dlam.recipes.pretrain",
+            (
+                "model=dlam",
+                "trainer.batch_size=4",
+                "trainer.seed=0",
+                *ONE_THREAD_PRETRAIN,
+                "trainer.steps=9",
+                "model_size.fusion=late",
+                f"output_dir={late}",
+                "resume=true",
+            ),
+            late,
+        ),
+        Command(
+            "compare",
+            "seed0/compare",
+            None,
+            "dlam.recipes.compare",
+            (
+                f"checkpoints=[runs/synthetic/seed0/dlam,{late}]",
+                "names=[early,late]",
+                "gap=4",
+                "plots=false",
+                "output_dir=runs/probes/seed0/compare",
+            ),
+            "runs/probes/seed0/compare",
+        ),
+    ]
+
+
+def test_bench_printouts_go_to_the_cpu_kind_folder(tmp_path: Path) -> None:
+    steps = plan(_experiment(tmp_path, BENCH, "bench").run, cpu_kind="avx9")
+    assert steps == [
+        Printout(
+            "one", ("pretrain-step", "--threads", "1", "--steps", "2"), "runs/bench/avx9/one.txt"
+        ),
+        Printout("two", ("policy", "--repeats", "3"), "runs/bench/avx9/two.txt"),
+    ]
+    assert steps[0].first_line == "python -m dlam.bench pretrain-step --threads 1 --steps 2"
+
+
+def test_only_selects_by_part_name_or_run_and_keeps_run_info(tmp_path: Path) -> None:
+    steps = plan(_experiment(tmp_path, PRETRAIN, "small").run, cpu_kind="unused")
+    names = lambda only: [s.name for s in select(steps, only)]  # noqa: E731
+    assert names(["dlam"]) == ["run_info", "seed0/dlam", "seed1/dlam"]
+    assert names(["compare", "seed0/lam"]) == [
+        "run_info",
+        "seed0/lam",
+        "seed0/compare",
+        "seed1/compare",
+    ]
+    assert names(["pretrain"]) == ["run_info", "seed0/lam", "seed0/dlam", "seed1/lam", "seed1/dlam"]
+    with pytest.raises(ValueError, match=r"\['alam'\] selects no step.*'collect'"):
+        select(steps, ["alam"])
+
+
+def test_seeds_override_follows_into_run_info(tmp_path: Path) -> None:
+    (tmp_path / "small.yaml").write_text(PRETRAIN)
+    experiment = load_experiment("small", tmp_path, overrides={"run.seeds": [1]})
+    steps = plan(experiment.run, cpu_kind="unused")
+    assert steps[0].settings["seeds"] == "1"
+    assert [s.name for s in steps[1:]] == ["collect", "seed1/lam", "seed1/dlam", "seed1/compare"]
+
+
+@pytest.mark.parametrize("experiment", load_experiments(), ids=lambda e: e.name)
+def test_every_committed_experiment_plans_commands_of_existing_modules(experiment) -> None:
+    name = experiment.made_by or experiment.name
+    steps = plan(load_experiment(name).run, cpu_kind="unused")
+    modules = {s.module for s in steps if isinstance(s, Command | Link | Printout)}
+    assert modules
+    assert all(importlib.util.find_spec(m) is not None for m in modules), modules
+
+
+def test_cli_dry_run_prints_every_step_and_runs_nothing(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    main(["protocol", "--dry-run"])
+    lines = capsys.readouterr().out.splitlines()
+    assert (
+        lines[0]
+        == "[dlam_no_relations_early] require runs/results/synthetic/seed0/dlam_no_relations/done"
+    )
+    assert lines[3].startswith("[seed0/dlam_no_relations_late] python -m dlam.recipes.pretrain ")
+    assert lines[-1].startswith("[seed0/compare] python -m dlam.recipes.compare 'checkpoints=[")
+    assert len(lines) == 6
+    assert not any(tmp_path.iterdir())
+
+
+def test_cli_made_by_runs_the_experiment_that_makes_it(capsys) -> None:
+    main(["libero_policy_eval", "--dry-run", "--only", "evaluate_policy"])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "[dlam-experiment] libero_policy_eval is made by the run of libero_policy"
+    assert [line.split("]")[0] for line in lines[2:]] == [
+        "[seed0/action_only/eval",
+        "[seed0/lam/eval",
+        "[seed0/dlam/eval",
+    ]

@@ -1,0 +1,135 @@
+"""dlam.experiments.execute: one process per step, skip-if-done, resume, run_info, printouts."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from experiment_fakes import calls, fake_python
+
+from dlam.experiments import StepFailed, child_environment, execute, load_experiment, plan
+
+EXPERIMENT = """\
+name: tiny
+kind: pretrain
+title: T
+description: D
+comparison: true
+run:
+  output: out
+  env: {MUJOCO_GL: osmesa, OMP_NUM_THREADS: "4"}
+  run_info: {steps: "3", variants: "{variants}"}
+  collect: ["data.path=out/data"]
+  pretrain: ["trainer.steps=3"]
+  variants: [lam, dlam]
+  compare: ["gap=2"]
+"""
+
+BENCH = """\
+name: bench
+kind: bench
+title: T
+description: D
+cpu_kinds: {}
+run:
+  output: out/bench
+  bench:
+    one: pretrain-step --steps 2
+"""
+
+
+@pytest.fixture
+def tiny(tmp_path: Path, monkeypatch):
+    """The experiment, its plan and the fake interpreter, run from ``tmp_path``."""
+    (tmp_path / "configs").mkdir()
+    (tmp_path / "configs" / "tiny.yaml").write_text(EXPERIMENT)
+    python, log = fake_python(tmp_path)
+    monkeypatch.setenv("FAKE_LOG", str(log))
+    monkeypatch.chdir(tmp_path)
+    spec = load_experiment("tiny", tmp_path / "configs").run
+    return spec, plan(spec, cpu_kind="unused"), python, log
+
+
+def test_every_command_runs_once_in_its_own_process_with_one_thread(tiny) -> None:
+    spec, steps, python, log = tiny
+    execute(spec, steps, python=python, log=lambda line: None)
+    recorded = calls(log)
+    assert [c["argv"] for c in recorded] == [["-m", s.module, *s.args] for s in steps[1:]]
+    assert {c["threads"] for c in recorded} == {"1"}  # the spec's env does not win over it
+    for directory in ("out/collect", "out/seed0/lam", "out/seed0/dlam", "out/seed0/compare"):
+        assert (Path(directory) / "done").is_file()
+        assert int((Path(directory) / "wall_s").read_text()) >= 0
+    info = json.loads(Path("out/run_info.json").read_text())
+    assert info["settings"] == {"steps": "3", "variants": "lam dlam"}
+    assert info["threads"] == 1
+    assert {"started", "commit", "dirty", "hardware", "torch", "precision"} <= info.keys()
+
+
+def test_finished_steps_are_skipped_and_a_killed_run_resumes(tiny) -> None:
+    spec, steps, python, log = tiny
+    execute(spec, steps, python=python, log=lambda line: None)
+    assert len(calls(log)) == 4
+    execute(spec, steps, python=python, log=lambda line: None)
+    assert len(calls(log)) == 4  # everything was done
+    # a run killed mid-way: its folder holds checkpoints but no done
+    (Path("out/seed0/dlam") / "done").unlink()
+    (Path("out/seed0/compare") / "done").unlink()
+    execute(spec, steps, python=python, log=lambda line: None)
+    again = [c["argv"] for c in calls(log)[4:]]
+    assert [a[1] for a in again] == ["dlam.recipes.pretrain", "dlam.recipes.compare"]
+    assert again[0][-2:] == ["output_dir=out/seed0/dlam", "resume=true"]
+
+
+def test_a_failing_command_stops_the_experiment_without_done(tiny, monkeypatch) -> None:
+    spec, steps, python, log = tiny
+    monkeypatch.setenv("FAKE_FAIL", "model=dlam")
+    with pytest.raises(StepFailed, match="seed0/dlam: .* exited with 3"):
+        execute(spec, steps, python=python, log=lambda line: None)
+    assert [c["argv"][1] for c in calls(log)] == [
+        "dlam.recipes.collect",
+        "dlam.recipes.pretrain",
+        "dlam.recipes.pretrain",
+    ]
+    assert (Path("out/seed0/lam") / "done").is_file()
+    assert not (Path("out/seed0/dlam") / "done").exists()
+    assert not Path("out/seed0/compare").exists()
+
+
+def test_environment_defaults_yield_to_the_callers(tiny) -> None:
+    spec, *_ = tiny
+    env = child_environment(spec, {"MUJOCO_GL": "egl", "OMP_NUM_THREADS": "8"})
+    assert env == {"MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
+    assert child_environment(spec, {})["MUJOCO_GL"] == "osmesa"
+
+
+def test_a_missing_finished_run_is_refused_before_anything_runs(
+    tmp_path: Path, monkeypatch
+) -> None:
+    text = EXPERIMENT.replace(
+        "  variants: [lam, dlam]\n", "  runs:\n    old: {path: elsewhere/dlam}\n"
+    )
+    (tmp_path / "tiny.yaml").write_text(text)
+    python, log = fake_python(tmp_path)
+    monkeypatch.setenv("FAKE_LOG", str(log))
+    monkeypatch.chdir(tmp_path)
+    spec = load_experiment("tiny", tmp_path).run
+    with pytest.raises(StepFailed, match="elsewhere/dlam is not a finished run"):
+        execute(spec, plan(spec, cpu_kind="unused"), python=python, log=lambda line: None)
+    assert calls(log) == [] and not Path("out").exists()
+
+
+def test_bench_printout_starts_with_its_command(tmp_path: Path, monkeypatch) -> None:
+    (tmp_path / "bench.yaml").write_text(BENCH)
+    python, log = fake_python(tmp_path)
+    monkeypatch.setenv("FAKE_LOG", str(log))
+    monkeypatch.chdir(tmp_path)
+    spec = load_experiment("bench", tmp_path).run
+    printed: list[str] = []
+    execute(spec, plan(spec, cpu_kind="k"), python=python, log=printed.append)
+    text = Path("out/bench/k/one.txt").read_text()
+    assert (
+        text
+        == "python -m dlam.bench pretrain-step --steps 2\na printout line\nlast=pretrain-step\n"
+    )
+    assert printed == ["last=pretrain-step"]
