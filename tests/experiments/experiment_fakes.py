@@ -6,6 +6,20 @@ import json
 import sys
 from pathlib import Path
 
+#: A benchmark experiment of two printouts.
+BENCH = """\
+name: bench
+kind: bench
+title: T
+description: D
+cpu_kinds: {}
+run:
+  output: runs/bench
+  bench:
+    one: pretrain-step --threads 1 --steps 2
+    two: policy --repeats 3
+"""
+
 FAKE = '''#!{python}
 """Records argv (and the thread setting) to $FAKE_LOG; ``--cfg job`` prints the overrides as a
 config tree (value overrides nested by their dots, group choices under ``groups``); exits 3 when

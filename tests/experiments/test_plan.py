@@ -7,6 +7,7 @@ import importlib.util
 from pathlib import Path
 
 import pytest
+from experiment_fakes import BENCH
 
 from dlam.experiments import (
     Command,
@@ -84,19 +85,6 @@ run:
       overrides: ["trainer.steps=9", "model_size.fusion=late"]
   compare: ["gap=4"]
   compare_options: ["plots=false"]
-"""
-
-BENCH = """\
-name: bench
-kind: bench
-title: T
-description: D
-cpu_kinds: {}
-run:
-  output: runs/bench
-  bench:
-    one: pretrain-step --threads 1 --steps 2
-    two: policy --repeats 3
 """
 
 ONE_THREAD_PRETRAIN = (

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from experiment_fakes import calls, fake_python
+from experiment_fakes import BENCH, calls, fake_python
 
 from dlam.experiments import StepFailed, child_environment, execute, load_experiment, plan
 
@@ -24,18 +24,6 @@ run:
   pretrain: ["trainer.steps=3"]
   variants: [lam, dlam]
   compare: ["gap=2"]
-"""
-
-BENCH = """\
-name: bench
-kind: bench
-title: T
-description: D
-cpu_kinds: {}
-run:
-  output: out/bench
-  bench:
-    one: pretrain-step --steps 2
 """
 
 
@@ -127,9 +115,7 @@ def test_bench_printout_starts_with_its_command(tmp_path: Path, monkeypatch) -> 
     spec = load_experiment("bench", tmp_path).run
     printed: list[str] = []
     execute(spec, plan(spec, cpu_kind="k"), python=python, log=printed.append)
-    text = Path("out/bench/k/one.txt").read_text()
-    assert (
-        text
-        == "python -m dlam.bench pretrain-step --steps 2\na printout line\nlast=pretrain-step\n"
-    )
-    assert printed == ["last=pretrain-step"]
+    text = Path("runs/bench/k/one.txt").read_text()
+    command = "python -m dlam.bench pretrain-step --threads 1 --steps 2"
+    assert text == f"{command}\na printout line\nlast=pretrain-step\n"
+    assert printed == ["last=pretrain-step", "last=policy"]
