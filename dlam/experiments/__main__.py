@@ -48,13 +48,13 @@ def main(argv: list[str] | None = None) -> None:
     )
     args = parser.parse_args(argv)
     overrides = {} if args.seeds is None else {"run.seeds": list(args.seeds)}
-    experiment = load_experiment(args.name, overrides=overrides)
-    if experiment.made_by is not None:
-        print(f"[dlam-experiment] {args.name} is made by the run of {experiment.made_by}")
-        experiment = load_experiment(experiment.made_by, overrides=overrides)
-    if experiment.run is None:
-        parser.error(f"{experiment.name} has no run definition")
     try:
+        experiment = load_experiment(args.name, overrides=overrides)
+        if experiment.made_by is not None:
+            print(f"[dlam-experiment] {args.name} is made by the run of {experiment.made_by}")
+            experiment = load_experiment(experiment.made_by, overrides=overrides)
+        if experiment.run is None:
+            raise ValueError(f"{experiment.name} has no run definition")
         steps = select(plan(experiment.run), args.only)
     except ValueError as error:
         parser.error(str(error))

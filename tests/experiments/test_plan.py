@@ -393,3 +393,12 @@ def test_cli_made_by_runs_the_experiment_that_makes_it(capsys) -> None:
         "[seed0/lam/eval",
         "[seed0/dlam/eval",
     ]
+
+
+def test_cli_unknown_experiment_lists_the_experiments(capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["nope", "--dry-run"])
+    assert exit_info.value.code == 2
+    assert "unknown experiment 'nope'; valid experiments: ['bench', 'libero'," in (
+        capsys.readouterr().err
+    )
