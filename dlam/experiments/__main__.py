@@ -49,10 +49,10 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     overrides = {} if args.seeds is None else {"run.seeds": list(args.seeds)}
     try:
-        experiment = load_experiment(args.name, overrides=overrides)
-        if experiment.made_by is not None:
-            print(f"[dlam-experiment] {args.name} is made by the run of {experiment.made_by}")
-            experiment = load_experiment(experiment.made_by, overrides=overrides)
+        name = load_experiment(args.name).made_by or args.name
+        if name != args.name:
+            print(f"[dlam-experiment] {args.name} is made by the run of {name}")
+        experiment = load_experiment(name, overrides=overrides)
         if experiment.run is None:
             raise ValueError(f"{experiment.name} has no run definition")
         steps = select(plan(experiment.run), args.only)

@@ -385,7 +385,7 @@ def test_cli_dry_run_prints_every_step_and_runs_nothing(
 
 
 def test_cli_made_by_runs_the_experiment_that_makes_it(capsys) -> None:
-    main(["libero_policy_eval", "--dry-run", "--only", "evaluate_policy"])
+    main(["libero_policy_eval", "--dry-run", "--only", "evaluate_policy", "--seeds", "0"])
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == "[dlam-experiment] libero_policy_eval is made by the run of libero_policy"
     assert [line.split("]")[0] for line in lines[2:]] == [
