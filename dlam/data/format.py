@@ -4,7 +4,8 @@ A dataset is one directory::
 
     <path>/
         metadata.json                      format, version, tasks, cameras, resolution, fps,
-                                           stored keys, split settings, episode table
+                                           stored keys, split settings, episode table,
+                                           render (simulator sources; see below)
         frames/                            a memory-mapped TensorDict (``TensorDict.load_memmap``)
             meta.json                      batch size [N]
             observation/image/<camera>.memmap    uint8   [N, 3, H, W]
@@ -19,6 +20,20 @@ episode's ``start`` offset and ``length``. While a writer runs, the dataset live
 one JSON line per episode in ``episodes.jsonl``; closing the writer moves the table into the
 metadata and renames the directory to ``<path>``, so a directory named ``<path>`` is never
 half-written.
+
+``metadata["render"]`` (written by the simulator sources; absent in older datasets and in
+imports) records what the images depend on, read back from the built env by the simulator's
+describe function (:func:`dlam.envs.metaworld.describe_metaworld_render`,
+:func:`dlam.envs.libero.describe_libero_render`,
+:func:`dlam.envs.robosuite.describe_robosuite_render`)::
+
+    {"simulator": "metaworld" | "libero" | "robosuite",
+     "preset": the env preset collected under (a name, not compared) or null,
+     "cameras": {<camera>: {"position": [3], "quaternion": [4] (w, x, y, z), "fovy": float,
+                            "body": str, "flipped": bool, "resolution": [H, W]}},
+     "settings": {"shadows": bool, ... the simulator's other pixel-changing switches}}
+
+:func:`render_differences` compares two of them field by field.
 """
 
 from __future__ import annotations
@@ -26,6 +41,7 @@ from __future__ import annotations
 import json
 import os
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -39,6 +55,7 @@ __all__ = [
     "INCOMPLETE_SUFFIX",
     "METADATA_FILE",
     "PROGRESS_FILE",
+    "RENDER_TOLERANCE",
     "SPLITS",
     "STEP_KEY",
     "DatasetFormatError",
@@ -48,6 +65,7 @@ __all__ = [
     "key_filename",
     "normalize_resolution",
     "read_metadata",
+    "render_differences",
     "validate_camera_name",
     "write_json_atomic",
 ]
@@ -208,3 +226,75 @@ def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
             "stopped before closing. Resume the writer with resume=True, or delete it."
         )
     return metadata
+
+
+#: Absolute tolerance when comparing recorded numbers (positions, quaternions, fovy).
+RENDER_TOLERANCE = 1e-6
+#: Fields of a render description that name it rather than change pixels (not compared).
+_NAMING_FIELDS = frozenset({"preset"})
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, bool) or isinstance(b, bool) or isinstance(a, str) or isinstance(b, str):
+        return a == b
+    if isinstance(a, int | float) and isinstance(b, int | float):
+        return abs(float(a) - float(b)) <= RENDER_TOLERANCE
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return a == b
+
+
+def render_differences(
+    trained: Mapping[str, Any],
+    evaluated: Mapping[str, Any],
+    cameras: Sequence[str],
+    *,
+    labels: tuple[str, str] = ("trained", "evaluation"),
+) -> list[str]:
+    """The fields in which two render descriptions differ, for the cameras a policy reads.
+
+    Compared: ``simulator``, every entry of ``settings`` (of either side) and, per camera of
+    ``cameras``, every field the evaluation's entry has (a field it lacks, e.g. LIBERO's
+    scene-fixed pose when the evaluation is described from its preset, is not compared).
+    ``preset`` only names a description and is not compared.
+
+    Args:
+        trained: the render description of the training data (``metadata["render"]``).
+        evaluated: the description of the env the evaluation builds.
+        cameras: the cameras the policy reads.
+
+    Keyword Args:
+        labels: the names of the two sides in the messages. Defaults to
+            ``("trained", "evaluation")``.
+
+    Returns:
+        ``"<field>: trained <value> vs evaluation <value>"`` per difference, in a fixed order
+        (empty when they match).
+    """
+    lines = []
+
+    def differ(name: str, a: Any, b: Any) -> None:
+        if not _same(a, b):
+            lines.append(f"{name}: {labels[0]} {a!r} vs {labels[1]} {b!r}")
+
+    missing = "(not recorded)"
+    for key in ("simulator",):
+        differ(key, trained.get(key, missing), evaluated.get(key, missing))
+    settings_a, settings_b = trained.get("settings", {}), evaluated.get("settings", {})
+    for key in sorted(set(settings_a) | set(settings_b)):
+        differ(f"settings.{key}", settings_a.get(key, missing), settings_b.get(key, missing))
+    cams_a, cams_b = trained.get("cameras", {}), evaluated.get("cameras", {})
+    for camera in cameras:
+        if camera not in cams_a or camera not in cams_b:
+            differ(f"cameras.{camera}", cams_a.get(camera, missing), cams_b.get(camera, missing))
+            continue
+        for field in cams_b[camera]:
+            if field not in _NAMING_FIELDS:
+                differ(
+                    f"cameras.{camera}.{field}",
+                    cams_a[camera].get(field, missing),
+                    cams_b[camera][field],
+                )
+    return lines

@@ -27,6 +27,7 @@ from dlam.data.format import (
     incomplete_path,
     key_filename,
     normalize_resolution,
+    render_differences,
     validate_camera_name,
     write_json_atomic,
 )
@@ -220,6 +221,57 @@ class EpisodeDatasetWriter:
     def info(self) -> dict[str, Any]:
         """Free-form provenance, saved as ``metadata["info"]`` on close (may be updated)."""
         return self._meta["info"]
+
+    @property
+    def render(self) -> dict[str, Any] | None:
+        """The render description of the frames (``metadata["render"]``; ``None`` until set).
+
+        ``{"simulator", "preset", "cameras": {<camera>: {...}}, "settings": {...}}`` as the
+        simulator's describe function returns it (e.g.
+        :func:`dlam.envs.metaworld.describe_metaworld_render`).
+        """
+        return self._meta.get("render")
+
+    def set_render(self, description: Mapping[str, Any]) -> None:
+        """Records the render description of the frames (saved at once).
+
+        Args:
+            description: a JSON-serialisable render description; its ``cameras`` must be the
+                dataset's cameras.
+
+        Raises:
+            ValueError: it describes other cameras than the dataset's, or a description is
+                already recorded (a resumed dataset, an earlier episode) and this one differs
+                (the message lists the differing fields).
+        """
+        description = json.loads(json.dumps(dict(description)))
+        described = list(description.get("cameras", {}))
+        if described != list(self.cameras):
+            raise ValueError(
+                f"The render description covers cameras {described}; the dataset's are "
+                f"{list(self.cameras)}."
+            )
+        recorded = self.render
+        if recorded is not None:
+            differences = render_differences(
+                recorded, description, self.cameras, labels=("recorded", "this env")
+            )
+            if recorded.get("preset") != description.get("preset"):
+                differences.insert(
+                    0,
+                    f"preset: recorded {recorded.get('preset')!r} vs this env "
+                    f"{description.get('preset')!r}",
+                )
+            if differences:
+                raise ValueError(
+                    f"{self._dir} records another render description than this env's: "
+                    + "; ".join(differences)
+                    + " (resume with the settings the dataset was started with, or "
+                    "overwrite=True)."
+                )
+            return
+        self._meta["render"] = description
+        self._save_metadata()
 
     @property
     def episodes(self) -> list[EpisodeRecord]:

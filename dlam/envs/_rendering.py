@@ -17,11 +17,17 @@ import contextlib
 import os
 import re
 from collections.abc import Collection, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 import torch
 
-__all__ = ["MujocoCameraRenderer", "RenderingSetupError", "rendering_setup_errors"]
+__all__ = [
+    "MujocoCameraRenderer",
+    "RenderingSetupError",
+    "mujoco_camera_pose",
+    "rendering_setup_errors",
+]
 
 
 class RenderingSetupError(RuntimeError):
@@ -221,3 +227,34 @@ class MujocoCameraRenderer:
             self.close()
         except Exception:  # never raise from a finaliser
             pass
+
+
+# -- render descriptions: what a camera's frames depend on ------------------------------------
+
+
+def mujoco_camera_pose(model: mujoco.MjModel, camera: str) -> dict[str, Any]:
+    """The pose of ``camera`` as the model holds it now (after any override).
+
+    Args:
+        model: a raw :class:`mujoco.MjModel` (robosuite's wrapper: pass ``sim.model._model``).
+        camera: the camera name.
+
+    Returns:
+        ``{"position": [x, y, z], "quaternion": [w, x, y, z], "fovy": float (degrees),
+        "body": str}``: position and orientation relative to ``body`` (``"world"`` for a fixed
+        camera), as ``model.cam_pos`` / ``cam_quat`` / ``cam_fovy`` hold them.
+
+    Raises:
+        ValueError: ``camera`` is not in the model (the message lists its cameras).
+    """
+    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+    if index < 0:
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
+        raise ValueError(f"Camera {camera!r} is not in the model; it has {names}.")
+    body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.cam_bodyid[index]))
+    return {
+        "position": [float(v) for v in model.cam_pos[index]],
+        "quaternion": [float(v) for v in model.cam_quat[index]],
+        "fovy": float(model.cam_fovy[index]),
+        "body": body or "world",
+    }

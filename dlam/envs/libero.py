@@ -41,7 +41,7 @@ from torchrl.envs import LiberoEnv
 from torchrl.envs.libs.libero import _LiberoEnvMeta
 
 from dlam.configs import load_yaml
-from dlam.envs._rendering import rendering_setup_errors
+from dlam.envs._rendering import mujoco_camera_pose, rendering_setup_errors
 from dlam.envs._robosuite_common import (
     apply_render_flags,
     make_render_context_current,
@@ -73,6 +73,8 @@ __all__ = [
     "OBJECT_GRASPED_KEY",
     "OBJECT_POSE_KEY",
     "LiberoTaskEnv",
+    "describe_libero_render",
+    "libero_render_description",
     "libero_suite_tasks",
     "make_libero_env",
     "make_libero_env_from_preset",
@@ -600,3 +602,73 @@ def make_libero_env_from_preset(
         ValueError: on an unknown preset (the message lists the valid ones).
     """
     return make_libero_env(suite, task_id, **{**LIBERO_PRESETS[preset], **overrides})
+
+
+def libero_render_description(
+    cameras: Sequence[str],
+    *,
+    resolution: int,
+    render_size: int | None = None,
+    shadows: bool = False,
+    reflections: bool = False,
+    preset: str | None = None,
+    poses: Mapping[str, Mapping[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """The render description of LIBERO envs built with these settings (no simulator needed).
+
+    Args:
+        cameras: the rendered cameras.
+
+    Keyword Args:
+        resolution: the stored frame size.
+        render_size: the rendered size, resized to ``resolution`` (``None``: ``resolution``).
+        shadows, reflections: robosuite's render switches.
+        preset: the :data:`LIBERO_PRESETS` name (recorded, not compared).
+        poses: ``{camera: mujoco_camera_pose(...)}`` read from a built scene; ``None``
+            describes the settings only (what an evaluation knows before building a scene,
+            whose camera poses the task's scene file fixes).
+
+    Returns:
+        ``{"simulator": "libero", "preset", "cameras": {<camera>: {["position", "quaternion",
+        "fovy", "body",] "orientation": "rotate180", "resolution": [H, W]}}, "settings":
+        {"shadows", "reflections", "render_size": [h, w]}}``.
+    """
+    size = int(resolution if render_size is None else render_size)
+    return {
+        "simulator": "libero",
+        "preset": preset,
+        "cameras": {
+            camera: {
+                **(dict(poses[camera]) if poses is not None else {}),
+                "orientation": "rotate180",
+                "resolution": [int(resolution), int(resolution)],
+            }
+            for camera in cameras
+        },
+        "settings": {
+            "shadows": bool(shadows),
+            "reflections": bool(reflections),
+            "render_size": [size, size],
+        },
+    }
+
+
+def describe_libero_render(env: LiberoTaskEnv, *, preset: str | None = None) -> dict[str, Any]:
+    """What the frames of a built :class:`LiberoTaskEnv` depend on (its render description).
+
+    :func:`libero_render_description` of the env's settings, with the camera poses read back
+    from its scene's MuJoCo model.
+
+    Keyword Args:
+        preset: the :data:`LIBERO_PRESETS` name the env was built with (recorded only).
+    """
+    model = env.robosuite_env.sim.model._model
+    return libero_render_description(
+        env.cameras,
+        resolution=env.resolution,
+        render_size=env.render_size,
+        shadows=env.shadows,
+        reflections=env.reflections,
+        preset=preset,
+        poses={camera: mujoco_camera_pose(model, camera) for camera in env.cameras},
+    )

@@ -31,6 +31,7 @@ from torchrl.envs import Compose, GymWrapper, TransformedEnv
 from torchrl.envs.gym_like import BaseInfoDictReader
 
 from dlam.configs import load_yaml
+from dlam.envs._rendering import mujoco_camera_pose
 from dlam.envs.instructions import metaworld_instruction
 from dlam.envs.metaworld_tasks import (
     FLIPPED_CAMERAS,
@@ -45,9 +46,12 @@ from dlam.registry import Registry
 __all__ = [
     "FULL_STATE_KEY",
     "METAWORLD_PRESETS",
+    "METAWORLD_RENDER_ARGS",
     "MetaWorldWrapper",
+    "describe_metaworld_render",
     "make_metaworld_env",
     "make_metaworld_env_from_preset",
+    "metaworld_render_settings",
 ]
 
 #: Number of leading observation dims that form the proprioceptive state (hand xyz, gripper).
@@ -69,6 +73,20 @@ METAWORLD_PRESETS: Registry[dict[str, Any]] = Registry(
         for name, file in _PRESET_CONFIGS.items()
     },
 )
+
+#: The :func:`make_metaworld_env` arguments of a preset that change pixels without being the
+#: dataset's choice of cameras and resolution: what ``collect data.env_preset=<name>`` applies.
+METAWORLD_RENDER_ARGS: tuple[str, ...] = ("camera_positions", "antialias")
+
+
+def metaworld_render_settings(preset: str) -> dict[str, Any]:
+    """The render arguments (:data:`METAWORLD_RENDER_ARGS`) preset ``preset`` sets.
+
+    Raises:
+        ValueError: on an unknown preset (the message lists the valid ones).
+    """
+    settings = METAWORLD_PRESETS[preset]
+    return {key: settings[key] for key in METAWORLD_RENDER_ARGS if key in settings}
 
 
 class _SuccessReader(BaseInfoDictReader):
@@ -302,3 +320,49 @@ def make_metaworld_env_from_preset(preset: str, task: str, **overrides: Any) -> 
         ValueError: on an unknown preset (the message lists the valid ones).
     """
     return make_metaworld_env(task, **{**METAWORLD_PRESETS[preset], **overrides})
+
+
+def describe_metaworld_render(env: TransformedEnv, *, preset: str | None = None) -> dict[str, Any]:
+    """What the frames of a built MetaWorld env depend on (its render description).
+
+    The camera poses are read back from the env's MuJoCo model (after any
+    ``camera_positions`` override); flips, resolution and switches from its
+    :class:`~dlam.envs.transforms.RenderCameras`. Collection writes this as
+    ``metadata["render"]``; evaluation describes its env with the same function and compares.
+
+    Args:
+        env: an env of :func:`make_metaworld_env` (rendering).
+
+    Keyword Args:
+        preset: the :data:`METAWORLD_PRESETS` name the env was built with, recorded as a name
+            (not compared). Defaults to ``None``.
+
+    Returns:
+        ``{"simulator": "metaworld", "preset": str | None, "cameras": {<camera>: {"position":
+        [3], "quaternion": [4] (w, x, y, z), "fovy": float, "body": str, "flipped": bool,
+        "resolution": [H, W]}}, "settings": {"shadows": bool, "antialias": bool}}``.
+
+    Raises:
+        ValueError: ``env`` renders no camera (built with ``render=False``).
+    """
+    transforms = list(env.transform) if isinstance(env.transform, Compose) else [env.transform]
+    render = next((t for t in transforms if isinstance(t, RenderCameras)), None)
+    if render is None:
+        raise ValueError(
+            "describe_metaworld_render needs an env that renders cameras (a RenderCameras "
+            f"transform); got transforms {[type(t).__name__ for t in transforms]}."
+        )
+    model = env.base_env.mujoco_model
+    return {
+        "simulator": "metaworld",
+        "preset": preset,
+        "cameras": {
+            camera: {
+                **mujoco_camera_pose(model, camera),
+                "flipped": camera in render.flipped,
+                "resolution": [render.resolution, render.resolution],
+            }
+            for camera in render.cameras
+        },
+        "settings": {"shadows": bool(render.shadows), "antialias": bool(render.antialias)},
+    }

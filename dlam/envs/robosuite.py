@@ -23,7 +23,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import EnvBase
 
-from dlam.envs._rendering import rendering_setup_errors
+from dlam.envs._rendering import mujoco_camera_pose, rendering_setup_errors
 from dlam.envs._robosuite_common import (
     apply_render_flags,
     make_render_context_current,
@@ -38,6 +38,7 @@ __all__ = [
     "ROBOSUITE_CAMERAS",
     "ROBOSUITE_INSTRUCTIONS",
     "RobosuiteTaskEnv",
+    "describe_robosuite_render",
     "make_robosuite_env",
 ]
 
@@ -307,3 +308,27 @@ def make_robosuite_env(task: str, *, seed: int | None = 0, **kwargs: Any) -> Rob
     if seed is not None:
         env.set_seed(seed)
     return env
+
+
+def describe_robosuite_render(env: RobosuiteTaskEnv) -> dict[str, Any]:
+    """What the frames of a built :class:`RobosuiteTaskEnv` depend on (its render description).
+
+    Returns:
+        ``{"simulator": "robosuite", "preset": None, "cameras": {<camera>: {"position",
+        "quaternion", "fovy", "body", "orientation": "flip", "resolution": [H, W]}},
+        "settings": {"shadows", "reflections"}}``; poses are read back from the MuJoCo model.
+    """
+    model = env._env.sim.model._model
+    return {
+        "simulator": "robosuite",
+        "preset": None,
+        "cameras": {
+            camera: {
+                **mujoco_camera_pose(model, camera),
+                "orientation": "flip",
+                "resolution": [env.resolution, env.resolution],
+            }
+            for camera in env.cameras
+        },
+        "settings": {"shadows": env.shadows, "reflections": env.reflections},
+    }

@@ -10,7 +10,9 @@ path: data/libero_object
 suite: libero_object      # libero_object or libero_spatial (the suites with an expert)
 task_ids: null            # null: all 10 tasks; or a list of task ids
 episodes_per_task: 10
-preset: default           # dlam.envs.LIBERO_PRESETS: render switches, wait, step limits
+env_preset: default       # dlam.envs.LIBERO_PRESETS: render switches, wait, step limits (openpi:
+                          # the openpi evaluation's shadows and reflections); recorded in metadata
+preset: null              # former name of env_preset (data.preset=openpi still works)
 init_states: fixed        # fixed | sampled
 max_episode_steps: null   # null: the preset's limit for the suite (default: object 280, spatial 220)
 cameras: [agentview, robot0_eye_in_hand]

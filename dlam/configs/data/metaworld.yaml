@@ -13,3 +13,5 @@ seed: 10
 fps: 80                   # MetaWorld steps at 80 Hz (frame_skip 5 x 2.5 ms)
 heldout_fraction: 0.1
 split_seed: 0
+env_preset: default       # dlam.envs.METAWORLD_PRESETS whose render settings (camera poses) the
+                          # envs use: alam moves corner2 as the alam evaluation protocol does

@@ -9,7 +9,9 @@ complete episode.
 
 Every episode is kept, successful or not: its outcome is the episode record's ``success``
 (``("next", "success")`` of the rollout, any step), so readers can filter on it; the number of
-failed episodes is logged and stored in ``metadata["info"]["failed_episodes"]``.
+failed episodes is logged and stored in ``metadata["info"]["failed_episodes"]``. A source that
+can describe its env's rendering records it in ``metadata["render"]`` (checked to be the same
+for every episode, also across a resume).
 """
 
 from __future__ import annotations
@@ -53,11 +55,16 @@ class ExpertSource:
         make_policy: ``make_policy(task, env, seed) -> policy``: the expert acting in ``env``
             (any callable ``env.rollout`` accepts, usually a
             :class:`~tensordict.nn.TensorDictModuleBase` writing ``action``).
+        describe_render: ``describe_render(env) -> dict``: the render description of a built
+            env (``metadata["render"]``, :mod:`dlam.data.format`), e.g.
+            :func:`dlam.envs.metaworld.describe_metaworld_render`; ``None`` records none
+            (fake envs). Every episode's env must describe the same as the first.
     """
 
     name: str
     make_env: Callable[[str, int, int], Any]
     make_policy: Callable[[str, Any, int], Any]
+    describe_render: Callable[[Any], Mapping[str, Any]] | None = None
 
 
 def collect_expert_rollouts(
@@ -163,6 +170,8 @@ def collect_expert_rollouts(
             rollout_seed = episode_seed(seed, task, episode)
             env = source.make_env(task, episode, rollout_seed)
             try:
+                if source.describe_render is not None:
+                    writer.set_render(source.describe_render(env))
                 policy = source.make_policy(task, env, rollout_seed)
                 rollout = env.rollout(steps[task], policy, break_when_any_done=True)
             finally:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +47,8 @@ def collect_libero(
     suite: str = "libero_object",
     task_ids: Sequence[int] | None = None,
     render_size: int | None = None,
-    preset: str = "default",
+    env_preset: str = "default",
+    preset: str | None = None,
     init_states: str = "fixed",
     make_env: Callable[..., Any] | None = None,
     make_expert: Callable[[Any], Any] | None = None,
@@ -85,8 +87,13 @@ def collect_libero(
         task_ids (sequence of int, optional): task ids in the suite; all (10) by default.
         render_size (int, optional): rendered frame size, resized to ``resolution``;
             ``None``: render at ``resolution`` (fastest).
-        preset (str, optional): the :data:`dlam.envs.LIBERO_PRESETS` entry giving the render
-            switches, the wait and the step limits. Defaults to ``"default"``.
+        env_preset (str, optional): the :data:`dlam.envs.LIBERO_PRESETS` entry giving the
+            render switches (shadows, reflections), the wait and the step limits; ``openpi``
+            collects with the openpi evaluation's rendering. Recorded in
+            ``metadata["render"]["preset"]`` and ``metadata["info"]["preset"]``. Defaults to
+            ``"default"`` (the fast render settings).
+        preset (str, optional): the former name of ``env_preset`` (``data.preset=openpi``
+            still works); ``None``: ``env_preset``. Giving both, differently, raises.
         init_states (str, optional): ``"fixed"`` (episode ``e`` from init state
             ``e % num_init_states``) or ``"sampled"`` (a fresh seeded placement per episode).
             Defaults to ``"fixed"``.
@@ -100,14 +107,22 @@ def collect_libero(
             for Object, 220 for Spatial; the expert needs 110-170 on average).
 
     Returns:
-        The dataset path.
+        The dataset path; with the default ``make_env`` its ``metadata["render"]`` is
+        :func:`~dlam.envs.libero.describe_libero_render` of the envs.
 
     Raises:
-        ValueError: on an unknown suite, preset or ``init_states``, a suite without an expert,
+        ValueError: on an unknown suite, preset or ``init_states``, ``preset`` and
+            ``env_preset`` both given and different, a suite without an expert,
             or a task id outside the suite (the messages list the valid values).
         ImportError: without the ``libero`` extra, with the install command (raised before
             anything is written). LiberoSetupError: if its set-up step has not been run.
     """
+    if preset is not None and env_preset not in ("default", preset):
+        raise ValueError(
+            f"preset={preset!r} and env_preset={env_preset!r}: preset is the former name of "
+            "env_preset; give only env_preset."
+        )
+    preset = env_preset if preset is None else preset
     opts = CollectOptions.create(path, LIBERO_DEFAULTS, options)
     if opts.finished():
         return opts.path
@@ -139,6 +154,9 @@ def collect_libero(
         raise ValueError(
             f"Unknown LIBERO preset {preset!r}; valid presets: {list(LIBERO_PRESETS)}."
         )
+    from dlam.envs.libero import describe_libero_render
+
+    describe = None if make_env is not None else partial(describe_libero_render, preset=preset)
     make_env = make_env or make_libero_env
     make_expert = make_expert or LiberoPickPlaceExpert.from_env
     settings = dict(LIBERO_PRESETS[preset])
@@ -168,7 +186,7 @@ def collect_libero(
 
     return collect_expert_rollouts(
         opts.path,
-        ExpertSource("libero", env_for, expert_for),
+        ExpertSource("libero", env_for, expert_for, describe),
         tasks=list(task_of),
         max_episode_steps=steps,
         **opts.rollout_arguments(),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,7 @@ def collect_metaworld(
     action_noise_std: float = 0.0,
     action_noise_hold_steps: int = 1,
     terminate_on_success: bool = False,
+    env_preset: str = "default",
     make_env: Callable[..., Any] | None = None,
     make_policy: Callable[..., Any] | None = None,
     **options: Any,
@@ -45,8 +47,15 @@ def collect_metaworld(
         action_noise_hold_steps (int, optional): steps each noise draw is held for (1: white
             noise; see :class:`dlam.envs.MetaWorldExpertPolicy`).
         terminate_on_success (bool, optional): end an episode at its first success.
+        env_preset (str, optional): the :data:`dlam.envs.METAWORLD_PRESETS` entry whose render
+            settings (:data:`~dlam.envs.metaworld.METAWORLD_RENDER_ARGS`: the ``alam``
+            preset's moved corner2) the envs are built with, so that the data match an
+            evaluation under that protocol; the cameras, resolution, steps and seeds stay
+            these options'. Recorded in ``metadata["render"]["preset"]``. Defaults to
+            ``"default"`` (MuJoCo's camera poses).
         make_env (callable, optional): env factory with the signature of
-            ``dlam.envs.make_metaworld_env`` (default: that one).
+            ``dlam.envs.make_metaworld_env`` (default: that one; a custom factory records
+            no ``metadata["render"]``).
         make_policy (callable, optional): policy factory with the signature of
             ``dlam.envs.MetaWorldExpertPolicy`` (default: that one).
         **options: the shared :class:`~dlam.data.CollectOptions` (``episodes_per_task``,
@@ -55,14 +64,21 @@ def collect_metaworld(
             unset ones from :data:`METAWORLD_DEFAULTS`.
 
     Returns:
-        The dataset path.
+        The dataset path; its ``metadata["render"]`` is
+        :func:`~dlam.envs.metaworld.describe_metaworld_render` of the envs.
 
     Raises:
-        ValueError: on an unknown task (the message lists the valid ones).
+        ValueError: on an unknown task or preset (the message lists the valid ones).
     """
+    from dlam.envs.metaworld import describe_metaworld_render, metaworld_render_settings
+
+    render_settings = metaworld_render_settings(env_preset)
     opts = CollectOptions.create(path, METAWORLD_DEFAULTS, options)
     if opts.finished():
         return opts.path
+    describe = None
+    if make_env is None:
+        describe = functools.partial(describe_metaworld_render, preset=env_preset)
     if make_env is None or make_policy is None or tasks is None:
         from dlam.envs import MT50_TASKS, MetaWorldExpertPolicy, make_metaworld_env
 
@@ -80,6 +96,7 @@ def collect_metaworld(
             max_episode_steps=opts.max_episode_steps,
             seed=rollout_seed,
             terminate_on_success=terminate_on_success,
+            **render_settings,
         )
 
     def policy_for(task: str, env: Any, rollout_seed: int) -> Any:
@@ -92,7 +109,7 @@ def collect_metaworld(
 
     return collect_expert_rollouts(
         opts.path,
-        ExpertSource("metaworld", env_for, policy_for),
+        ExpertSource("metaworld", env_for, policy_for, describe),
         tasks=tasks,
         max_episode_steps=opts.max_episode_steps,
         **opts.rollout_arguments(),
@@ -100,5 +117,6 @@ def collect_metaworld(
             "action_noise_std": action_noise_std,
             "action_noise_hold_steps": action_noise_hold_steps,
             "terminate_on_success": terminate_on_success,
+            "env_preset": env_preset,
         },
     )

@@ -62,7 +62,8 @@ def collect_robosuite(
             2-3 times the experts' mean steps to success).
 
     Returns:
-        The dataset path.
+        The dataset path; with the default ``make_env`` its ``metadata["render"]`` is
+        :func:`~dlam.envs.robosuite.describe_robosuite_render` of the envs.
 
     Raises:
         ValueError: on a task without an expert (the message lists the valid ones).
@@ -74,9 +75,11 @@ def collect_robosuite(
     # imported here: running ``python -m dlam.envs.robosuite_expert_success`` must find it
     # absent from sys.modules
     from dlam.envs import make_robosuite_env
+    from dlam.envs.robosuite import describe_robosuite_render
     from dlam.envs.robosuite_expert_success import EXPERT_EPISODE_STEPS
     from dlam.envs.robosuite_expert_success import make_expert as default_expert
 
+    describe = describe_robosuite_render if make_env is None else None
     make_env, make_expert = make_env or make_robosuite_env, make_expert or default_expert
     unknown = [t for t in tasks or () if t not in EXPERT_EPISODE_STEPS]
     if unknown:
@@ -106,7 +109,7 @@ def collect_robosuite(
 
     return collect_expert_rollouts(
         opts.path,
-        ExpertSource("robosuite", env_for, expert_for),
+        ExpertSource("robosuite", env_for, expert_for, describe),
         tasks=tasks,
         max_episode_steps=steps,
         **opts.rollout_arguments(),
