@@ -17,6 +17,11 @@ precision: auto          # auto (bf16 autocast where native, else fp32) | bf16 |
 compile: false           # torch.compile the actor for inference in every worker (python -m dlam.bench policy)
 num_threads: null
 progress: true
+# The checkpoint records how its data were rendered (camera poses, fovy, flips, resolution,
+# shadows / reflections / render size); an evaluation env that renders otherwise, or a
+# checkpoint without that record, is refused listing each difference. true: warn, evaluate and
+# record the differences in results.json["render"].
+allow_render_mismatch: false
 
 hydra:
   run:

@@ -25,7 +25,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from dlam.envs.libero import LIBERO_CAMERAS, LIBERO_PRESETS, LIBERO_SUITES, libero_suite_tasks
+from dlam.envs.libero import (
+    LIBERO_CAMERAS,
+    LIBERO_PRESETS,
+    LIBERO_SUITES,
+    libero_render_description,
+    libero_suite_tasks,
+)
 from dlam.eval.libero_protocol import (
     LIBERO_TABLE_SUITES,
     get_libero_protocol,
@@ -175,6 +181,12 @@ class LiberoBenchmark(PolicyBenchmark):
         "env_overrides",
     )
     min_worker_processes = 1
+    render_remedy = (
+        "Collect the data under the protocol's env preset (python -m dlam.recipes.collect "
+        "data=libero data.env_preset=<preset> data.render_size=<its render size>) and retrain, "
+        "or set the render switches the data used (env_overrides={shadows: ..., reflections: "
+        "..., render_size: ...})."
+    )
     init_worker = staticmethod(init_libero_worker)
     run_episode = staticmethod(run_libero_episode)
 
@@ -246,6 +258,20 @@ class LiberoBenchmark(PolicyBenchmark):
             for task_id, text in tasks[suite].items()
         }
         return EpisodePlan(jobs, [(key, by_task[key]) for key in instructions], instructions)
+
+    def render_description(self, policy: LoadedPolicy) -> dict[str, Any]:
+        """:func:`~dlam.envs.libero.libero_render_description` of the preset's settings with
+        :attr:`overrides`, for the policy's views and frame size (camera poses, fixed by each
+        task's scene, are not described, so not compared)."""
+        settings = {**self.preset, **self.overrides}
+        return libero_render_description(
+            policy.config.views,
+            resolution=policy.config.image_size,
+            render_size=settings.get("render_size"),
+            shadows=settings.get("shadows", False),
+            reflections=settings.get("reflections", False),
+            preset=self.spec.env_preset,
+        )
 
     @property
     def worker_args(self) -> tuple[Any, ...]:

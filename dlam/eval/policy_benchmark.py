@@ -2,6 +2,13 @@
 run the benchmark's episodes (in this process or in worker processes), gather them per task,
 summarize and write ``results.json`` and ``results.md``.
 
+Before any episode runs, the env the benchmark would build is described
+(:meth:`PolicyBenchmark.render_description`, the same describe functions collection writes
+``metadata["render"]`` with) and compared with the render description the checkpoint carries
+(its training data's): a difference in any camera's pose, fovy, flip, resolution or any render
+switch raises :class:`RenderMismatchError` listing each field, unless
+``allow_render_mismatch=True`` (a warning; the differences go into ``results.json["render"]``).
+
 A benchmark (:class:`PolicyBenchmark`: :class:`~dlam.eval.metaworld_benchmark.MetaWorldBenchmark`,
 :class:`~dlam.eval.libero_benchmark.LiberoBenchmark`) supplies only what differs: which policies it
 accepts, its episode jobs and how they group into tasks, its worker functions, and its summary and
@@ -21,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
+from dlam.data.format import render_differences
 from dlam.eval.episode_results import gather_episodes
 from dlam.eval.policy_protocol import TaskResult
 from dlam.eval.policy_rollout import EpisodeOutcome, PolicyWorker
@@ -28,9 +36,88 @@ from dlam.eval.worker_pool import run_jobs
 from dlam.precision import resolve_precision
 from dlam.training.policy import LoadedPolicy, load_policy
 
-__all__ = ["EpisodePlan", "PolicyBenchmark", "policy_label", "run_policy_benchmark"]
+__all__ = [
+    "RENDER_OVERRIDE",
+    "EpisodePlan",
+    "PolicyBenchmark",
+    "RenderMismatchError",
+    "check_render",
+    "policy_label",
+    "run_policy_benchmark",
+]
 
 logger = logging.getLogger(__name__)
+
+#: The override a render refusal names (the recipe's option).
+RENDER_OVERRIDE = "allow_render_mismatch=true"
+
+
+class RenderMismatchError(ValueError):
+    """The evaluation env renders differently from the policy's training data (or the policy's
+    data record no render description); the message lists each differing field and the ways
+    on."""
+
+
+def check_render(
+    trained: Mapping[str, Any] | None,
+    evaluated: Mapping[str, Any],
+    *,
+    cameras: Sequence[str],
+    allow: bool,
+    checkpoint: str | os.PathLike,
+    remedy: str = "",
+) -> dict[str, Any]:
+    """Compares the checkpoint's render description with the evaluation env's.
+
+    Args:
+        trained: the checkpoint's (:attr:`~dlam.training.LoadedPolicy.render`; ``None``:
+            a legacy checkpoint or data without one).
+        evaluated: the evaluation env's.
+
+    Keyword Args:
+        cameras: the cameras the policy reads (only these are compared).
+        allow: log a warning instead of raising.
+        checkpoint: named in the messages.
+        remedy: the benchmark's advice, added to the refusal (how to match the two).
+
+    Returns:
+        ``results.json["render"]``: ``{"evaluated", "trained", "mismatches": [str],
+        "mismatch_allowed": bool}``.
+
+    Raises:
+        RenderMismatchError: on a difference or a missing description, unless ``allow``.
+    """
+    if trained is None:
+        mismatches = [
+            "render: the checkpoint records no render description (its data were collected "
+            "before collection recorded metadata['render'], or imported)"
+        ]
+        problem = (
+            f"the policy at {checkpoint} carries no render description of its training data, "
+            "so it cannot be checked that the evaluation renders its cameras the same way. "
+            "Re-collect the data (python -m dlam.recipes.collect records it) and retrain"
+        )
+    else:
+        mismatches = render_differences(trained, evaluated, cameras)
+        problem = (
+            f"the policy at {checkpoint} was trained on frames rendered differently from the "
+            f"evaluation env ({evaluated.get('simulator')} preset {evaluated.get('preset')!r}, "
+            f"data preset {trained.get('preset')!r}): " + "; ".join(mismatches)
+        )
+    if mismatches:
+        if not allow:
+            hint = f" {remedy}" if remedy else ""
+            raise RenderMismatchError(
+                f"{problem}.{hint} Or pass {RENDER_OVERRIDE} to evaluate anyway (the differences "
+                "are recorded in results.json)."
+            )
+        logger.warning("%s; evaluating anyway (%s).", problem, RENDER_OVERRIDE)
+    return {
+        "evaluated": dict(evaluated),
+        "trained": None if trained is None else dict(trained),
+        "mismatches": mismatches,
+        "mismatch_allowed": bool(allow and mismatches),
+    }
 
 
 def policy_label(loaded: LoadedPolicy) -> str:
@@ -76,6 +163,8 @@ class PolicyBenchmark(ABC):
         run_episode: a top-level ``(state, job) -> EpisodeOutcome``.
         protocol: the protocol name, written as ``results.json["protocol"]``.
         replan_every: executed actions between re-plans (``None``: the policy's own).
+        render_remedy: how to make data and evaluation render alike, quoted by a render
+            refusal.
     """
 
     name: ClassVar[str]
@@ -85,6 +174,7 @@ class PolicyBenchmark(ABC):
     run_episode: ClassVar[Callable[[Any, Any], EpisodeOutcome]]
     protocol: str
     replan_every: int | None
+    render_remedy: ClassVar[str] = ""
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> PolicyBenchmark:
@@ -102,6 +192,11 @@ class PolicyBenchmark(ABC):
         Raises:
             ValueError: the policy lacks the instruction of a task to evaluate.
         """
+
+    @abstractmethod
+    def render_description(self, policy: LoadedPolicy) -> dict[str, Any]:
+        """The render description (:mod:`dlam.data.format`) of the env the episodes of
+        :meth:`plan` run in, for ``policy``'s views and frame size (called after :meth:`plan`)."""
 
     @property
     def worker_args(self) -> tuple[Any, ...]:
@@ -151,6 +246,7 @@ def run_policy_benchmark(
     precision: str = "auto",
     compile_actor: bool = False,
     progress: bool = True,
+    allow_render_mismatch: bool = False,
 ) -> dict[str, Any]:
     """Roll the policy of ``checkpoint`` on ``benchmark`` and write ``results.json``,
     ``results.md`` and ``videos/`` into ``output_dir``.
@@ -176,15 +272,20 @@ def run_policy_benchmark(
             (:meth:`~dlam.modules.FlowMatchingActor.compile_for_inference`; ``python -m
             dlam.bench policy`` measures what it saves).
         progress: show a tqdm bar.
+        allow_render_mismatch: evaluate a policy whose training data rendered differently
+            from the evaluation env (or recorded no render description), with a warning.
 
     Returns:
         The results dict written to ``results.json``: ``benchmark``, ``protocol``, the
         benchmark's :meth:`~PolicyBenchmark.settings`, ``precision``, ``compiled``,
-        ``checkpoint``, ``step``, ``encoder``, ``videos`` and the benchmark's summary.
+        ``checkpoint``, ``step``, ``encoder``, ``render`` (:func:`check_render`), ``videos``
+        and the benchmark's summary.
 
     Raises:
         ValueError: a negative ``num_workers``, an unknown ``precision``, or a policy the
             benchmark refuses.
+        RenderMismatchError: the policy's training data rendered differently from the
+            evaluation env, or record no render description (unless ``allow_render_mismatch``).
     """
     if num_workers < 0:
         raise ValueError(f"num_workers must be >= 0, got {num_workers}")
@@ -200,6 +301,14 @@ def run_policy_benchmark(
         )  # fmt: skip
         replan = horizon
     plan = benchmark.plan(loaded, num_videos=num_videos)
+    render = check_render(
+        loaded.render,
+        benchmark.render_description(loaded),
+        cameras=loaded.config.views,
+        allow=allow_render_mismatch,
+        checkpoint=loaded.path,
+        remedy=benchmark.render_remedy,
+    )
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
     with ExitStack() as stack:
@@ -246,6 +355,7 @@ def run_policy_benchmark(
         "checkpoint": str(loaded.path),
         "step": loaded.step,
         "encoder": loaded.encoder,
+        "render": render,
         "videos": gathered.videos,
         **summary,
     }

@@ -17,6 +17,16 @@ Examples::
     # one suite, the LeRobot protocol, the fast render settings (a departure, recorded)
     python -m dlam.recipes.evaluate_policy checkpoint=... benchmark=libero protocol=lerobot \\
         suites=[libero_object] 'env_overrides={shadows: false, reflections: false}'
+    # the ALAM protocol's seeds, episodes and re-planning, in the viewpoint the data were
+    # collected from (data.env_preset, recorded in the checkpoint)
+    python -m dlam.recipes.evaluate_policy checkpoint=... env_preset=trained
+    # a policy whose data rendered differently (or a legacy checkpoint): evaluate anyway
+    python -m dlam.recipes.evaluate_policy checkpoint=... allow_render_mismatch=true
+
+The env must render the policy's cameras as its training data did: the checkpoint's render
+description (camera poses, fovy, flips, resolution, render switches) is compared with the
+evaluation env's and a difference is refused with the list of differing fields, unless
+``allow_render_mismatch=true`` (recorded in ``results.json["render"]``).
 
 Writes into ``output_dir``: ``results.json`` (protocol, checkpoint, per-task successes with Wilson
 95 % intervals and crash reasons, group means, their average), ``results.md`` (the paper's Table 1
@@ -58,6 +68,7 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
         precision=config["precision"],
         compile_actor=config["compile"],
         progress=config["progress"],
+        allow_render_mismatch=config["allow_render_mismatch"],
     )
 
 

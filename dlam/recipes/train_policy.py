@@ -105,7 +105,11 @@ def _train(config: dict[str, Any], settings: TrainerConfig, context: Distributed
         variant=policy_variant(policy["name"], encoder),
         model=actor,
         description=policy_description(
-            actor_config, encoder=encoder, replan_every=policy["replan_every"], config=config
+            actor_config,
+            encoder=encoder,
+            replan_every=policy["replan_every"],
+            config=config,
+            render=dataset.metadata.get("render"),
         ),
         resume_must_match=POLICY_RESUME_MUST_MATCH,
         name="train_policy",

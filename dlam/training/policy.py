@@ -28,6 +28,9 @@ class LoadedPolicy:
         replan_every: executed actions between re-plans (from the training config).
         step: optimizer updates.
         path: the checkpoint directory.
+        render: the render description of its training data (``metadata["render"]``,
+            :mod:`dlam.data.format`); ``None`` for checkpoints of data without one (older
+            datasets, imports, older checkpoints).
     """
 
     actor: FlowMatchingActor
@@ -36,6 +39,7 @@ class LoadedPolicy:
     replan_every: int
     step: int
     path: Path
+    render: dict[str, Any] | None = None
 
 
 def load_policy(path: str | os.PathLike, *, device: str = "cpu") -> LoadedPolicy:
@@ -61,4 +65,5 @@ def load_policy(path: str | os.PathLike, *, device: str = "cpu") -> LoadedPolicy
         replan_every=int(description.get("replan_every", config.horizon)),
         step=step,
         path=directory,
+        render=description.get("render"),
     )

@@ -201,12 +201,14 @@ def policy_description(
     encoder: Mapping[str, Any] | None,
     replan_every: int,
     config: Mapping[str, Any],
+    render: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The ``config.json`` of a policy checkpoint (the trainer adds ``step`` and ``precision``).
 
     Keys: ``kind`` (:data:`~dlam.training.POLICY_KIND`), ``actor_config`` (the
     :class:`FlowActorConfig` fields), ``encoder`` (``{"path", "variant", "step"}`` or ``None``),
-    ``replan_every`` (int), ``config`` (the resolved run config).
+    ``replan_every`` (int), ``config`` (the resolved run config), ``render`` (the training
+    dataset's ``metadata["render"]``, :mod:`dlam.data.format`; ``None`` when it has none).
     """
     return {
         "kind": POLICY_KIND,
@@ -214,6 +216,7 @@ def policy_description(
         "encoder": None if encoder is None else dict(encoder),
         "replan_every": replan_every,
         "config": dict(config),
+        "render": None if render is None else dict(render),
     }
 
 

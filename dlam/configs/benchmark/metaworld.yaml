@@ -6,4 +6,7 @@ protocol: alam            # alam | lerobot | default (dlam.eval.policy_protocol.
 suite: mt50               # mt50 | mt10; ignored when tasks is set
 tasks: null               # e.g. [reach, door-open]
 episodes_per_task: null   # null: the protocol's (10)
+env_preset: null          # null: the protocol's env preset | alam | default | lerobot | trained
+                          # (the preset the data were collected under, data.env_preset); the
+                          # protocol's seed, episodes, step limit and re-planning stay
 output_dir: runs/evaluate_policy/${protocol}-${suite}
