@@ -88,11 +88,11 @@ class MetaWorldBenchmark(PolicyBenchmark):
             METAWORLD_PRESETS[env_preset]  # an unknown name raises, listing the valid ones
         self.protocol = protocol
         self.spec = get_protocol(protocol)
-        env_preset = METAWORLD_PRESETS[self.spec.env_preset]
-        self.seed = env_preset["seed"]
+        protocol_env = METAWORLD_PRESETS[self.spec.env_preset]
+        self.seed = protocol_env["seed"]
         self.suite, self.tasks = suite, tasks
         self.episodes = episodes_per_task or self.spec.episodes_per_task
-        self.max_steps = max_episode_steps or env_preset["max_episode_steps"]
+        self.max_steps = max_episode_steps or protocol_env["max_episode_steps"]
         self.replan_every = replan_every or self.spec.replan_every
         self.env_preset = env_preset
         self._used_preset = self.spec.env_preset if env_preset is None else env_preset
