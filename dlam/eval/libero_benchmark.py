@@ -183,7 +183,7 @@ class LiberoBenchmark(PolicyBenchmark):
     min_worker_processes = 1
     render_remedy = (
         "Collect the data under the protocol's env preset (python -m dlam.recipes.collect "
-        "data=libero data.env_preset=<preset> data.render_size=<its render size>) and retrain, "
+        "data=libero data.env_preset={preset} data.render_size=<its render size>) and retrain, "
         "or set the render switches the data used (env_overrides={shadows: ..., reflections: "
         "..., render_size: ...})."
     )

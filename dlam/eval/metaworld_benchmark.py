@@ -67,7 +67,7 @@ class MetaWorldBenchmark(PolicyBenchmark):
     min_worker_processes = 2
     render_remedy = (
         "Collect the data under the protocol's env preset (python -m dlam.recipes.collect "
-        "data.env_preset=<preset>) and retrain, or evaluate in the preset the data were "
+        "data.env_preset={preset}) and retrain, or evaluate in the preset the data were "
         "collected under (env_preset=trained)."
     )
     init_worker = staticmethod(init_policy_worker)
@@ -182,9 +182,13 @@ class MetaWorldBenchmark(PolicyBenchmark):
         return job.task
 
     def settings(self, replan_every: int) -> dict[str, Any]:
+        """``env_preset`` (the one the envs used), ``protocol_env_preset`` (only when it
+        differs: ``env_preset`` was set), ``episodes_per_task``, ``max_episode_steps``,
+        ``replan_every``."""
+        departed = self._used_preset != self.spec.env_preset
         return {
             "env_preset": self._used_preset,
-            "protocol_env_preset": self.spec.env_preset,
+            **({"protocol_env_preset": self.spec.env_preset} if departed else {}),
             "episodes_per_task": self.episodes,
             "max_episode_steps": self.max_steps,
             "replan_every": replan_every,

@@ -78,7 +78,8 @@ def check_render(
         cameras: the cameras the policy reads (only these are compared).
         allow: log a warning instead of raising.
         checkpoint: named in the messages.
-        remedy: the benchmark's advice, added to the refusal (how to match the two).
+        remedy: the benchmark's advice, added to the refusal (how to match the two);
+            ``{preset}`` is replaced by the evaluation's preset.
 
     Returns:
         ``results.json["render"]``: ``{"evaluated", "trained", "mismatches": [str],
@@ -106,7 +107,7 @@ def check_render(
         )
     if mismatches:
         if not allow:
-            hint = f" {remedy}" if remedy else ""
+            hint = " " + remedy.format(preset=evaluated.get("preset")) if remedy else ""
             raise RenderMismatchError(
                 f"{problem}.{hint} Or pass {RENDER_OVERRIDE} to evaluate anyway (the differences "
                 "are recorded in results.json)."
@@ -164,7 +165,7 @@ class PolicyBenchmark(ABC):
         protocol: the protocol name, written as ``results.json["protocol"]``.
         replan_every: executed actions between re-plans (``None``: the policy's own).
         render_remedy: how to make data and evaluation render alike, quoted by a render
-            refusal.
+            refusal (``{preset}``: the evaluation env's preset).
     """
 
     name: ClassVar[str]

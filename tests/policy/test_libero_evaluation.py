@@ -128,6 +128,7 @@ class TestEvaluateLibero:
         report = evaluate_libero_policy(
             libero_policy, tmp_path / "eval", trials=2, max_episode_steps=4, num_videos=2,
             num_workers=0, make_env=make_fake_env, precision="fp32", progress=False,
+            allow_render_mismatch=True,  # random frames: no render description
         )  # fmt: skip
         written = json.loads((tmp_path / "eval" / "results.json").read_text())
         assert written == json.loads(json.dumps(report))
@@ -158,6 +159,7 @@ class TestEvaluateLibero:
             libero_policy, tmp_path / "eval", suites=["libero_spatial", "libero_object"],
             trials=2, max_episode_steps=4, num_videos=0, num_workers=1, episode_timeout_s=10,
             make_env=make_faulty_env, precision="fp32", progress=False,
+            allow_render_mismatch=True,
         )  # fmt: skip
         tasks = report["tasks"]
         assert tasks["libero_spatial/0"]["per_episode"] == [True, False]
@@ -251,6 +253,7 @@ def test_one_real_libero_trial(tmp_path, libero_extra):
         policy, tmp_path / "eval", suites=["libero_spatial"], task_ids=[0], trials=1,
         max_episode_steps=3, num_videos=1, num_workers=1, precision="fp32", progress=False,
         env_overrides={"shadows": False, "reflections": False, "render_size": 64},
+        allow_render_mismatch=True,
     )  # fmt: skip
     entry = report["tasks"]["libero_spatial/0"]
     assert entry["errors"] == [] and entry["per_episode"] == [False]

@@ -255,6 +255,7 @@ def test_train_then_evaluate_on_reach(tmp_path):
     pretrained = save_pretrained(tmp_path / "pretrain")
     label_dataset(pretrained, data, precision="fp32", progress=False)
     run(compose_train(data, tmp_path / "policy", "trainer.steps=10"))
+    # the data come from the default corner2 pose: evaluate in it, under the alam protocol
     report = evaluate_policy(
         tmp_path / "policy",
         tmp_path / "eval",
@@ -263,6 +264,7 @@ def test_train_then_evaluate_on_reach(tmp_path):
         max_episode_steps=20,
         num_videos=1,
         progress=False,
+        env_preset="trained",
     )
     written = json.loads((tmp_path / "eval" / "results.json").read_text())
     assert written["tasks"]["reach"]["episodes"] == 1
@@ -285,6 +287,7 @@ def test_train_then_evaluate_on_reach(tmp_path):
         num_workers=2,
         precision="fp32",
         progress=False,
+        env_preset="trained",
     )
     assert parallel["precision"]["precision"] == "fp32"
     assert parallel["tasks"]["reach"]["episodes"] == 2
@@ -309,6 +312,7 @@ def test_crashing_episode_is_a_recorded_failure(tmp_path, monkeypatch, tiny_data
         num_videos=0,
         precision="fp32",
         progress=False,
+        allow_render_mismatch=True,  # random frames: no render description
     )
     reach = report["tasks"]["reach"]
     assert reach["successes"] == 0 and reach["episodes"] == 2

@@ -176,6 +176,7 @@ class TestEvaluation:
         assert "cameras.corner2.position: trained [" in message
         assert f"vs evaluation {ALAM_CORNER2}" in message
         assert "allow_render_mismatch=true" in message and "env_preset=trained" in message
+        assert "data.env_preset=alam" in message
         assert "quaternion" not in message and "fovy" not in message  # only corner2 moved
         assert not (tmp_path / "eval" / "results.json").exists()
 
