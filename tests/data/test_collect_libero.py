@@ -104,6 +104,45 @@ class TestCollectLibero:
         assert info["preset"] == "default" and info["max_episode_steps"] == STEPS
         assert info["instructions"] == {TASK: language} and info["failed_episodes"] == 1
 
+    def test_render_description(self, collected):
+        """metadata["render"] describes the envs as built; the openpi evaluation with the same
+        switches matches it, the plain openpi evaluation (shadows, 256 px) does not."""
+        from types import SimpleNamespace
+
+        from dlam.data.format import render_differences
+        from dlam.eval.libero_benchmark import LiberoBenchmark
+
+        dataset, _ = collected
+        render = dataset.metadata["render"]
+        assert render["simulator"] == "libero" and render["preset"] == "default"
+        assert render["settings"] == {
+            "shadows": False,
+            "reflections": False,
+            "render_size": [RES, RES],
+        }
+        for camera in CAMERAS:
+            entry = render["cameras"][camera]
+            assert entry["orientation"] == "rotate180" and entry["resolution"] == [RES, RES]
+            assert len(entry["position"]) == 3 and len(entry["quaternion"]) == 4
+        assert render["cameras"]["robot0_eye_in_hand"]["body"] != "world"  # on the hand
+        policy = SimpleNamespace(config=SimpleNamespace(views=CAMERAS, image_size=RES))
+
+        def evaluated(overrides):
+            return LiberoBenchmark(
+                protocol="openpi", suites=[SUITE], trials=1, task_ids=None,
+                max_episode_steps=None, replan_every=None, env_overrides=overrides,
+            ).render_description(policy)  # fmt: skip
+
+        same = {"shadows": False, "reflections": False, "render_size": RES}
+        assert render_differences(render, evaluated(same), CAMERAS) == []
+        assert [
+            line.split(":")[0] for line in render_differences(render, evaluated({}), CAMERAS)
+        ] == [
+            "settings.reflections",
+            "settings.render_size",
+            "settings.shadows",
+        ]
+
     def test_matches_direct_rollout(self, collected):
         """The stored actions and frames are what the expert produced in a direct rollout."""
         dataset, _ = collected
