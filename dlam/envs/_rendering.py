@@ -9,6 +9,9 @@ A GL back end that cannot start (``MUJOCO_GL=osmesa`` without libOSMesa, ``MUJOC
 without a working EGL driver) raises :class:`RenderingSetupError`, whose message says what to
 install or set; :func:`rendering_setup_errors` translates these failures around any code that
 builds a renderer (robosuite and LIBERO build their own).
+
+:func:`mujoco_camera_pose` reads a camera's pose back from a model, for the render descriptions
+the simulators' describe functions build (``metadata["render"]``, :mod:`dlam.data.format`).
 """
 
 from __future__ import annotations

@@ -8,6 +8,8 @@ Examples::
     # a quick subset with action noise
     python -m dlam.recipes.collect data.tasks=[reach,door-open] data.episodes_per_task=2 \\
         data.action_noise_std=0.1 data.path=data/mw_small
+    # the viewpoint of the alam evaluation protocol (corner2 moved; recorded in metadata["render"])
+    python -m dlam.recipes.collect data.env_preset=alam data.path=data/mw_alam
     # robosuite Lift / Stack / PickPlaceCan scripted experts (needs the libero extra)
     MUJOCO_GL=osmesa python -m dlam.recipes.collect data=robosuite data.path=data/robosuite
     python -m dlam.recipes.collect data=robosuite data.tasks=[Lift] data.episodes_per_task=2 \\

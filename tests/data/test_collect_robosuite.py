@@ -112,6 +112,13 @@ class TestCollectRobosuite:
         info = dataset.metadata["info"]
         assert info["source"] == "robosuite" and info["failed_episodes"] == 2
         assert info["max_episode_steps"] == {"Lift": STEPS} and info["terminate_on_success"]
+        # recorded before the interruption and checked again by the resumed run
+        render = dataset.metadata["render"]
+        assert render["simulator"] == "robosuite"
+        assert render["settings"] == {"shadows": False, "reflections": False}
+        assert list(render["cameras"]) == list(CAMERAS)
+        for entry in render["cameras"].values():
+            assert entry["orientation"] == "flip" and entry["resolution"] == [RES, RES]
 
     def test_matches_direct_rollouts(self, lift_dataset):
         """The stored actions and frames are what the expert produced in a seeded rollout."""
