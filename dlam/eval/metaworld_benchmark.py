@@ -84,8 +84,11 @@ class MetaWorldBenchmark(PolicyBenchmark):
         replan_every: int | None,
         env_preset: str | None = None,
     ) -> None:
-        if env_preset not in (None, TRAINED_ENV_PRESET):
-            METAWORLD_PRESETS[env_preset]  # an unknown name raises, listing the valid ones
+        if env_preset not in (None, TRAINED_ENV_PRESET) and env_preset not in METAWORLD_PRESETS:
+            raise ValueError(
+                f"env_preset={env_preset!r}; expected null (the protocol's), "
+                f"{TRAINED_ENV_PRESET!r} or one of {list(METAWORLD_PRESETS)}"
+            )
         self.protocol = protocol
         self.spec = get_protocol(protocol)
         protocol_env = METAWORLD_PRESETS[self.spec.env_preset]

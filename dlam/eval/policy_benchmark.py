@@ -107,7 +107,12 @@ def check_render(
         )
     if mismatches:
         if not allow:
-            hint = " " + remedy.format(preset=evaluated.get("preset")) if remedy else ""
+            # the benchmark's remedy matches two descriptions; a missing one needs new data
+            hint = (
+                " " + remedy.format(preset=evaluated.get("preset"))
+                if remedy and trained is not None
+                else ""
+            )
             raise RenderMismatchError(
                 f"{problem}.{hint} Or pass {RENDER_OVERRIDE} to evaluate anyway (the differences "
                 "are recorded in results.json)."

@@ -217,11 +217,20 @@ class TestEvaluation:
             )
         )
         assert load_policy(tmp_path / "p").render is None
-        with pytest.raises(
-            RenderMismatchError,
-            match="no render description.*Re-collect.*allow_render_mismatch=true",
-        ):
+        with pytest.raises(RenderMismatchError) as refused:
             _evaluate(tmp_path / "p", tmp_path / "eval")
+        message = str(refused.value)
+        assert "carries no render description" in message and "Re-collect" in message
+        assert "allow_render_mismatch=true" in message
+        assert "env_preset=trained" not in message  # nothing recorded to evaluate as
+        with pytest.raises(ValueError, match="records no MetaWorld env preset"):
+            _evaluate(tmp_path / "p", tmp_path / "eval", env_preset="trained")
+        report = _evaluate(tmp_path / "p", tmp_path / "eval", allow_render_mismatch=True)
+        assert report["render"]["trained"] is None and report["render"]["mismatch_allowed"]
+
+    def test_unknown_env_preset(self, policies, tmp_path):
+        with pytest.raises(ValueError, match="env_preset='nope'; expected null.*'trained'.*alam"):
+            _evaluate(policies["alam"], tmp_path / "eval", env_preset="nope")
 
 
 class TestCompare:
