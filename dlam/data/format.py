@@ -31,7 +31,10 @@ describe function (:func:`dlam.envs.metaworld.describe_metaworld_render`,
      "preset": the env preset collected under (a name, not compared) or null,
      "cameras": {<camera>: {"position": [3], "quaternion": [4] (w, x, y, z), "fovy": float,
                             "body": str, "flipped": bool, "resolution": [H, W]}},
-     "settings": {"shadows": bool, ... the simulator's other pixel-changing switches}}
+     "settings": {"shadows": bool, ... the simulator's other pixel-changing switches},
+     "task": the task whose env the cameras were read from,
+     "task_poses": {<task>: {<camera>: {"position", "quaternion", "fovy", "body"}}}
+                   (only tasks whose scene places a camera elsewhere; absent when none does)}
 
 :func:`render_differences` compares two of them field by field.
 """
@@ -54,6 +57,7 @@ __all__ = [
     "FRAMES_DIR",
     "INCOMPLETE_SUFFIX",
     "METADATA_FILE",
+    "POSE_FIELDS",
     "PROGRESS_FILE",
     "RENDER_TOLERANCE",
     "SPLITS",
@@ -230,6 +234,8 @@ def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
 
 #: Absolute tolerance when comparing recorded numbers (positions, quaternions, fovy).
 RENDER_TOLERANCE = 1e-6
+#: The fields of a camera's entry that its scene fixes (a task's scene may move a camera).
+POSE_FIELDS: tuple[str, ...] = ("position", "quaternion", "fovy", "body")
 #: Fields of a render description that name it rather than change pixels (not compared).
 _NAMING_FIELDS = frozenset({"preset"})
 

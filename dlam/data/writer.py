@@ -20,6 +20,7 @@ from dlam.data.format import (
     DATASET_VERSION,
     FRAMES_DIR,
     METADATA_FILE,
+    POSE_FIELDS,
     PROGRESS_FILE,
     STEP_KEY,
     DatasetFormatError,
@@ -232,16 +233,26 @@ class EpisodeDatasetWriter:
         """
         return self._meta.get("render")
 
-    def set_render(self, description: Mapping[str, Any]) -> None:
-        """Records the render description of the frames (saved at once).
+    def set_render(self, description: Mapping[str, Any], *, task: str | None = None) -> None:
+        """Records the render description of the frames of ``task``'s env (saved at once).
+
+        The first description is ``metadata["render"]`` (its task in ``render["task"]``). A
+        later one must agree with it on everything but the camera poses (:data:`POSE_FIELDS`):
+        the scene of another task may place a camera elsewhere (robosuite's PickPlaceCan bins),
+        and such a task's poses go to ``render["task_poses"][task][camera]``. A task's poses
+        must stay the same once recorded.
 
         Args:
             description: a JSON-serialisable render description; its ``cameras`` must be the
                 dataset's cameras.
 
+        Keyword Args:
+            task: the task of the env described. Defaults to ``None``.
+
         Raises:
-            ValueError: it describes other cameras than the dataset's, or a description is
-                already recorded (a resumed dataset, an earlier episode) and this one differs
+            ValueError: it describes other cameras than the dataset's, or it differs from the
+                recorded description (a resumed dataset, an earlier episode) in a setting, a
+                camera's flip or resolution, the preset, or a recorded pose of the same task
                 (the message lists the differing fields).
         """
         description = json.loads(json.dumps(dict(description)))
@@ -252,26 +263,52 @@ class EpisodeDatasetWriter:
                 f"{list(self.cameras)}."
             )
         recorded = self.render
-        if recorded is not None:
-            differences = render_differences(
-                recorded, description, self.cameras, labels=("recorded", "this env")
-            )
-            if recorded.get("preset") != description.get("preset"):
-                differences.insert(
-                    0,
-                    f"preset: recorded {recorded.get('preset')!r} vs this env "
-                    f"{description.get('preset')!r}",
-                )
-            if differences:
-                raise ValueError(
-                    f"{self._dir} records another render description than this env's: "
-                    + "; ".join(differences)
-                    + " (resume with the settings the dataset was started with, or "
-                    "overwrite=True)."
-                )
+        if recorded is None:
+            self._meta["render"] = {**description, "task": task}
+            self._save_metadata()
             return
-        self._meta["render"] = description
-        self._save_metadata()
+        task_poses = recorded.get("task_poses", {})
+        own = task == recorded.get("task") or task in task_poses
+        expected = json.loads(json.dumps(recorded))
+        for camera, pose in task_poses.get(task, {}).items():
+            expected["cameras"][camera].update(pose)
+        if not own:  # a new task: its poses are its scene's, compared with nothing
+            for camera, entry in expected["cameras"].items():
+                theirs = description["cameras"][camera]
+                entry.update({k: theirs[k] for k in POSE_FIELDS if k in theirs})
+        differences = render_differences(
+            expected, description, self.cameras, labels=("recorded", "this env")
+        )
+        if recorded.get("preset") != description.get("preset"):
+            differences.insert(
+                0,
+                f"preset: recorded {recorded.get('preset')!r} vs this env "
+                f"{description.get('preset')!r}",
+            )
+        if differences:
+            raise ValueError(
+                f"{self._dir} records another render description than this env's (task "
+                f"{task!r}): " + "; ".join(differences) + " (resume with the settings the "
+                "dataset was started with, or overwrite=True)."
+            )
+        if own:
+            return
+
+        def pose(entry: Mapping[str, Any]) -> dict[str, Any]:
+            return {k: entry[k] for k in POSE_FIELDS if k in entry}
+
+        moved = {
+            camera: pose(entry)
+            for camera, entry in description["cameras"].items()
+            if render_differences(
+                {"cameras": {camera: pose(recorded["cameras"][camera])}},
+                {"cameras": {camera: pose(entry)}},
+                [camera],
+            )
+        }
+        if moved:
+            recorded.setdefault("task_poses", {})[task] = moved
+            self._save_metadata()
 
     @property
     def episodes(self) -> list[EpisodeRecord]:

@@ -149,7 +149,7 @@ class TestCollection:
         resumed = EpisodeDatasetWriter(
             tmp_path / "d", cameras=["corner2"], resolution=8, fps=10, resume=True
         )
-        assert resumed.render == render
+        assert resumed.render == {**render, "task": None}
         resumed.set_render(render)  # the same: fine
         moved = json.loads(json.dumps(render))
         moved["cameras"]["corner2"]["position"] = [0.0, 1.0, 2.5]
@@ -159,6 +159,37 @@ class TestCollection:
             resumed.set_render(moved)
         with pytest.raises(ValueError, match=r"covers cameras \[\]; the dataset's"):
             resumed.set_render({**render, "cameras": {}})
+
+    def test_another_scene_records_its_poses(self, tmp_path):
+        """robosuite's PickPlaceCan scene places agentview elsewhere than Lift's: recorded per
+        task; a task's own poses and every setting must stay."""
+        lift = {
+            "simulator": "robosuite",
+            "preset": None,
+            "cameras": {"agentview": {"position": [0.5, 0.0, 1.35], "orientation": "flip"}},
+            "settings": {"shadows": False},
+        }
+        can = json.loads(json.dumps(lift))
+        can["cameras"]["agentview"]["position"] = [1.0, 0.0, 1.75]
+        writer = EpisodeDatasetWriter(tmp_path / "d", cameras=["agentview"], resolution=8, fps=10)
+        writer.set_render(lift, task="Lift")
+        writer.set_render(can, task="PickPlaceCan")
+        writer.set_render(lift, task="Stack")  # the same as the first: nothing to add
+        writer.set_render(can, task="PickPlaceCan")
+        assert writer.render["task"] == "Lift" and writer.render["cameras"] == lift["cameras"]
+        assert writer.render["task_poses"] == {
+            "PickPlaceCan": {"agentview": {"position": [1.0, 0.0, 1.75]}}
+        }
+        with pytest.raises(ValueError, match=r"task 'Lift'.*agentview.position: recorded \[0.5"):
+            writer.set_render(can, task="Lift")
+        with pytest.raises(ValueError, match=r"agentview.position: recorded \[1.0, 0.0, 1.75\]"):
+            writer.set_render(lift, task="PickPlaceCan")
+        flipped = json.loads(json.dumps(can))
+        flipped["cameras"]["agentview"]["orientation"] = "rotate180"
+        with pytest.raises(ValueError, match="agentview.orientation: recorded 'flip' vs this env"):
+            writer.set_render(flipped, task="Door")
+        with pytest.raises(ValueError, match="settings.shadows"):
+            writer.set_render({**lift, "settings": {"shadows": True}}, task="Door")
 
 
 class TestCheckpoint:

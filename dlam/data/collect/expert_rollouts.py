@@ -58,7 +58,9 @@ class ExpertSource:
         describe_render: ``describe_render(env) -> dict``: the render description of a built
             env (``metadata["render"]``, :mod:`dlam.data.format`), e.g.
             :func:`dlam.envs.metaworld.describe_metaworld_render`; ``None`` records none
-            (fake envs). Every episode's env must describe the same as the first.
+            (fake envs). Every episode's env must describe the same as the first, but for the
+            camera poses of another task's scene (see
+            :meth:`~dlam.data.EpisodeDatasetWriter.set_render`).
     """
 
     name: str
@@ -171,7 +173,7 @@ def collect_expert_rollouts(
             env = source.make_env(task, episode, rollout_seed)
             try:
                 if source.describe_render is not None:
-                    writer.set_render(source.describe_render(env))
+                    writer.set_render(source.describe_render(env), task=task)
                 policy = source.make_policy(task, env, rollout_seed)
                 rollout = env.rollout(steps[task], policy, break_when_any_done=True)
             finally:
