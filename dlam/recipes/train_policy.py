@@ -113,6 +113,7 @@ def _train(config: dict[str, Any], settings: TrainerConfig, context: Distributed
             replan_every=policy["replan_every"],
             config=config,
             normalization=normalization,
+            render=dataset.metadata.get("render"),
         ),
         resume_must_match=POLICY_RESUME_MUST_MATCH,
         name="train_policy",

@@ -275,13 +275,15 @@ def policy_description(
     replan_every: int,
     config: Mapping[str, Any],
     normalization: Mapping[str, Any] | None = None,
+    render: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The ``config.json`` of a policy checkpoint (the trainer adds ``step`` and ``precision``).
 
     Keys: ``kind`` (:data:`~dlam.training.POLICY_KIND`), ``actor_config`` (the
     :class:`FlowActorConfig` fields), ``encoder`` (:attr:`LatentSource.encoder` or ``None``),
-    ``replan_every`` (int), ``config`` (the resolved run config) and, when given,
-    ``normalization`` (:func:`fit_normalizer`).
+    ``replan_every`` (int), ``config`` (the resolved run config), ``render`` (the training
+    dataset's ``metadata["render"]``, :mod:`dlam.data.format`; ``None`` when it has none) and,
+    when given, ``normalization`` (:func:`fit_normalizer`).
     """
     return {
         "kind": POLICY_KIND,
@@ -289,6 +291,7 @@ def policy_description(
         "encoder": None if encoder is None else dict(encoder),
         "replan_every": replan_every,
         "config": dict(config),
+        "render": None if render is None else dict(render),
         **({} if normalization is None else {"normalization": dict(normalization)}),
     }
 
