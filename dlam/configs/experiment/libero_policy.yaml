@@ -42,6 +42,6 @@ run:
   policy_data: "${vars.data}"
   policy_output: "${vars.output}/policies"
   policy_train: ["data_path=${vars.data}", "split=null", "trainer.steps=3000",
-    "trainer.batch_size=32", "optim.warmup_steps=100"]
+    "trainer.batch_size=32", "optim.warmup_steps=100", "policy.normalization=none"]
   policy_evaluate: ["benchmark=libero", "protocol=openpi", "suites=[${vars.suite}]",
     "trials=reduced"]

@@ -5,6 +5,10 @@ description: >-
   Flow-matching policies trained on the expert episodes of the MetaWorld benchmark above (same
   data, steps and seed), the joint ones with the latent means of that benchmark's frozen encoders
   as extra targets; only actions are executed. Made by `dlam-experiment policy`.
+  Not a valid transfer measurement: the demonstrations were rendered from the default corner2 pose
+  and the policies evaluated with the ALAM protocol's moved corner2, a viewpoint they never saw
+  (the runner now refuses that unless `allow_render_mismatch=true`, which this record sets to
+  reproduce it), and targets were not normalised (`policy.normalization=none`).
 source: policy
 encoder_benchmark: metaworld
 vars:
@@ -28,5 +32,6 @@ run:
   pretrained: "${vars.pretrained}"
   policy_data: "${vars.data}"
   policy_train: ["data_path=${vars.data}", "split=null", "trainer.steps=1500",
-    "trainer.batch_size=32", "optim.warmup_steps=100"]
-  policy_evaluate: ["protocol=alam", "suite=mt10", "episodes_per_task=5"]
+    "trainer.batch_size=32", "optim.warmup_steps=100", "policy.normalization=none"]
+  policy_evaluate: ["protocol=alam", "suite=mt10", "episodes_per_task=5",
+    "allow_render_mismatch=true"]
