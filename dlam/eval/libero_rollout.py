@@ -9,8 +9,11 @@ simulation that raises is a failure with its reason, never an exception (and the
 rebuilt for the next trial); a simulator that kills or hangs its worker is handled by
 ``run_jobs``.
 
-Every trial seeds the simulator (``env.set_seed``) and torch (the flow's noise) with its job's
-seed, so its outcome does not depend on which worker ran it or what ran before.
+Every trial seeds the simulator (``env.set_seed``) with its job's seed and draws the flow's noise
+inside :func:`~dlam.eval.policy_rollout.seeded_torch` seeded by
+:func:`~dlam.eval.policy_rollout.episode_noise_seed` of that seed, its suite and task and its
+trial index, so its outcome does not depend on which worker ran it or what ran before (and an
+in-process evaluation leaves its caller's RNG alone).
 """
 
 from __future__ import annotations
@@ -23,8 +26,14 @@ import torch
 from torchrl.envs import EnvBase, InitTracker, TransformedEnv
 
 from dlam.envs.libero import make_libero_env_from_preset
-from dlam.eval.policy_rollout import EpisodeOutcome, PolicyWorker, init_policy_worker
-from dlam.keys import SUCCESS_KEY, image_key
+from dlam.eval.policy_rollout import (
+    EpisodeOutcome,
+    PolicyWorker,
+    episode_noise_seed,
+    init_policy_worker,
+    seeded_torch,
+)
+from dlam.keys import ACTION_KEY, SUCCESS_KEY, image_key
 
 __all__ = ["LiberoEpisodeJob", "LiberoPolicyWorker", "init_libero_worker", "run_libero_episode"]
 
@@ -43,7 +52,7 @@ class LiberoEpisodeJob:
         init_state_id: the fixed init state it starts from.
         env_preset: the :data:`~dlam.envs.LIBERO_PRESETS` entry.
         max_steps: policy steps before truncation (the dummy-action wait is not counted).
-        seed: seed of the simulator and of the flow's noise.
+        seed: seed of the simulator (and, with the task and trial, of the flow's noise).
         record: return the first view's frames (for a video).
         env_overrides: ``(name, value)`` pairs replacing the preset's env settings (e.g.
             ``(("shadows", False),)``); recorded in the results.
@@ -136,20 +145,21 @@ def run_libero_episode(worker: LiberoPolicyWorker, job: LiberoEpisodeJob) -> Epi
 
     Returns:
         :class:`~dlam.eval.policy_rollout.EpisodeOutcome`: ``success`` (the task's goal held
-        at some step), ``error`` (why it crashed, else ``None``) and, when ``job.record``, the
-        first view's frames uint8 ``[T, 3, H, W]``.
+        at some step), ``error`` (why it crashed, else ``None``), when ``job.record`` the
+        first view's frames uint8 ``[T, 3, H, W]``, and the executed actions ``[T, A]``.
     """
     cfg = worker.policy.config
     try:
         env = worker.env_for(job)
         env.base_env.set_init_state_id(job.init_state_id)
         env.set_seed(job.seed)
-        torch.manual_seed(job.seed)
-        with torch.no_grad(), worker.policy.precision.autocast():
+        worker.policy.policy.reset()
+        noise_seed = episode_noise_seed(job.seed, f"{job.suite}/{job.task_id}", job.trial)
+        with seeded_torch(noise_seed), torch.no_grad(), worker.policy.precision.autocast():
             rollout = env.rollout(job.max_steps, worker.policy.policy, break_when_any_done=True)
         success = bool(rollout["next", SUCCESS_KEY].any())
         frames = rollout.get(image_key(cfg.views[0])) if job.record else None
-        return EpisodeOutcome(success, None, frames)
+        return EpisodeOutcome(success, None, frames, rollout.get(ACTION_KEY).float())
     except Exception as err:  # a crashed trial is a failure with its reason
         worker.close()
         return EpisodeOutcome(False, f"{type(err).__name__}: {err}", None)

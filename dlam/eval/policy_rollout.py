@@ -4,23 +4,40 @@
 task's env from a protocol preset, rolls the policy (only actions are executed, through the chunk
 queue) and returns whether it succeeded. A simulation that raises (MuJoCo instability, NaN state,
 ...) is a failure with its reason, never an exception.
+
+Everything an episode draws follows from its identity: the env from the job's seed, the flow's
+noise (the initial noise of every chunk's ODE) from :func:`episode_noise_seed` of the seed, task
+and episode index, drawn inside :func:`seeded_torch` (torch's CPU RNG seeded for the episode and
+restored after it). An episode's actions are then the same in this process or in any worker
+process, whatever ran before it.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import torch
 from torchrl.envs import InitTracker
 
+from dlam.data import episode_seed
 from dlam.envs import make_metaworld_env_from_preset
-from dlam.keys import SUCCESS_KEY, image_key
+from dlam.keys import ACTION_KEY, SUCCESS_KEY, image_key
 from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor, chunk_executor
 from dlam.precision import Precision, resolve_precision
 from dlam.training.policy import load_policy
 
-__all__ = ["EpisodeJob", "EpisodeOutcome", "PolicyWorker", "init_policy_worker", "run_episode"]
+__all__ = [
+    "EpisodeJob",
+    "EpisodeOutcome",
+    "PolicyWorker",
+    "episode_noise_seed",
+    "init_policy_worker",
+    "run_episode",
+    "seeded_torch",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -40,12 +57,37 @@ class EpisodeJob:
 
 @dataclass(frozen=True)
 class EpisodeOutcome:
-    """``success``; ``error``: why the episode crashed (``None`` if it did not); ``frames``: uint8
-    ``[T, 3, H, W]`` of the first view when the job asked for them."""
+    """What one episode gave.
+
+    Attributes:
+        success: the task succeeded at some step (a crashed episode did not).
+        error: why the episode crashed (``None`` if it did not).
+        frames: uint8 ``[T, 3, H, W]`` of the first view when the job asked for them.
+        actions: the executed actions float32 ``[T, A]`` (``None`` for a crashed episode): with
+            the episode's seeds (:func:`episode_noise_seed`) they are the same in any worker
+            and any order.
+    """
 
     success: bool
     error: str | None
     frames: torch.Tensor | None
+    actions: torch.Tensor | None = None
+
+
+def episode_noise_seed(seed: int, task: str, episode: int) -> int:
+    """The seed of the flow's noise in episode ``episode`` of ``task`` under the env seed
+    ``seed``: a fixed function of the three (:func:`dlam.data.episode_seed`'s), so two
+    episodes of a task, or the same episode of two tasks, draw different noise."""
+    return episode_seed(seed, task, episode)
+
+
+@contextmanager
+def seeded_torch(seed: int) -> Iterator[None]:
+    """Inside, torch's CPU RNG is seeded with ``seed``; after, it is back where it was (an
+    in-process evaluation leaves its caller's draws alone). The policies evaluate on the CPU."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        yield
 
 
 class PolicyWorker:
@@ -101,7 +143,8 @@ def init_policy_worker(
 
 
 def run_episode(worker: PolicyWorker, job: EpisodeJob) -> EpisodeOutcome:
-    """Roll ``worker``'s policy for one episode of ``job``."""
+    """Roll ``worker``'s policy for one episode of ``job`` (the env seeded with ``job.seed``,
+    the flow's noise with :func:`episode_noise_seed`; the chunk queue starts empty)."""
     cfg = worker.config
     env = None
     try:
@@ -114,11 +157,13 @@ def run_episode(worker: PolicyWorker, job: EpisodeJob) -> EpisodeOutcome:
             seed=job.seed,
         )
         env.append_transform(InitTracker())
-        with torch.no_grad(), worker.precision.autocast():
+        worker.policy.reset()
+        noise_seed = episode_noise_seed(job.seed, job.task, job.episode)
+        with seeded_torch(noise_seed), torch.no_grad(), worker.precision.autocast():
             rollout = env.rollout(job.max_steps, worker.policy, break_when_any_done=True)
         success = bool(rollout["next", SUCCESS_KEY].any())
         frames = rollout.get(image_key(cfg.views[0])) if job.record else None
-        return EpisodeOutcome(success, None, frames)
+        return EpisodeOutcome(success, None, frames, rollout.get(ACTION_KEY).float())
     except Exception as err:  # a crashed episode is a failure with its reason
         return EpisodeOutcome(False, f"{type(err).__name__}: {err}", None)
     finally:
