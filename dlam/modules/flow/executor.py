@@ -37,6 +37,8 @@ class ChunkExecutor(TensorDictModuleBase):
 
     Raises:
         ValueError: ``replan_every`` below 1, or (forward) above the chunk length.
+        KeyError: (forward) a tensordict without ``init_key``: a new episode could not be told
+            from the next step of the last one, whose queued chunk would be executed.
     """
 
     def __init__(
@@ -64,7 +66,13 @@ class ChunkExecutor(TensorDictModuleBase):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         is_init = tensordict.get(self.init_key, default=None)
-        restart = is_init is not None and bool(is_init.any())
+        if is_init is None:
+            raise KeyError(
+                f"ChunkExecutor needs the reset flag {self.init_key!r} to tell a new episode "
+                "from the next step of the last one (whose queued chunk it would execute); "
+                "append torchrl.envs.InitTracker() to the env"
+            )
+        restart = bool(is_init.any())
         if self._chunk is None or restart or self._used >= self.replan_every:
             self._chunk = self.actor(tensordict).get(ACTION_CHUNK_KEY)
             if self._chunk.shape[-2] < self.replan_every:
