@@ -1,9 +1,11 @@
 """Evaluation: metrics, relation probes, span sweeps, informativeness, probes, plots, reports, and
-the policy benchmarks (MetaWorld, LIBERO) behind one skeleton."""
+the policy benchmarks (MetaWorld, LIBERO) behind one skeleton, and the open-loop replay of
+collected demonstrations."""
 
 from dlam.eval.action_probe import action_probe, fit_ridge, linear_probe, r2_score
 from dlam.eval.benchmarks import POLICY_BENCHMARKS, get_policy_benchmark, make_policy_benchmark
 from dlam.eval.comparison import write_comparison
+from dlam.eval.demo_replay import ReplayResult, replay_demonstrations, replay_episode
 from dlam.eval.experiments import EXPERIMENT_KINDS, Experiment, load_experiments
 from dlam.eval.informativeness import (
     CollapseThresholds,
@@ -67,6 +69,7 @@ __all__ = [
     "MetaWorldBenchmark",
     "PolicyBenchmark",
     "ReconstructionSweep",
+    "ReplayResult",
     "WindowLatents",
     "action_probe",
     "active_dimensions",
@@ -103,6 +106,8 @@ __all__ = [
     "relation_sweep",
     "render_report",
     "render_tables",
+    "replay_demonstrations",
+    "replay_episode",
     "run_policy_benchmark",
     "save_figures",
     "settings_from_config",
