@@ -2,10 +2,12 @@
 the policy benchmarks (MetaWorld, LIBERO) behind one skeleton, and the open-loop replay of
 collected demonstrations."""
 
+import importlib
+from typing import Any
+
 from dlam.eval.action_probe import action_probe, fit_ridge, linear_probe, r2_score
 from dlam.eval.benchmarks import POLICY_BENCHMARKS, get_policy_benchmark, make_policy_benchmark
 from dlam.eval.comparison import write_comparison
-from dlam.eval.demo_replay import ReplayResult, replay_demonstrations, replay_episode
 from dlam.eval.experiments import EXPERIMENT_KINDS, Experiment, load_experiments
 from dlam.eval.informativeness import (
     CollapseThresholds,
@@ -52,6 +54,21 @@ from dlam.eval.suite import EvalResult, EvalSettings, evaluate, jsonable
 from dlam.eval.tables import render_tables
 from dlam.eval.variance import variance_report
 from dlam.eval.windows import sprite_eval_windows
+
+#: Exports imported on first use: ``python -m dlam.eval.demo_replay`` then runs a module the
+#: package has not imported already (runpy warns otherwise).
+_LAZY_EXPORTS = {
+    "ReplayResult": "dlam.eval.demo_replay",
+    "replay_demonstrations": "dlam.eval.demo_replay",
+    "replay_episode": "dlam.eval.demo_replay",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY_EXPORTS:
+        return getattr(importlib.import_module(_LAZY_EXPORTS[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "COPY_SOURCE",
