@@ -5,16 +5,15 @@ from __future__ import annotations
 
 import pytest
 import torch
-from tensordict import NonTensorStack, TensorDict
+from policy_batches import actor_config, demonstrations
+from tensordict import TensorDict
 
-from dlam.keys import ACTION_CHUNK_KEY, INSTRUCTION_KEY, STATE_KEY, image_key
-from dlam.modules import FlowActorConfig, FlowMatchingActor
+from dlam.keys import ACTION_CHUNK_KEY
+from dlam.modules import FlowMatchingActor
 from dlam.objectives import FlowMatchingLoss
 
-VIEW = "corner2"
-INSTRUCTIONS = ("reach the goal", "push the puck")
-#: Demonstrations, horizon, action size, Adam steps.
-N, H, A, STEPS = 4, 4, 4, 400
+#: Adam steps.
+STEPS = 400
 #: Copies of the demonstrations per batch: more (noise, τ) draws per step, a less noisy gradient.
 REPEATS = 16
 #: Accepted mean and largest |generated − demonstrated| action after training (the actions are
@@ -25,24 +24,8 @@ MEAN_TOLERANCE, MAX_TOLERANCE = 0.04, 0.3
 LOSS_FACTOR = 20.0
 
 
-def demonstrations() -> TensorDict:
-    """``N`` fixed (image, state, instruction, action chunk) samples; distinct images, states
-    and chunks, two instructions."""
-    g = torch.Generator().manual_seed(0)
-    batch = TensorDict(
-        {
-            image_key(VIEW): torch.randint(0, 256, (N, 3, 16, 16), generator=g, dtype=torch.uint8),
-            STATE_KEY: torch.randn(N, 4, generator=g),
-            ACTION_CHUNK_KEY: (torch.rand(N, H, A, generator=g) * 2 - 1) * 0.8,
-        },
-        batch_size=[N],
-    )
-    texts = [INSTRUCTIONS[i % 2] for i in range(N)]
-    batch.set(INSTRUCTION_KEY, NonTensorStack(*texts, batch_size=[N]))
-    return batch
-
-
 def generated(actor: FlowMatchingActor, batch: TensorDict) -> torch.Tensor:
+    """The action chunks ``[N, H, A]`` the actor generates from fixed noise."""
     actor.eval()
     with torch.no_grad():
         action, _ = actor.generate(batch, generator=torch.Generator().manual_seed(1))
@@ -59,19 +42,7 @@ def _one_thread():
 
 def test_tiny_actor_overfits_a_few_demonstrations():
     torch.manual_seed(0)
-    config = FlowActorConfig(
-        action_dim=A,
-        horizon=H,
-        views=(VIEW,),
-        image_size=16,
-        instructions=INSTRUCTIONS,
-        state_dim=4,
-        width=32,
-        depth=1,
-        num_heads=2,
-        num_steps=10,
-    )
-    actor = FlowMatchingActor(config)
+    actor = FlowMatchingActor(actor_config())
     loss = FlowMatchingLoss(actor, error="mse")
     batch = demonstrations()
     demo = batch[ACTION_CHUNK_KEY]
