@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import torch
+from policy.policy_helpers import actor_config as policy_actor_config
 from tensordict import NonTensorStack, TensorDict
 
 from dlam.keys import ACTION_CHUNK_KEY, INSTRUCTION_KEY, STATE_KEY, image_key
@@ -34,18 +35,15 @@ def demonstrations(n: int = N, seed: int = 0) -> TensorDict:
 
 
 def actor_config(**overrides: Any) -> FlowActorConfig:
-    """An action-only actor of :func:`demonstrations`' view, instructions and state."""
+    """The policy tests' actor, action-only on :func:`demonstrations`' view and instructions,
+    horizon 4, 10 Euler steps."""
     base: dict[str, Any] = dict(
-        action_dim=A,
-        horizon=H,
         views=(VIEW,),
-        image_size=16,
         instructions=INSTRUCTIONS,
-        state_dim=4,
-        width=32,
-        depth=1,
-        num_heads=2,
+        latent_views=(),
+        num_latents=0,
+        latent_dim=0,
+        horizon=H,
         num_steps=10,
     )
-    base.update(overrides)
-    return FlowActorConfig(**base)
+    return policy_actor_config(**{**base, **overrides})

@@ -3,7 +3,6 @@ generated chunks reproduce the demonstrations (the untrained actor's do not)."""
 
 from __future__ import annotations
 
-import pytest
 import torch
 from policy_batches import actor_config, demonstrations
 from tensordict import TensorDict
@@ -32,15 +31,17 @@ def generated(actor: FlowMatchingActor, batch: TensorDict) -> torch.Tensor:
     return action
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def test_tiny_actor_overfits_a_few_demonstrations():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # the shared cores are contended: one thread is the fast choice
+    try:
+        fit_and_check()
+    finally:
+        torch.set_num_threads(threads)
+
+
+def fit_and_check() -> None:
+    """The test's body (on one thread)."""
     torch.manual_seed(0)
     actor = FlowMatchingActor(actor_config())
     loss = FlowMatchingLoss(actor, error="mse")
