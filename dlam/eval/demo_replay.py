@@ -18,10 +18,17 @@ rendered) and the success and episode length (the goal), hence the images are co
 default (``--no-images`` skips the rendering) and an episode agrees only with the same success
 and no early end.
 
+With ``preset`` (``--preset alam``) the replay runs in the env of an evaluation protocol
+(:data:`dlam.envs.METAWORLD_PRESETS`) instead: the preset's settings (e.g. the ALAM protocol's
+moved corner2 camera) with the collection's task, seed, cameras, resolution, step limit and
+``terminate_on_success``, which shows whether the policy meets, at evaluation, the observations
+it was trained on.
+
 Examples::
 
     python -m dlam.eval.demo_replay data/mw
     python -m dlam.eval.demo_replay data/mw --episodes 0 3 --json replay.json
+    python -m dlam.eval.demo_replay data/mw --preset alam
 """
 
 from __future__ import annotations
@@ -121,6 +128,7 @@ def replay_episode(
     *,
     compare_images: bool = True,
     tolerance: float = 1e-5,
+    preset: str | None = None,
     make_env: EnvFactory | None = None,
 ) -> ReplayResult:
     """Replays one episode of ``dataset`` open-loop (see the module docstring).
@@ -134,16 +142,24 @@ def replay_episode(
             alone cannot tell the object and goal placements; see the module docstring).
         tolerance: a step whose state error exceeds it (or whose image error exceeds
             ``255 * tolerance`` levels, at least 1) is divergent.
-        make_env: the env factory (default :func:`dlam.envs.make_metaworld_env`, which the
-            collection used).
+        preset: replay in this evaluation preset's env (see the module docstring; ``None``:
+            the collection's env).
+        make_env: the env factory with the signature of :func:`dlam.envs.make_metaworld_env`
+            (default: that one, which the collection used, with ``preset``'s settings when
+            given).
 
     Raises:
-        ValueError: a dataset not collected from MetaWorld, without actions or states, or an
-            episode whose source id is not ``metaworld/<task>/<e>``.
+        ValueError: a dataset not collected from MetaWorld, without actions or states, an
+            episode whose source id is not ``metaworld/<task>/<e>``, or an unknown preset.
     """
     info = _check_source(dataset)
     if make_env is None:
         from dlam.envs import make_metaworld_env as make_env
+    settings: dict[str, Any] = {}
+    if preset is not None:
+        from dlam.envs import METAWORLD_PRESETS
+
+        settings = dict(METAWORLD_PRESETS[preset])
     task, index = _source_episode(dataset, episode)
     seed = episode_seed(int(info.get("seed", 0)), task, index)
     limit = info.get("max_episode_steps", 200)
@@ -152,12 +168,15 @@ def replay_episode(
     cameras = list(dataset.cameras)
     env = make_env(
         task,
-        cameras=tuple(cameras),
-        resolution=dataset.resolution[0],
-        max_episode_steps=limit,
-        seed=seed,
-        terminate_on_success=bool(info.get("terminate_on_success", False)),
-        render=compare_images,
+        **{
+            **settings,
+            "cameras": tuple(cameras),
+            "resolution": dataset.resolution[0],
+            "max_episode_steps": limit,
+            "seed": seed,
+            "terminate_on_success": bool(info.get("terminate_on_success", False)),
+            "render": compare_images,
+        },
     )
     image_tolerance = max(1.0, 255.0 * tolerance)
     state_error, image_error, divergent = 0.0, 0.0, None
@@ -206,6 +225,7 @@ def replay_demonstrations(
     episodes: Sequence[int] | None = None,
     compare_images: bool = True,
     tolerance: float = 1e-5,
+    preset: str | None = None,
     make_env: EnvFactory | None = None,
 ) -> list[ReplayResult]:
     """:func:`replay_episode` for every episode (or ``episodes``) of a MetaWorld dataset.
@@ -215,7 +235,7 @@ def replay_demonstrations(
 
     Keyword Args:
         episodes: episode ids (``None``: all).
-        compare_images, tolerance, make_env: as :func:`replay_episode`.
+        compare_images, tolerance, preset, make_env: as :func:`replay_episode`.
 
     Returns:
         One :class:`ReplayResult` per episode, in ``episodes`` order.
@@ -225,7 +245,12 @@ def replay_demonstrations(
     ids = range(dataset.num_episodes) if episodes is None else episodes
     return [
         replay_episode(
-            dataset, e, compare_images=compare_images, tolerance=tolerance, make_env=make_env
+            dataset,
+            e,
+            compare_images=compare_images,
+            tolerance=tolerance,
+            preset=preset,
+            make_env=make_env,
         )
         for e in ids
     ]
@@ -265,6 +290,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--no-images", action="store_true", help="compare the states only (no rendering)"
     )
     parser.add_argument("--tolerance", type=float, default=1e-5, help="state error tolerance")
+    parser.add_argument(
+        "--preset", help="replay in this evaluation preset's env (default: the collection's)"
+    )
     parser.add_argument("--json", type=Path, help="also write the results as JSON here")
     args = parser.parse_args(argv)
     results = replay_demonstrations(
@@ -272,6 +300,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         episodes=args.episodes,
         compare_images=not args.no_images,
         tolerance=args.tolerance,
+        preset=args.preset,
     )
     print(_format(results))
     if args.json is not None:

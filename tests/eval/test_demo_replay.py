@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from dlam.data import EpisodeDataset, EpisodeDatasetWriter, collect_metaworld
-from dlam.envs import make_metaworld_env
+from dlam.envs import METAWORLD_PRESETS, make_metaworld_env
 from dlam.eval import ReplayResult, replay_demonstrations
 from dlam.eval.demo_replay import main
 
@@ -71,6 +71,15 @@ class TestReplayDemonstrations:
         # ...but the goal moved: the replay reaches it at another step
         assert result.ended_early or result.replayed_success != result.recorded_success
         assert not result.agrees
+
+    def test_evaluation_preset_env(self, reach_data):
+        """The ALAM protocol's env: the same dynamics; the same corner2 frames only where the
+        preset leaves that camera where the collection had it."""
+        moved = "corner2" in (METAWORLD_PRESETS["alam"].get("camera_positions") or {})
+        (result,) = replay_demonstrations(reach_data, preset="alam")
+        assert result.max_state_error == 0.0 and result.replayed_success is True
+        assert (result.max_image_error > 10) == moved, result
+        assert result.agrees != moved
 
     def test_command_line(self, reach_data, tmp_path, capsys):
         out = tmp_path / "replay.json"
