@@ -72,6 +72,7 @@ class ReplayResult:
         max_state_error: largest |replayed − recorded| state over steps and dims.
         max_image_error: largest |replayed − recorded| pixel (uint8 levels, 0–255) over steps,
             cameras and pixels; ``None`` when images were not compared.
+        image_errors: the same per camera (``None`` when images were not compared).
         first_divergent_step: the first step whose state (or compared image) differs by more
             than the tolerance (``None``: none did).
         ended_early: the env reported done before the recorded actions ran out.
@@ -85,6 +86,7 @@ class ReplayResult:
     replayed_success: bool
     max_state_error: float
     max_image_error: float | None
+    image_errors: dict[str, float] | None
     first_divergent_step: int | None
     ended_early: bool
 
@@ -179,7 +181,8 @@ def replay_episode(
         },
     )
     image_tolerance = max(1.0, 255.0 * tolerance)
-    state_error, image_error, divergent = 0.0, 0.0, None
+    state_error, divergent = 0.0, None
+    image_errors = dict.fromkeys(cameras, 0.0)
     success, ended_early, steps = False, False, 0
     try:
         td: TensorDictBase = env.reset()
@@ -191,7 +194,7 @@ def replay_episode(
                 for camera in cameras:
                     diff = td.get(image_key(camera)).int() - frames.get(image_key(camera))[t].int()
                     step_image = float(diff.abs().max())
-                    image_error = max(image_error, step_image)
+                    image_errors[camera] = max(image_errors[camera], step_image)
                     over = over or step_image > image_tolerance
             if over and divergent is None:
                 divergent = t
@@ -213,7 +216,8 @@ def replay_episode(
         recorded_success=dataset.episodes[episode].success,
         replayed_success=success,
         max_state_error=state_error,
-        max_image_error=image_error if compare_images else None,
+        max_image_error=max(image_errors.values()) if compare_images else None,
+        image_errors=image_errors if compare_images else None,
         first_divergent_step=divergent,
         ended_early=ended_early,
     )
@@ -262,15 +266,20 @@ def _format(results: Sequence[ReplayResult]) -> str:
 
     lines = [
         "| episode | task | seed | steps | recorded success | replayed success "
-        "| max state error | max image error | first divergent step | agrees |",
+        "| max state error | max image error per camera | first divergent step | agrees |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in results:
+        images = (
+            "-"
+            if r.image_errors is None
+            else ", ".join(f"{c} {fmt(e)}" for c, e in r.image_errors.items())
+        )
         divergent = "-" if r.first_divergent_step is None else str(r.first_divergent_step)
         steps = f"{r.steps} (ended early)" if r.ended_early else str(r.steps)
         lines.append(
             f"| {r.episode} | {r.task} | {r.seed} | {steps} | {r.recorded_success} "
-            f"| {r.replayed_success} | {fmt(r.max_state_error)} | {fmt(r.max_image_error)} "
+            f"| {r.replayed_success} | {fmt(r.max_state_error)} | {images} "
             f"| {divergent} | {'yes' if r.agrees else 'no'} |"
         )
     agree = sum(r.agrees for r in results)

@@ -59,6 +59,7 @@ class TestReplayDemonstrations:
             replayed_success=True,
             max_state_error=0.0,
             max_image_error=0.0,
+            image_errors={"corner2": 0.0},
             first_divergent_step=None,
             ended_early=False,
         )
