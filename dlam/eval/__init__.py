@@ -1,5 +1,9 @@
 """Evaluation: metrics, relation probes, span sweeps, informativeness, probes, plots, reports, and
-the policy benchmarks (MetaWorld, LIBERO) behind one skeleton."""
+the policy benchmarks (MetaWorld, LIBERO) behind one skeleton, and the open-loop replay of
+collected demonstrations."""
+
+import importlib
+from typing import Any
 
 from dlam.eval.action_probe import action_probe, fit_ridge, linear_probe, r2_score
 from dlam.eval.benchmarks import POLICY_BENCHMARKS, get_policy_benchmark, make_policy_benchmark
@@ -50,6 +54,21 @@ from dlam.eval.tables import render_tables
 from dlam.eval.variance import variance_report
 from dlam.eval.windows import sprite_eval_windows
 
+#: Exports imported on first use: ``python -m dlam.eval.demo_replay`` then runs a module the
+#: package has not imported already (runpy warns otherwise).
+_LAZY_EXPORTS = {
+    "ReplayResult": "dlam.eval.demo_replay",
+    "replay_demonstrations": "dlam.eval.demo_replay",
+    "replay_episode": "dlam.eval.demo_replay",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY_EXPORTS:
+        return getattr(importlib.import_module(_LAZY_EXPORTS[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
     "COPY_SOURCE",
     "LPIPS_NOTE",
@@ -64,6 +83,7 @@ __all__ = [
     "MetaWorldBenchmark",
     "PolicyBenchmark",
     "ReconstructionSweep",
+    "ReplayResult",
     "WindowLatents",
     "action_probe",
     "active_dimensions",
@@ -99,6 +119,8 @@ __all__ = [
     "relation_sweep",
     "render_report",
     "render_tables",
+    "replay_demonstrations",
+    "replay_episode",
     "run_policy_benchmark",
     "save_figures",
     "settings_from_config",
