@@ -10,8 +10,9 @@ key                    kind         meaning
 =====================  ===========  ===========================================================
 ``name``               all          the store folder, equal to the file name
 ``kind``               all          ``pretrain`` (a comparison of pretrained encoders),
-                                    ``policy`` (policy evaluations) or ``bench`` (benchmark
-                                    printouts)
+                                    ``policy`` (policy evaluations), ``bench`` (benchmark
+                                    printouts per kind of CPU) or ``printouts`` (command
+                                    printouts, ``<name>.txt``, first line the command)
 ``title``              all          the section heading
 ``description``        all          the section's prose, verbatim
 ``run``                all          the run definition (:class:`~dlam.experiments.RunSpec`)
@@ -59,6 +60,7 @@ EXPERIMENT_KINDS: dict[str, tuple[str, ...]] = {
     "pretrain": ("comparison",),
     "policy": ("source", "encoder_benchmark"),
     "bench": ("cpu_kinds",),
+    "printouts": (),
 }
 
 _COMMON = ("name", "kind", "title", "description")

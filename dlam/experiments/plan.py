@@ -135,13 +135,14 @@ class RunInfo:
 
 @dataclass(frozen=True)
 class Printout:
-    """A benchmark command whose printout goes to ``path`` (first line the command); never
-    skipped.
+    """A command whose printout goes to ``path`` (first line the command); never skipped.
 
     Attributes:
         name (str): the printout's name.
-        args (tuple of str): the ``python -m dlam.bench`` arguments.
+        args (tuple of str): the ``python -m <module>`` arguments.
         path (str): the file.
+        part (str): ``bench`` or ``printouts`` (what ``--only`` selects).
+        module (str): the module run (``dlam.bench`` for a benchmark printout).
     """
 
     name: str
@@ -302,7 +303,7 @@ def plan(spec: RunSpec, *, cpu_kind: str | None = None) -> list[Step]:
     Returns:
         list of steps: :class:`Require` for every finished run compared in place, then
         :class:`RunInfo`, the collection, the pretraining runs and comparisons per seed, the
-        policies per seed, and the benchmark printouts.
+        policies per seed, the benchmark printouts and the other printouts.
     """
     steps: list[Step] = [
         Require(name, run.path) for name, run in spec.runs.items() if run.path is not None
@@ -331,6 +332,10 @@ def plan(spec: RunSpec, *, cpu_kind: str | None = None) -> list[Step]:
         for name, words in spec.bench.items():
             path = f"{spec.output}/{cpu_kind}/{name}.txt"
             steps.append(Printout(name, tuple(shlex.split(words)), path))
+    for name, words in spec.printouts.items():
+        module, *args = shlex.split(words)
+        path = f"{spec.output}/{name}.txt"
+        steps.append(Printout(name, tuple(args), path, part="printouts", module=module))
     return steps
 
 

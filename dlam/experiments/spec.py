@@ -21,7 +21,8 @@ The steps, in the order they run:
    output_dir=<output>/seed<seed>/compare``;
 4. per seed, per policy of ``policies``: ``label`` (an encoder's latent means, once per encoder),
    ``train_policy`` and ``evaluate_policy``;
-5. ``bench``: one ``python -m dlam.bench`` printout per entry.
+5. ``bench``: one ``python -m dlam.bench`` printout per entry; ``printouts``: one printout of
+   any module per entry.
 
 =====================  =====================================================================
 key                    meaning
@@ -53,6 +54,8 @@ key                    meaning
 ``workers``            ``num_workers`` of the policy evaluations (default 2)
 ``bench``              ``{printout name: dlam.bench arguments}``, written to
                        ``<output>/<cpu kind>/<name>.txt`` (first line the command)
+``printouts``          ``{printout name: "<module> <arguments>"}``, ``python -m`` of any module
+                       (the expert-success commands), written to ``<output>/<name>.txt``
 =====================  =====================================================================
 """
 
@@ -163,6 +166,7 @@ class RunSpec:
     policy_evaluate: tuple[str, ...] = ()
     workers: int = 2
     bench: Mapping[str, str] = field(default_factory=dict)
+    printouts: Mapping[str, str] = field(default_factory=dict)
 
     @property
     def variants(self) -> tuple[str, ...]:
@@ -210,7 +214,7 @@ class RunSpec:
         ):
             if key in values:
                 kwargs[key] = _strings(values[key], key, origin)
-        for key in ("env", "links", "bench"):
+        for key in ("env", "links", "bench", "printouts"):
             if key in values:
                 kwargs[key] = _mapping(values[key], key, origin)
         if values.get("run_info") is not None:

@@ -179,15 +179,14 @@ def _bench_section(folder: Path, experiment: Experiment) -> str:
     return "\n\n".join([f"## {experiment.title}", experiment.description, *blocks])
 
 
-def _experts_section(folder: Path) -> str:
-    return "\n\n".join(
-        [
-            "## Scripted experts",
-            "Success of the scripted experts that make the demonstrations (no demonstration "
-            "files can be downloaded here): the command's printout, one line per task.",
-            *_printouts(folder),
-        ]
-    )
+def gather_printouts(source: Path, store: Path) -> int:
+    """Copy the printouts (``<name>.txt``, first line the command) into the store; returns
+    how many."""
+    files = sorted(source.glob("*.txt"))
+    for path in files:
+        store.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(path, store / path.name)
+    return len(files)
 
 
 def render_document(
@@ -221,6 +220,11 @@ def render_document(
             if any(folder.glob("*/*.txt")):
                 parts.append(_bench_section(folder, experiment))
             continue
+        if experiment.kind == "printouts":
+            if any(folder.glob("*.txt")):
+                title = f"## {experiment.title}"
+                parts.append("\n\n".join([title, experiment.description, *_printouts(folder)]))
+            continue
         if not (folder / "run_info.json").is_file():
             continue
         if experiment.kind == "policy":
@@ -242,8 +246,6 @@ def render_document(
             v: f"collapsed in {c}/{len(bench.seeds)} seeds"
             for v, c in ((v, bench.collapsed_count(v)) for v in bench.variants)
         }
-    if any((store / "experts").glob("*.txt")):
-        parts.append(_experts_section(store / "experts"))
     return "\n\n".join(parts) + "\n"
 
 
@@ -260,6 +262,9 @@ def main(argv: list[str] | None = None) -> None:
             name = experiment.name
             if experiment.kind == "bench":
                 found = gather_bench(args.runs / name, args.store / name)
+                print(f"[dlam-results] {name}: {found} printout(s)")
+            elif experiment.kind == "printouts":
+                found = gather_printouts(args.runs / name, args.store / name)
                 print(f"[dlam-results] {name}: {found} printout(s)")
             elif experiment.kind == "policy":
                 source = args.runs / str(experiment.source)

@@ -389,3 +389,27 @@ def test_bench_printouts_render_one_subsection_per_cpu_kind(tmp_path) -> None:
     amx, avx2 = (section.index(f"### {heading}\n") for heading in headings)
     assert amx < section.index("mfu=0.225") < avx2 < section.index("mfu=0.700")
     assert "```text\nprecision=fp32\nmfu=0.700\n```" in section
+
+
+def test_printouts_section_shows_each_file_under_the_title(tmp_path) -> None:
+    from dlam.experiments import Experiment
+    from dlam.experiments.spec import RunSpec
+
+    store = tmp_path / "store"
+    (store / "experts").mkdir(parents=True)
+    (store / "experts" / "b.txt").write_text("python -m x --b\nline b\n")
+    (store / "experts" / "a.txt").write_text("python -m x --a\nline a1\nline a2\n")
+    experts = Experiment(
+        name="experts",
+        kind="printouts",
+        title="Scripted experts",
+        description="Prose.",
+        run=RunSpec(output="runs/experts"),
+    )
+    text = render_document(store, tmp_path / "RESULTS.md", (experts,))
+    section = text[text.index("## Scripted experts") :]
+    assert section == (
+        "## Scripted experts\n\nProse.\n\n"
+        "`python -m x --a`\n\n```text\nline a1\nline a2\n```\n\n"
+        "`python -m x --b`\n\n```text\nline b\n```\n"
+    )

@@ -59,8 +59,8 @@ class TestPackagedExperiments:
     def test_kinds_and_order(self) -> None:
         assert {e.kind for e in EXPERIMENTS} == set(EXPERIMENT_KINDS)
         kinds = [e.kind for e in EXPERIMENTS]
-        # the pretraining sections first, then the policy evaluations, then the benchmarks
-        rank = {"pretrain": 0, "policy": 1, "bench": 2}
+        # the pretraining sections, the policy evaluations, the benchmarks, the printouts
+        rank = {"pretrain": 0, "policy": 1, "bench": 2, "printouts": 3}
         assert kinds == sorted(kinds, key=rank.__getitem__)
         assert EXPERIMENTS[0].name == "synthetic"
 
@@ -123,7 +123,9 @@ class TestValidation:
 
     def test_unknown_kind_lists_the_kinds(self, tmp_path: Path) -> None:
         text = PRETRAIN.format(name="a").replace("kind: pretrain", "kind: bake")
-        with pytest.raises(ValueError, match=r"a\.yaml.*'bake'.*\['bench', 'policy', 'pretrain'\]"):
+        with pytest.raises(
+            ValueError, match=r"a\.yaml.*'bake'.*\['bench', 'policy', 'pretrain', 'printouts'\]"
+        ):
             load_experiments(_folder(tmp_path, {"a": text}))
 
     def test_name_must_be_the_file_name(self, tmp_path: Path) -> None:

@@ -336,6 +336,34 @@ def test_bench_printouts_go_to_the_cpu_kind_folder(tmp_path: Path) -> None:
     assert steps[0].first_line == "python -m dlam.bench pretrain-step --threads 1 --steps 2"
 
 
+PRINTOUTS = """\
+name: experts
+kind: printouts
+title: Experts
+description: Made by `dlam-experiment experts`.
+run:
+  output: runs/experts
+  printouts:
+    lift: dlam.envs.robosuite_expert_success --task Lift --episodes 2
+"""
+
+
+def test_printouts_run_any_module_into_the_output_folder(tmp_path: Path) -> None:
+    steps = plan(_experiment(tmp_path, PRINTOUTS, "experts").run, cpu_kind="unused")
+    assert steps == [
+        Printout(
+            "lift",
+            ("--task", "Lift", "--episodes", "2"),
+            "runs/experts/lift.txt",
+            part="printouts",
+            module="dlam.envs.robosuite_expert_success",
+        )
+    ]
+    assert steps[0].first_line == (
+        "python -m dlam.envs.robosuite_expert_success --task Lift --episodes 2"
+    )
+
+
 def test_only_selects_by_part_name_or_run_and_keeps_run_info(tmp_path: Path) -> None:
     steps = plan(_experiment(tmp_path, PRETRAIN, "small").run, cpu_kind="unused")
     names = lambda only: [s.name for s in select(steps, only)]  # noqa: E731
@@ -399,6 +427,6 @@ def test_cli_unknown_experiment_lists_the_experiments(capsys) -> None:
     with pytest.raises(SystemExit) as exit_info:
         main(["nope", "--dry-run"])
     assert exit_info.value.code == 2
-    assert "unknown experiment 'nope'; valid experiments: ['bench', 'libero'," in (
+    assert "unknown experiment 'nope'; valid experiments: ['bench', 'experts', 'libero'," in (
         capsys.readouterr().err
     )

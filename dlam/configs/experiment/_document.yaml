@@ -32,3 +32,4 @@ order:
   - policy_mt50
   - libero_policy_eval
   - bench
+  - experts
