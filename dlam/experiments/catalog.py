@@ -22,8 +22,8 @@ key                    kind         meaning
                                     OmegaConf's syntax); read by nothing else
 ``comparison``         pretrain     whether the section shows the paper-style comparison
 ``source``             policy       the folder under ``runs/results`` the evaluations come from
-``encoder_benchmark``  policy       the pretrain experiment whose collapse verdicts label the
-                                    latent streams
+``encoder_benchmark``  policy, opt. the pretrain experiment whose collapse verdicts label the
+                                    latent streams (absent: action-only policies only)
 ``cpu_kinds``          bench        ``{cpu kind: {heading, note}}``: how the section names each
                                     kind of CPU (:func:`dlam.bench.timing.cpu_kind`)
 =====================  ===========  ===========================================================
@@ -58,13 +58,15 @@ __all__ = [
 #: ``description``.
 EXPERIMENT_KINDS: dict[str, tuple[str, ...]] = {
     "pretrain": ("comparison",),
-    "policy": ("source", "encoder_benchmark"),
+    "policy": ("source",),
     "bench": ("cpu_kinds",),
     "printouts": (),
 }
 
 _COMMON = ("name", "kind", "title", "description")
 _OPTIONAL = ("run", "made_by", "vars")
+#: Keys a kind may give and need not (an action-only policy experiment has no encoders).
+_KIND_OPTIONAL: dict[str, tuple[str, ...]] = {"policy": ("encoder_benchmark",)}
 _DOCUMENT_FILE = "_document.yaml"
 
 
@@ -102,7 +104,7 @@ class Experiment:
             raise ValueError(
                 f"{origin}: kind is {kind!r}; expected one of {sorted(EXPERIMENT_KINDS)}"
             )
-        allowed = (*_COMMON, *EXPERIMENT_KINDS[kind], *_OPTIONAL)
+        allowed = (*_COMMON, *EXPERIMENT_KINDS[kind], *_KIND_OPTIONAL.get(kind, ()), *_OPTIONAL)
         unknown = [key for key in values if key not in allowed]
         if unknown:
             raise ValueError(
@@ -242,8 +244,8 @@ def load_experiments(folder: str | Path | Traversable | None = None) -> tuple[Ex
 
     Raises:
         ValueError: a file is refused by :func:`load_experiment`, the order does not list every
-            file exactly once, a policy experiment's ``encoder_benchmark`` is not a pretrain
-            experiment before it, or a ``made_by`` names no experiment with a run.
+            file exactly once, a policy experiment's ``encoder_benchmark`` (when given) is not a
+            pretrain experiment before it, or a ``made_by`` names no experiment with a run.
         FileNotFoundError: ``folder`` has no ``_document.yaml``.
 
     Example::
@@ -265,7 +267,7 @@ def load_experiments(folder: str | Path | Traversable | None = None) -> tuple[Ex
     experiments: list[Experiment] = []
     for name in document.order:
         experiment = load_experiment(name, root)
-        if experiment.kind == "policy":
+        if experiment.kind == "policy" and experiment.encoder_benchmark is not None:
             earlier = {e.name for e in experiments if e.kind == "pretrain"}
             if experiment.encoder_benchmark not in earlier:
                 raise ValueError(

@@ -31,5 +31,6 @@ order:
   - policy
   - policy_mt50
   - libero_policy_eval
+  - metaworld_mt10_policy
   - bench
   - experts
