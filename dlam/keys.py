@@ -8,7 +8,7 @@ Pretraining (a triplet batch, batch size ``[B]``)::
 
     pixels            uint8 or float [B, 3, C, H, W]   frames a, a + k, a + 2k
     episode           int64 [B]                        episode id of the triplet
-    index             int64 [B]                        frame index of a inside its episode
+    frame_index       int64 [B]                        frame index of a inside its episode
     gap               int64 [B]                        the frame gap k
     ("latent", p, "loc")      float [B, K, d]          posterior mean of pair p
     ("latent", p, "log_var")  float [B, K, d]          clipped log-variance of pair p
@@ -89,8 +89,10 @@ __all__ = [
 PIXELS_KEY = "pixels"
 #: Episode id ``[B]``.
 EPISODE_KEY = "episode"
-#: Frame index of the first triplet frame ``[B]``.
-INDEX_KEY = "index"
+#: Frame index of the first triplet frame ``[B]``. Not ``"index"``: that is the key under which
+#: :class:`~torchrl.data.TensorDictReplayBuffer` writes the storage index of each sampled item
+#: (which its priority updates read back), so a triplet stored in such a buffer keeps both.
+INDEX_KEY = "frame_index"
 #: Frame gap k ``[B]``.
 GAP_KEY = "gap"
 #: Index into the triplet sampler's ``cameras`` of the camera each triplet comes from, int64

@@ -17,7 +17,7 @@ Batch keys (``[B]``)::
                                                                            to the episode's last
                                                                            frame); if requested
     ("latent_target", <view>)          float32 [B, H, K, d]           from precomputed labels
-    episode, index                     int64   [B]                    episode id, frame offset T
+    episode, frame_index               int64   [B]                    episode id, frame offset T
 
 Precomputed labels (``python -m dlam.recipes.label``) live next to the dataset::
 

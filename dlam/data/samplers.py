@@ -199,8 +199,8 @@ class TripletFrames(Transform):
     Keys:
         - in: ``("observation", "image", camera)`` uint8 ``[B, 3, 3, H, W]``, ``episode`` and
           ``step`` int64 ``[B, 3]`` (the storage's per-frame entries).
-        - out (a new TensorDict ``[B]``): ``pixels`` ``[B, 3, 3, H, W]``, ``episode``, ``index``
-          (step of frame a), ``gap`` (k).
+        - out (a new TensorDict ``[B]``): ``pixels`` ``[B, 3, 3, H, W]``, ``episode``,
+          ``frame_index`` (step of frame a), ``gap`` (k).
     """
 
     def __init__(self, camera: str) -> None:
@@ -235,10 +235,11 @@ def make_triplet_buffer(
     samples equal-gap triplets of one camera (:class:`EqualGapSampler` + :class:`TripletFrames`).
 
     ``buffer.sample()`` returns the same layout as :meth:`TripletSampler.sample`; the buffer only
-    reads (nothing is ever written to it). It is a plain ``ReplayBuffer``: a
-    ``TensorDictReplayBuffer`` would write the sampled storage index under ``"index"``, which is
-    the triplet's frame index in dlam's keys. :class:`TripletSampler` is the faster path for the
-    training loop (one gather of the camera's frames, several cameras at once).
+    reads (nothing is ever written to it). It is a plain ``ReplayBuffer`` because the sampler
+    indexes the dataset's frame storage, not a storage of triplets; triplets themselves can be
+    stored in a ``TensorDictReplayBuffer`` (their frame index is ``frame_index``, apart from the
+    buffer's own ``index``). :class:`TripletSampler` is the faster path for the training loop
+    (one gather of the camera's frames, several cameras at once).
     """
     if not isinstance(dataset, EpisodeDataset):
         dataset = load_dataset(dataset)
@@ -275,7 +276,7 @@ class TripletSampler:
 
         pixels   uint8 [B, 3, 3, H, W]   frames a, a + k, a + 2k
         episode  int64 [B]               episode id
-        index    int64 [B]               frame index of a inside its episode
+        frame_index  int64 [B]           frame index of a inside its episode
         gap      int64 [B]               k
         view     int64 [B]               index into ``cameras`` (only with several cameras)
 
@@ -374,7 +375,7 @@ def sample_eval_windows(
 
             pixels      uint8 [W, n + 1, 3, H, W]   frames a, a + k, ..., a + n k
             episode     int64 [W]
-            index       int64 [W]                   frame index of a inside its episode
+            frame_index int64 [W]                   frame index of a inside its episode
             gap         int64 [W]                   k
             action_sum  float32 [W, n, A]           sum of the k actions of each segment
                                                     (only when the dataset stores actions)

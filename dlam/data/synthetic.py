@@ -158,9 +158,9 @@ def sample_sprite_triplets(
 ) -> TensorDict:
     """Draw equal-gap triplets from a :class:`SpriteVideo`.
 
-    Returns a TensorDict ``[B]`` with ``pixels`` uint8 ``[B, 3, 3, H, W]``, ``episode``, ``index``,
-    ``gap`` and ``displacement`` float ``[B, 2, 2]``: the agent's (row, col) motion over a→b and
-    b→c.
+    Returns a TensorDict ``[B]`` with ``pixels`` uint8 ``[B, 3, 3, H, W]``, ``episode``,
+    ``frame_index``, ``gap`` and ``displacement`` float ``[B, 2, 2]``: the agent's (row, col)
+    motion over a→b and b→c.
     """
     if 2 * gap >= video.length:
         raise ValueError(f"episodes of {video.length} frames are too short for gap {gap}")

@@ -45,9 +45,9 @@ def sprite_eval_windows(
             ``num_distractors`` do not apply).
 
     Returns:
-        TensorDict ``[W]``: ``pixels`` uint8 ``[W, n + 1, 3, H, W]``, ``episode`` and ``index``
-        int64 ``[W]``, ``displacement`` float ``[W, n, 2]`` (the agent's (row, col) motion over
-        each segment).
+        TensorDict ``[W]``: ``pixels`` uint8 ``[W, n + 1, 3, H, W]``, ``episode`` and
+        ``frame_index`` (:data:`~dlam.keys.INDEX_KEY`) int64 ``[W]``, ``displacement`` float
+        ``[W, n, 2]`` (the agent's (row, col) motion over each segment).
     """
     span = gap * num_segments
     length = episode_length if episode_length is not None else span + 1 + gap

@@ -9,6 +9,7 @@ import torch
 from datagen import decode_camera, decode_index
 
 from dlam.data import sample_eval_windows
+from dlam.keys import INDEX_KEY
 
 LENGTHS = [60, 25, 41, 70, 33, 52, 64, 48]
 
@@ -24,9 +25,9 @@ class TestEvalWindows:
         assert set(windows["episode"].tolist()) <= heldout
         frames = decode_index(windows["pixels"])  # [W, n + 1]
         starts = dataset.starts[windows["episode"]]
-        assert torch.equal(frames[:, 0], starts + windows["index"])
+        assert torch.equal(frames[:, 0], starts + windows[INDEX_KEY])
         assert (frames.diff(dim=1) == 4).all()
-        assert (windows["index"] + 20 < dataset.lengths[windows["episode"]]).all()
+        assert (windows[INDEX_KEY] + 20 < dataset.lengths[windows["episode"]]).all()
         assert (decode_camera(windows["pixels"]) == 1).all()
         assert (windows["gap"] == 4).all()
         assert len(set(frames[:, 0].tolist())) == 40  # distinct windows
@@ -48,7 +49,7 @@ class TestEvalWindows:
         one = sample_eval_windows(dataset, seed=3, **kwargs)
         assert (one == sample_eval_windows(dataset, seed=3, **kwargs)).all()
         other = sample_eval_windows(dataset, seed=4, **kwargs)
-        assert not torch.equal(one["index"], other["index"])
+        assert not torch.equal(one[INDEX_KEY], other[INDEX_KEY])
 
     def test_few_windows_and_errors(self, make_dataset, caplog):
         dataset = make_dataset(LENGTHS, actions=False)

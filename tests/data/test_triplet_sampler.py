@@ -9,12 +9,13 @@ import torch
 from datagen import decode_camera, decode_index
 
 from dlam.data import TripletSampler, benchmark_sampling
+from dlam.keys import INDEX_KEY
 
 LENGTHS = [30, 21, 12, 45, 25, 33, 22, 40]
 
 
 def _check_batch(dataset, batch, split="train"):
-    episode, index, gap = batch["episode"], batch["index"], batch["gap"]
+    episode, index, gap = batch["episode"], batch[INDEX_KEY], batch["gap"]
     frames = decode_index(batch["pixels"])  # [B, 3] global frame indices
     starts, lengths = dataset.starts[episode], dataset.lengths[episode]
     assert torch.equal(frames[:, 0], starts + index)
@@ -55,7 +56,7 @@ class TestTripletSampler:
         one, two = (TripletSampler(dataset, gaps=(3, 4), seed=7) for _ in range(2))
         assert (one.sample() == two.sample()).all()
         other = TripletSampler(dataset, gaps=(3, 4), seed=8).sample()
-        assert not torch.equal(other["index"], two.sample()["index"])
+        assert not torch.equal(other[INDEX_KEY], two.sample()[INDEX_KEY])
         state = one.state_dict()
         expected = one.sample()
         one.load_state_dict(state)
@@ -110,5 +111,5 @@ class TestTorchRLTripletBuffer:
         for _ in range(3):
             x, y, z = a.sample(), b.sample(), sampler.sample()
             assert torch.equal(x["pixels"], y["pixels"])
-            for key in ("pixels", "episode", "index", "gap"):
+            for key in ("pixels", "episode", INDEX_KEY, "gap"):
                 assert torch.equal(x[key], z[key]), key

@@ -6,6 +6,7 @@ import torch
 from tensordict import TensorDict
 
 from dlam.eval import EvalModel
+from dlam.keys import INDEX_KEY
 from dlam.modules import TransitionOutput
 from dlam.variants import get_variant
 
@@ -87,7 +88,7 @@ def random_windows(num_windows: int = 6, num_segments: int = 10, seed: int = 0) 
         {
             "pixels": pixels.round().to(torch.uint8),
             "episode": torch.arange(num_windows) // 2,
-            "index": torch.zeros(num_windows, dtype=torch.long),
+            INDEX_KEY: torch.zeros(num_windows, dtype=torch.long),
         },
         [num_windows],
     )

@@ -7,7 +7,7 @@ import torch
 
 from dlam.data import EpisodeDataset, EpisodeDatasetWriter
 from dlam.data.policy_dataset import PolicyChunkSampler
-from dlam.keys import ACTION_CHUNK_KEY, INSTRUCTION_KEY
+from dlam.keys import ACTION_CHUNK_KEY, INDEX_KEY, INSTRUCTION_KEY
 from dlam.training import (
     BatchStream,
     PolicyBatchStream,
@@ -29,14 +29,14 @@ class TestTripletStream:
         a, b = stream(), stream()
         first = [next(a) for _ in range(3)]
         assert torch.equal(first[2]["pixels"], b.batch(3)["pixels"])
-        assert not torch.equal(first[0]["index"], first[1]["index"])
-        assert not torch.equal(stream(seed=2).batch(1)["index"], first[0]["index"])
+        assert not torch.equal(first[0][INDEX_KEY], first[1][INDEX_KEY])
+        assert not torch.equal(stream(seed=2).batch(1)[INDEX_KEY], first[0][INDEX_KEY])
 
     def test_shards_concatenate_to_the_global_batch(self):
         whole = stream().batch(5)
         shards = [stream(rank=r, world_size=4).batch(5) for r in range(4)]
         assert all(s.batch_size == torch.Size([2]) for s in shards)
-        for key in ("pixels", "episode", "index", "gap"):
+        for key in ("pixels", "episode", INDEX_KEY, "gap"):
             assert torch.equal(torch.cat([s[key] for s in shards]), whole[key])
 
     def test_resume_from_state(self):
@@ -129,7 +129,7 @@ class TestPolicyBatchStream:
         whole = next(self.policy_stream(dataset))
         shards = [next(self.policy_stream(dataset, rank=r, world_size=2)) for r in range(2)]
         assert all(s.batch_size == torch.Size([2]) for s in shards)
-        for key in (ACTION_CHUNK_KEY, "index", "episode"):
+        for key in (ACTION_CHUNK_KEY, INDEX_KEY, "episode"):
             assert torch.equal(torch.cat([s[key] for s in shards]), whole[key])
         assert [*shards[0][INSTRUCTION_KEY], *shards[1][INSTRUCTION_KEY]] == list(
             whole[INSTRUCTION_KEY]
