@@ -12,6 +12,9 @@ Pretraining (a triplet batch, batch size ``[B]``)::
     gap               int64 [B]                        the frame gap k
     ("latent", p, "loc")      float [B, K, d]          posterior mean of pair p
     ("latent", p, "log_var")  float [B, K, d]          clipped log-variance of pair p
+    ("latent", p, "scale")    float [B, K, d]          σ = exp(log_var / 2) (posterior module)
+    ("latent", p, "sample")   float [B, K, d]          a posterior draw (posterior module)
+    ("latent", p, "log_prob") float [B, K, d]          its element-wise log-density
     ("latent", p, "code")     int64 [B, K]             VQ code indices of pair p (quantizing
                                                        variants only)
     ("latent", p, "vq_loss")  float [B]                VQ codebook + commitment loss of pair p
@@ -80,8 +83,11 @@ __all__ = [
     "image_key",
     "latent_target_key",
     "loc_key",
+    "log_prob_key",
     "log_var_key",
     "recon_key",
+    "sample_key",
+    "scale_key",
     "vq_loss_key",
 ]
 
@@ -136,6 +142,21 @@ def loc_key(pair: str) -> tuple[str, str, str]:
 def log_var_key(pair: str) -> tuple[str, str, str]:
     """``("latent", pair, "log_var")``: clipped log-variance ``[B, K, d]``."""
     return (LATENT_KEY, pair, "log_var")
+
+
+def scale_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "scale")``: posterior standard deviation σ = exp(ℓ / 2) ``[B, K, d]``."""
+    return (LATENT_KEY, pair, "scale")
+
+
+def sample_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "sample")``: a draw from the posterior of ``pair`` ``[B, K, d]``."""
+    return (LATENT_KEY, pair, "sample")
+
+
+def log_prob_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "log_prob")``: element-wise log-density of the sample ``[B, K, d]``."""
+    return (LATENT_KEY, pair, "log_prob")
 
 
 def code_key(pair: str) -> tuple[str, str, str]:

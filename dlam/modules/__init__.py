@@ -24,7 +24,14 @@ from dlam.modules.flow import (
     generated_latent_key,
     sample_flow_time,
 )
-from dlam.modules.gaussian import HEAD_MODES, GaussianHead
+from dlam.modules.gaussian import (
+    HEAD_MODES,
+    GaussianHead,
+    GaussianPosterior,
+    LatentNormal,
+    LogVarToScale,
+    posterior_distribution,
+)
 from dlam.modules.image_encoder import IMAGE_ENCODERS, ConvImageEncoder, make_image_encoder
 from dlam.modules.operators import (
     compose_additive,
@@ -35,13 +42,16 @@ from dlam.modules.operators import (
 from dlam.modules.quantizer import VectorQuantizer
 from dlam.modules.tokenizer import PatchTokenizer, frames_to_float, unpatchify
 from dlam.modules.transformer import Attention, Transformer, TransformerBlock
-from dlam.modules.triplet import TripletDecoder, TripletEncoder, check_frames
+from dlam.modules.triplet import TripletDecoder, TripletEncoder, check_frames, encoder_out_keys
 
 __all__ = [
     "HEAD_MODES",
     "MODEL_PRESETS",
     "Attention",
     "GaussianHead",
+    "GaussianPosterior",
+    "LatentNormal",
+    "LogVarToScale",
     "LatentScaleNorm",
     "ModelConfig",
     "PatchTokenizer",
@@ -61,7 +71,9 @@ __all__ = [
     "compose_additive",
     "compose_gaussians",
     "compose_sequence",
+    "encoder_out_keys",
     "frames_to_float",
+    "posterior_distribution",
     "reverse_gaussian",
     "unpatchify",
     "ChunkExecutor",

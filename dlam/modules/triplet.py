@@ -1,9 +1,10 @@
 """TensorDict wrappers that encode and decode the pairs of an equal-gap triplet batch.
 
 ``TensorDictSequential(TripletEncoder(encoder), TripletDecoder(decoder))`` turns a triplet batch
-(``pixels`` ``[B, 3, C, H, W]``) into the posteriors of the four pairs and the reconstructions of
-the three forward pairs, under the keys of :mod:`dlam.keys`; the loss modules of
-:mod:`dlam.objectives` read those keys.
+(``pixels`` ``[*B, 3, C, H, W]``) into the posteriors of the four pairs and the reconstructions of
+the three forward pairs, under the keys of :mod:`dlam.keys` (or the ``in_keys`` / ``out_keys``
+given); the loss modules of :mod:`dlam.objectives` read those keys. Any leading batch shape
+``*B`` is flattened for the networks and restored on the outputs.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from dlam.modules.decoder import SourceConditionedDecoder
 from dlam.modules.encoder import TransitionEncoder
 from dlam.modules.tokenizer import frames_to_float
 
-__all__ = ["TripletDecoder", "TripletEncoder", "check_frames"]
+__all__ = ["TripletDecoder", "TripletEncoder", "check_frames", "encoder_out_keys"]
 
 
 def check_frames(
@@ -90,6 +91,42 @@ def check_frames(
     return frames
 
 
+def _check_pairs(pairs: Sequence[str]) -> tuple[str, ...]:
+    unknown = [p for p in pairs if p not in PAIR_FRAMES]
+    if unknown:
+        raise ValueError(f"unknown pairs {unknown}; expected a subset of {list(PAIR_FRAMES)}")
+    return tuple(pairs)
+
+
+def _check_key_count(kind: str, keys: Sequence[NestedKey], expected: list[NestedKey]) -> None:
+    if len(keys) != len(expected):
+        raise ValueError(
+            f"{kind} must list {len(expected)} keys in the order of the defaults {expected}; "
+            f"got {len(keys)}: {list(keys)}"
+        )
+
+
+def _flat_frames(frames: torch.Tensor, key: NestedKey) -> tuple[torch.Tensor, torch.Size]:
+    """``[*B, T, C, H, W]`` → ``[N, T, C, H, W]`` (N = prod(B)) and ``B``."""
+    if frames.ndim < 5:
+        raise ValueError(f"{key!r} has shape {tuple(frames.shape)}; expected [*B, 3, C, H, W]")
+    batch_shape = frames.shape[:-4]
+    if len(batch_shape) == 1:
+        return frames, batch_shape
+    return frames.reshape(-1, *frames.shape[-4:]), batch_shape
+
+
+def encoder_out_keys(pairs: Sequence[str], *, quantized: bool = False) -> list[NestedKey]:
+    """The default out-keys of :class:`TripletEncoder`, in order: per pair ``loc``,
+    ``log_var`` (and ``code``, ``vq_loss`` when ``quantized``)."""
+    keys: list[NestedKey] = []
+    for pair in pairs:
+        keys += [loc_key(pair), log_var_key(pair)]
+        if quantized:
+            keys += [code_key(pair), vq_loss_key(pair)]
+    return keys
+
+
 class TripletEncoder(TensorDictModuleBase):
     """Encodes the four pairs ab, bc, ac, ba of a triplet batch in one encoder pass.
 
@@ -99,12 +136,15 @@ class TripletEncoder(TensorDictModuleBase):
     Keyword Args:
         pixels_key (NestedKey): where the triplet frames are. Defaults to ``"pixels"``.
         pairs (sequence of str): which pairs to encode. Defaults to all four.
+        out_keys (list of NestedKey, optional): where to write, in the order of
+            :func:`encoder_out_keys` (per pair loc, log_var, and code, vq_loss when the encoder
+            quantizes). Defaults to the keys of :mod:`dlam.keys`.
 
     Keys:
-        - in: ``pixels`` ``[B, 3, C, H, W]`` (uint8 or float in [0, 1]).
-        - out: ``("latent", p, "loc")``, ``("latent", p, "log_var")`` ``[B, K, d]`` float32 per
-          pair; with a quantizer also ``("latent", p, "code")`` ``[B, K]`` and
-          ``("latent", p, "vq_loss")`` ``[B]``.
+        - in: ``pixels`` ``[*B, 3, C, H, W]`` (uint8 or float in [0, 1]).
+        - out: per pair ``loc``, ``log_var`` ``[*B, K, d]`` float32 (defaults
+          ``("latent", p, "loc" | "log_var")``); with a quantizer also ``code`` ``[*B, K]`` and
+          ``vq_loss`` ``[*B]``.
     """
 
     def __init__(
@@ -113,38 +153,41 @@ class TripletEncoder(TensorDictModuleBase):
         *,
         pixels_key: NestedKey = PIXELS_KEY,
         pairs: Sequence[str] = PAIRS,
+        out_keys: Sequence[NestedKey] | None = None,
     ) -> None:
         super().__init__()
-        unknown = [p for p in pairs if p not in PAIR_FRAMES]
-        if unknown:
-            raise ValueError(f"unknown pairs {unknown}; expected a subset of {list(PAIR_FRAMES)}")
         self.encoder = encoder
-        self.pixels_key = pixels_key
-        self.pairs = tuple(pairs)
+        self.pairs = _check_pairs(pairs)
         self.in_keys = [pixels_key]
-        out_keys: list[NestedKey] = []
-        for pair in self.pairs:
-            out_keys += [loc_key(pair), log_var_key(pair)]
-            if encoder.quantizer is not None:
-                out_keys += [code_key(pair), vq_loss_key(pair)]
-        self.out_keys = out_keys
+        default = encoder_out_keys(self.pairs, quantized=encoder.quantizer is not None)
+        if out_keys is not None:
+            _check_key_count("out_keys", out_keys, default)
+        self.out_keys = list(out_keys) if out_keys is not None else default
+
+    @property
+    def pixels_key(self) -> NestedKey:
+        """The frames key (``in_keys[0]``)."""
+        return self.in_keys[0]
+
+    @pixels_key.setter
+    def pixels_key(self, key: NestedKey) -> None:
+        self.in_keys = [key]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         image_size = self.encoder.encoder.tokenizer.image_size
         channels = self.encoder.encoder.channels
-        frames = check_frames(
-            tensordict.get(self.pixels_key),
-            key=self.pixels_key,
-            channels=channels,
-            image_size=image_size,
-        )
+        frames, batch_shape = _flat_frames(tensordict.get(self.pixels_key), self.pixels_key)
+        frames = check_frames(frames, key=self.pixels_key, channels=channels, image_size=image_size)
         out = self.encoder.encode_pairs(frames, [PAIR_FRAMES[p] for p in self.pairs])
-        for i, pair in enumerate(self.pairs):
-            tensordict.set(loc_key(pair), out.loc[i])
-            tensordict.set(log_var_key(pair), out.log_var[i])
+        keys = iter(self.out_keys)
+        for i in range(len(self.pairs)):
+            values = [out.loc[i], out.log_var[i]]
             if out.codes is not None:
-                tensordict.set(code_key(pair), out.codes[i])
-                tensordict.set(vq_loss_key(pair), out.vq_loss[i])
+                values += [out.codes[i], out.vq_loss[i]]
+            for value in values:
+                if len(batch_shape) != 1:
+                    value = value.unflatten(0, batch_shape)
+                tensordict.set(next(keys), value)
         return tensordict
 
 
@@ -157,10 +200,14 @@ class TripletDecoder(TensorDictModuleBase):
     Keyword Args:
         pixels_key (NestedKey): where the triplet frames are. Defaults to ``"pixels"``.
         pairs (sequence of str): which forward pairs to decode. Defaults to ab, bc, ac.
+        in_keys (list of NestedKey, optional): the frames key then each pair's mean key;
+            defaults to ``[pixels_key, ("latent", p, "loc") for p in pairs]``.
+        out_keys (list of NestedKey, optional): each pair's reconstruction key; defaults to
+            ``[("recon", p) for p in pairs]``.
 
     Keys:
-        - in: ``pixels`` ``[B, 3, C, H, W]``, ``("latent", p, "loc")`` ``[B, K, d]``.
-        - out: ``("recon", p)`` ``[B, C, H, W]``.
+        - in: ``pixels`` ``[*B, 3, C, H, W]``, per pair ``loc`` ``[*B, K, d]``.
+        - out: per pair ``recon`` ``[*B, C, H, W]``.
     """
 
     def __init__(
@@ -169,22 +216,39 @@ class TripletDecoder(TensorDictModuleBase):
         *,
         pixels_key: NestedKey = PIXELS_KEY,
         pairs: Sequence[str] = FORWARD_PAIRS,
+        in_keys: Sequence[NestedKey] | None = None,
+        out_keys: Sequence[NestedKey] | None = None,
     ) -> None:
         super().__init__()
-        unknown = [p for p in pairs if p not in PAIR_FRAMES]
-        if unknown:
-            raise ValueError(f"unknown pairs {unknown}; expected a subset of {list(PAIR_FRAMES)}")
         self.decoder = decoder
-        self.pixels_key = pixels_key
-        self.pairs = tuple(pairs)
-        self.in_keys = [pixels_key, *(loc_key(p) for p in self.pairs)]
-        self.out_keys = [recon_key(p) for p in self.pairs]
+        self.pairs = _check_pairs(pairs)
+        default_in = [pixels_key, *(loc_key(p) for p in self.pairs)]
+        default_out = [recon_key(p) for p in self.pairs]
+        if in_keys is not None:
+            _check_key_count("in_keys", in_keys, default_in)
+        if out_keys is not None:
+            _check_key_count("out_keys", out_keys, default_out)
+        self.in_keys = list(in_keys) if in_keys is not None else default_in
+        self.out_keys = list(out_keys) if out_keys is not None else default_out
+
+    @property
+    def pixels_key(self) -> NestedKey:
+        """The frames key (``in_keys[0]``)."""
+        return self.in_keys[0]
+
+    @pixels_key.setter
+    def pixels_key(self, key: NestedKey) -> None:
+        self.in_keys = [key, *self.in_keys[1:]]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        frames = frames_to_float(tensordict.get(self.pixels_key))
+        frames, batch_shape = _flat_frames(tensordict.get(self.pixels_key), self.pixels_key)
+        frames = frames_to_float(frames)
         sources = torch.cat([frames[:, PAIR_FRAMES[p][0]] for p in self.pairs])
-        locs = torch.cat([tensordict.get(loc_key(p)) for p in self.pairs])
+        locs = [tensordict.get(key) for key in self.in_keys[1:]]
+        locs = torch.cat([loc.reshape(-1, *loc.shape[-2:]) for loc in locs])
         recon = self.decoder(sources, locs).chunk(len(self.pairs))
-        for pair, value in zip(self.pairs, recon, strict=True):
-            tensordict.set(recon_key(pair), value)
+        for key, value in zip(self.out_keys, recon, strict=True):
+            if len(batch_shape) != 1:
+                value = value.unflatten(0, batch_shape)
+            tensordict.set(key, value)
         return tensordict

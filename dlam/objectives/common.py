@@ -11,12 +11,36 @@ from tensordict.utils import NestedKey
 from dlam.keys import loc_key, log_var_key
 
 __all__ = [
+    "REDUCTIONS",
     "TripletPosteriorKeys",
     "check_finite_losses",
+    "check_reduction",
+    "check_relation_reduction",
     "get_checked",
     "posterior_discrepancy",
+    "reduce_per_sample",
+    "relation_loss_value",
     "scale_invariant_discrepancy",
 ]
+
+#: The ``reduction`` values of the pretraining losses (TorchRL's).
+REDUCTIONS: tuple[str, ...] = ("mean", "sum", "none")
+
+
+def check_reduction(reduction: str, loss_name: str) -> str:
+    """``reduction`` if it is one of :data:`REDUCTIONS`, else a ``ValueError`` naming the loss."""
+    if reduction not in REDUCTIONS:
+        raise ValueError(f"{loss_name}: reduction={reduction!r}; expected one of {REDUCTIONS}")
+    return reduction
+
+
+def reduce_per_sample(values: torch.Tensor, reduction: str) -> torch.Tensor:
+    """Per-example values ``[B]`` → their mean or sum (scalars), or themselves (``"none"``)."""
+    if reduction == "mean":
+        return values.mean()
+    if reduction == "sum":
+        return values.sum()
+    return values
 
 
 @dataclass
@@ -126,6 +150,36 @@ def scale_invariant_discrepancy(
         return mean_term
     log_var_term = (log_var.float() - other_log_var.float()).pow(2).flatten(1).mean(-1).mean()
     return mean_term + log_var_weight * log_var_term
+
+
+def check_relation_reduction(reduction: str, scale_invariant: bool, loss_name: str) -> str:
+    """``reduction`` checked for a relation loss (``"none"`` is refused when scale-invariant)."""
+    check_reduction(reduction, loss_name)
+    if scale_invariant and reduction == "none":
+        raise ValueError(
+            f"{loss_name}: the scale-invariant discrepancy is one ratio over the batch; "
+            "reduction='none' has no per-example value for it (use 'mean' or 'sum')"
+        )
+    return reduction
+
+
+def relation_loss_value(
+    per_example: torch.Tensor,
+    discrepancy: torch.Tensor,
+    posteriors: tuple[torch.Tensor, ...],
+    *,
+    log_var_weight: float,
+    scale_invariant: bool,
+    reduction: str,
+) -> torch.Tensor:
+    """The reduced relation loss: D per example ``[B]`` (its mean is ``discrepancy``) or the
+    scale-invariant batch value (times B for ``"sum"``)."""
+    if scale_invariant:
+        value = scale_invariant_discrepancy(*posteriors, log_var_weight=log_var_weight)
+        return value * per_example.shape[0] if reduction == "sum" else value
+    if reduction == "mean":
+        return discrepancy
+    return reduce_per_sample(per_example, reduction)
 
 
 def check_finite_losses(losses: TensorDict, *, step: int | None = None) -> None:

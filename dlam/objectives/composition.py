@@ -13,9 +13,10 @@ from torchrl.objectives import LossModule
 from dlam.modules.operators import compose_additive, compose_gaussians
 from dlam.objectives.common import (
     TripletPosteriorKeys,
+    check_relation_reduction,
     get_checked,
     posterior_discrepancy,
-    scale_invariant_discrepancy,
+    relation_loss_value,
 )
 
 __all__ = ["CompositionLoss"]
@@ -41,6 +42,9 @@ class CompositionLoss(LossModule):
             :func:`~dlam.objectives.common.scale_invariant_discrepancy` instead of D, so that
             shrinking the latent does not satisfy it (a departure from the paper). Defaults to
             ``False``.
+        reduction (str): ``"mean"`` (the default), ``"sum"`` or ``"none"`` (``loss_comp``
+            ``[B]``, each example's D) over the examples. The scale-invariant loss is one
+            batch-level ratio: ``"sum"`` gives it times the batch size, ``"none"`` is refused.
 
     Returns ``loss_comp`` (weighted), ``comp_discrepancy`` (raw D, detached, either way) and
     ``rho``.
@@ -63,8 +67,10 @@ class CompositionLoss(LossModule):
         operator: str = "normalized",
         coef: float = 1.0,
         scale_invariant: bool = False,
+        reduction: str = "mean",
     ) -> None:
         super().__init__()
+        self.reduction = check_relation_reduction(reduction, scale_invariant, "CompositionLoss")
         if not 0 < rho_max < 1:
             raise ValueError(f"rho_max must lie in (0, 1), got {rho_max}")
         if operator not in _OPERATORS:
@@ -121,13 +127,15 @@ class CompositionLoss(LossModule):
             posteriors = (loc_ac, log_var_ac, loc_bar, log_var_bar)
             log_var_weight = self.lambda_log_var
             names = ("q_ac", "composed q_ac")
-        discrepancy = posterior_discrepancy(
-            *posteriors, log_var_weight=log_var_weight, names=names
-        ).mean()
-        value = (
-            scale_invariant_discrepancy(*posteriors, log_var_weight=log_var_weight)
-            if self.scale_invariant
-            else discrepancy
+        per_example = posterior_discrepancy(*posteriors, log_var_weight=log_var_weight, names=names)
+        discrepancy = per_example.mean()
+        value = relation_loss_value(
+            per_example,
+            discrepancy,
+            posteriors,
+            log_var_weight=log_var_weight,
+            scale_invariant=self.scale_invariant,
+            reduction=self.reduction,
         )
         return TensorDict(
             {

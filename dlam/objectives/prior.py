@@ -10,7 +10,12 @@ from tensordict.utils import NestedKey
 from torchrl.objectives import LossModule
 
 from dlam.keys import FORWARD_PAIRS
-from dlam.objectives.common import TripletPosteriorKeys, get_checked
+from dlam.objectives.common import (
+    TripletPosteriorKeys,
+    check_reduction,
+    get_checked,
+    reduce_per_sample,
+)
 
 __all__ = ["PriorLoss", "gaussian_kl"]
 
@@ -33,6 +38,8 @@ class PriorLoss(LossModule):
             (a departure: each token slot's KL is floored at ``free_nats / K`` before summing, so
             one busy slot cannot hide K − 1 collapsed ones). Defaults to ``"total"``.
         coef (float): λ_prior. Defaults to 1.
+        reduction (str): ``"mean"`` (the default), ``"sum"`` or ``"none"`` over the examples
+            (``loss_prior`` ``[B]``: each example's floored KL averaged over the three pairs).
 
     Returns ``loss_prior`` (weighted) and ``kl`` (raw KL summed over K·d, before the floor,
     averaged over pairs and batch; detached).
@@ -47,9 +54,15 @@ class PriorLoss(LossModule):
     out_keys = ["loss_prior", "kl"]
 
     def __init__(
-        self, *, free_nats: float = 1.0, free_nats_mode: str = "total", coef: float = 1.0
+        self,
+        *,
+        free_nats: float = 1.0,
+        free_nats_mode: str = "total",
+        coef: float = 1.0,
+        reduction: str = "mean",
     ) -> None:
         super().__init__()
+        self.reduction = check_reduction(reduction, "PriorLoss")
         if free_nats < 0:
             raise ValueError(f"free_nats must be non-negative, got {free_nats}")
         if free_nats_mode not in _FREE_NATS_MODES:
@@ -90,6 +103,9 @@ class PriorLoss(LossModule):
             else:
                 floor = self.free_nats / kl_per_token.shape[-1]
                 floored.append(kl_per_token.clamp_min(floor).sum(-1))
-        loss = torch.stack(floored).mean()
+        if self.reduction == "mean":
+            loss = torch.stack(floored).mean()
+        else:
+            loss = reduce_per_sample(torch.stack(floored).mean(0), self.reduction)
         kl = torch.stack(raw).mean()
         return TensorDict({"loss_prior": self.coef * loss, "kl": kl.detach()})

@@ -11,7 +11,7 @@ from torchrl.objectives import LossModule
 
 from dlam.keys import FORWARD_PAIRS, PAIR_FRAMES, PIXELS_KEY, recon_key
 from dlam.modules.tokenizer import frames_to_float
-from dlam.objectives.common import get_checked
+from dlam.objectives.common import check_reduction, get_checked, reduce_per_sample
 
 __all__ = ["ReconstructionLoss"]
 
@@ -26,6 +26,10 @@ class ReconstructionLoss(LossModule):
             ``1 + change_weight`` in the mean instead of 1, so that static background cannot
             dominate the loss. ``rec_mse`` stays the plain MSE. Defaults to 0.
         change_threshold (float): the change threshold on [0, 1] pixel values. Defaults to 0.05.
+        reduction (str): ``"mean"`` (the default, over everything), ``"sum"`` (of the
+            per-example values) or ``"none"`` (``loss_rec`` ``[B]``: each example's MSE over its
+            pixels, channels and the three pairs). With ``change_weight``, ``"mean"`` normalises
+            the weights over the batch and the other two per example.
 
     Returns a TensorDict with ``loss_rec`` (weighted, differentiable) and ``rec_mse`` (raw,
     detached).
@@ -51,9 +55,15 @@ class ReconstructionLoss(LossModule):
     out_keys = ["loss_rec", "rec_mse"]
 
     def __init__(
-        self, *, coef: float = 1.0, change_weight: float = 0.0, change_threshold: float = 0.05
+        self,
+        *,
+        coef: float = 1.0,
+        change_weight: float = 0.0,
+        change_threshold: float = 0.05,
+        reduction: str = "mean",
     ) -> None:
         super().__init__()
+        self.reduction = check_reduction(reduction, "ReconstructionLoss")
         if change_weight < 0:
             raise ValueError(f"change_weight must be non-negative, got {change_weight}")
         self.coef = coef
@@ -72,7 +82,7 @@ class ReconstructionLoss(LossModule):
         frames = frames_to_float(
             get_checked(tensordict, self.tensor_keys.pixels, "ReconstructionLoss")
         )
-        errors, weighted = [], []
+        errors, weighted, per_sample = [], [], []
         for pair in FORWARD_PAIRS:
             recon = get_checked(
                 tensordict, getattr(self.tensor_keys, f"recon_{pair}"), "ReconstructionLoss"
@@ -85,11 +95,21 @@ class ReconstructionLoss(LossModule):
                 )
             squared = (recon.float() - target).pow(2)
             errors.append(squared.mean())
+            weight = None
             if self.change_weight:
                 source = frames[:, PAIR_FRAMES[pair][0]]
                 changed = (target - source).abs().amax(dim=1, keepdim=True) > self.change_threshold
-                weight = 1.0 + self.change_weight * changed.float()
-                weighted.append((squared * weight).sum() / weight.expand_as(squared).sum())
+                weight = (1.0 + self.change_weight * changed.float()).expand_as(squared)
+                weighted.append((squared * weight).sum() / weight.sum())
+            if self.reduction != "mean":
+                if weight is None:
+                    per_sample.append(squared.flatten(1).mean(-1))
+                else:
+                    weighted_sum = (squared * weight).flatten(1).sum(-1)
+                    per_sample.append(weighted_sum / weight.flatten(1).sum(-1))
         mse = torch.stack(errors).mean()
-        objective = torch.stack(weighted).mean() if weighted else mse
+        if self.reduction != "mean":
+            objective = reduce_per_sample(torch.stack(per_sample).mean(0), self.reduction)
+        else:
+            objective = torch.stack(weighted).mean() if weighted else mse
         return TensorDict({"loss_rec": self.coef * objective, "rec_mse": mse.detach()})

@@ -11,9 +11,10 @@ from torchrl.objectives import LossModule
 from dlam.keys import loc_key, log_var_key
 from dlam.modules.operators import reverse_gaussian
 from dlam.objectives.common import (
+    check_relation_reduction,
     get_checked,
     posterior_discrepancy,
-    scale_invariant_discrepancy,
+    relation_loss_value,
 )
 
 __all__ = ["ReversalLoss"]
@@ -32,6 +33,8 @@ class ReversalLoss(LossModule):
             :func:`~dlam.objectives.common.scale_invariant_discrepancy` instead of D, so that
             shrinking the latent does not satisfy it (a departure from the paper). Defaults to
             ``False``.
+        reduction (str): ``"mean"`` (the default), ``"sum"`` or ``"none"`` over the examples,
+            as in :class:`~dlam.objectives.CompositionLoss`.
 
     Returns ``loss_rev`` (weighted) and ``rev_discrepancy`` (raw D, detached, either way).
     """
@@ -55,9 +58,15 @@ class ReversalLoss(LossModule):
     out_keys = ["loss_rev", "rev_discrepancy"]
 
     def __init__(
-        self, *, lambda_log_var: float = 0.1, coef: float = 1.0, scale_invariant: bool = False
+        self,
+        *,
+        lambda_log_var: float = 0.1,
+        coef: float = 1.0,
+        scale_invariant: bool = False,
+        reduction: str = "mean",
     ) -> None:
         super().__init__()
+        self.reduction = check_relation_reduction(reduction, scale_invariant, "ReversalLoss")
         self.lambda_log_var = lambda_log_var
         self.coef = coef
         self.scale_invariant = scale_invariant
@@ -79,12 +88,16 @@ class ReversalLoss(LossModule):
             get_checked(tensordict, keys.log_var_ba, "ReversalLoss"),
         )
         posteriors = (loc_ab, log_var_ab, loc_rev, log_var_rev)
-        discrepancy = posterior_discrepancy(
+        per_example = posterior_discrepancy(
             *posteriors, log_var_weight=self.lambda_log_var, names=("q_ab", "R[q_ba]")
-        ).mean()
-        value = (
-            scale_invariant_discrepancy(*posteriors, log_var_weight=self.lambda_log_var)
-            if self.scale_invariant
-            else discrepancy
+        )
+        discrepancy = per_example.mean()
+        value = relation_loss_value(
+            per_example,
+            discrepancy,
+            posteriors,
+            log_var_weight=self.lambda_log_var,
+            scale_invariant=self.scale_invariant,
+            reduction=self.reduction,
         )
         return TensorDict({"loss_rev": self.coef * value, "rev_discrepancy": discrepancy.detach()})
