@@ -148,8 +148,8 @@ class GaussianPosterior(ProbabilisticTensorDictSequential):
 
     With ``mode="fixed_sigma"`` the head writes ℓ ≡ 0, so the posterior is N(μ, 1) as in
     ``dlam_mean_only``; with ``mode="deterministic"`` (``lam``, ``alam``) it is a point mass at
-    μ (:class:`~tensordict.nn.distributions.Delta`): every interaction type returns μ and
-    ``log_prob`` is 0 at μ, summed over the last dimension (``[..., K]``).
+    μ (:class:`~tensordict.nn.distributions.Delta`): every interaction type returns μ, and
+    ``log_prob`` is the Dirac density's, +inf at μ and −inf elsewhere, per token (``[..., K]``).
 
     Args:
         network (TensorDictModuleBase, optional): the parameter network. ``None`` reads
