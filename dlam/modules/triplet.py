@@ -116,6 +116,13 @@ def _flat_frames(frames: torch.Tensor, key: NestedKey) -> tuple[torch.Tensor, to
     return frames.reshape(-1, *frames.shape[-4:]), batch_shape
 
 
+def _get(tensordict: TensorDictBase, key: NestedKey, module: str) -> torch.Tensor:
+    value = tensordict.get(key, default=None)
+    if value is None:
+        raise KeyError(f"{module} reads {key!r}, which the input does not hold")
+    return value
+
+
 def encoder_out_keys(pairs: Sequence[str], *, quantized: bool = False) -> list[NestedKey]:
     """The default out-keys of :class:`TripletEncoder`, in order: per pair ``loc``,
     ``log_var`` (and ``code``, ``vq_loss`` when ``quantized``)."""
@@ -176,7 +183,8 @@ class TripletEncoder(TensorDictModuleBase):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         image_size = self.encoder.encoder.tokenizer.image_size
         channels = self.encoder.encoder.channels
-        frames, batch_shape = _flat_frames(tensordict.get(self.pixels_key), self.pixels_key)
+        pixels = _get(tensordict, self.pixels_key, "TripletEncoder")
+        frames, batch_shape = _flat_frames(pixels, self.pixels_key)
         frames = check_frames(frames, key=self.pixels_key, channels=channels, image_size=image_size)
         out = self.encoder.encode_pairs(frames, [PAIR_FRAMES[p] for p in self.pairs])
         keys = iter(self.out_keys)
@@ -241,10 +249,11 @@ class TripletDecoder(TensorDictModuleBase):
         self.in_keys = [key, *self.in_keys[1:]]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        frames, batch_shape = _flat_frames(tensordict.get(self.pixels_key), self.pixels_key)
+        pixels = _get(tensordict, self.pixels_key, "TripletDecoder")
+        frames, batch_shape = _flat_frames(pixels, self.pixels_key)
         frames = frames_to_float(frames)
         sources = torch.cat([frames[:, PAIR_FRAMES[p][0]] for p in self.pairs])
-        locs = [tensordict.get(key) for key in self.in_keys[1:]]
+        locs = [_get(tensordict, key, "TripletDecoder") for key in self.in_keys[1:]]
         locs = torch.cat([loc.reshape(-1, *loc.shape[-2:]) for loc in locs])
         recon = self.decoder(sources, locs).chunk(len(self.pairs))
         for key, value in zip(self.out_keys, recon, strict=True):
