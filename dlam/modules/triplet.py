@@ -134,7 +134,22 @@ def encoder_out_keys(pairs: Sequence[str], *, quantized: bool = False) -> list[N
     return keys
 
 
-class TripletEncoder(TensorDictModuleBase):
+class _TripletModule(TensorDictModuleBase):
+    """The frames key of a triplet wrapper: ``in_keys[0]``."""
+
+    in_keys: list[NestedKey]
+
+    @property
+    def pixels_key(self) -> NestedKey:
+        """The frames key (``in_keys[0]``)."""
+        return self.in_keys[0]
+
+    @pixels_key.setter
+    def pixels_key(self, key: NestedKey) -> None:
+        self.in_keys = [key, *self.in_keys[1:]]
+
+
+class TripletEncoder(_TripletModule):
     """Encodes the four pairs ab, bc, ac, ba of a triplet batch in one encoder pass.
 
     Args:
@@ -171,15 +186,6 @@ class TripletEncoder(TensorDictModuleBase):
             _check_key_count("out_keys", out_keys, default)
         self.out_keys = list(out_keys) if out_keys is not None else default
 
-    @property
-    def pixels_key(self) -> NestedKey:
-        """The frames key (``in_keys[0]``)."""
-        return self.in_keys[0]
-
-    @pixels_key.setter
-    def pixels_key(self, key: NestedKey) -> None:
-        self.in_keys = [key]
-
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         image_size = self.encoder.encoder.tokenizer.image_size
         channels = self.encoder.encoder.channels
@@ -199,7 +205,7 @@ class TripletEncoder(TensorDictModuleBase):
         return tensordict
 
 
-class TripletDecoder(TensorDictModuleBase):
+class TripletDecoder(_TripletModule):
     """Reconstructs the targets of the forward pairs ab, bc, ac from their sources and means.
 
     Args:
@@ -238,15 +244,6 @@ class TripletDecoder(TensorDictModuleBase):
             _check_key_count("out_keys", out_keys, default_out)
         self.in_keys = list(in_keys) if in_keys is not None else default_in
         self.out_keys = list(out_keys) if out_keys is not None else default_out
-
-    @property
-    def pixels_key(self) -> NestedKey:
-        """The frames key (``in_keys[0]``)."""
-        return self.in_keys[0]
-
-    @pixels_key.setter
-    def pixels_key(self, key: NestedKey) -> None:
-        self.in_keys = [key, *self.in_keys[1:]]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         pixels = _get(tensordict, self.pixels_key, "TripletDecoder")

@@ -313,6 +313,20 @@ class DLAMLoss(LossModule):
     def _forward_value_estimator_keys(self, **kwargs) -> None:
         pass
 
+    def _apply(self, fn, *args, **kwargs):  # noqa: ANN001, ANN202 (nn.Module's signature)
+        """``.to()``/``.float()``/...: afterwards ``encoder_params`` / ``decoder_params`` hold the
+        networks' converted buffers again (a conversion replaces buffers, not parameters, so the
+        functional copies would otherwise drift from the submodules a checkpoint saves)."""
+        out = super()._apply(fn, *args, **kwargs)
+        for name in ("encoder", "decoder"):
+            params = self.__dict__.get("_modules", {}).get(f"{name}_params")
+            module = self.__dict__.get(name)
+            if params is None or module is None:
+                continue
+            for key, buffer in module.named_buffers():
+                params.set(tuple(key.split(".")), buffer)
+        return out
+
     def set_keys(self, **kwargs) -> None:
         """Rename keys (the fields of ``DLAMLoss._AcceptedKeys``; ``None`` restores a default).
 

@@ -143,6 +143,15 @@ class TestFunctional:
         online = loss.encode(data.clone())
         assert not torch.allclose(online[loc_key("ab")], encoded[loc_key("ab")])
 
+    def test_conversion_keeps_the_functional_buffers_in_sync(self, tiny_config):
+        tiny_config.decoder_latent_norm = True
+        loss = DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam")
+        loss = loss.to(torch.float64).to(torch.float32)  # each conversion replaces buffers
+        loss(batch())  # training mode: the running scale moves
+        saved = loss.state_dict()["decoder.latent_norm.running_rms"]
+        assert saved.item() != 1.0
+        assert saved.item() == loss.decoder_params["latent_norm", "running_rms"].item()
+
     def test_checkpoint_names_are_those_of_before(self, tiny_config, tmp_path):
         encoder, decoder = build_model(tiny_config, "dlam")
         loss = DLAMLoss(encoder, decoder, variant="dlam")
