@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -43,6 +45,7 @@ def _transition_encoder(module: nn.Module) -> TransitionEncoder | None:
 
 
 def _decoder_network(module: nn.Module) -> SourceConditionedDecoder | None:
+    """dlam's own decoder behind ``module`` (itself or a :class:`TripletDecoder`'s), if any."""
     if isinstance(module, TripletDecoder):
         return module.decoder
     return module if isinstance(module, SourceConditionedDecoder) else None
@@ -313,7 +316,9 @@ class DLAMLoss(LossModule):
     def _forward_value_estimator_keys(self, **kwargs) -> None:
         pass
 
-    def _apply(self, fn, *args, **kwargs):  # noqa: ANN001, ANN202 (nn.Module's signature)
+    def _apply(
+        self, fn: Callable[[torch.Tensor], torch.Tensor], *args: Any, **kwargs: Any
+    ) -> DLAMLoss:
         """``.to()``/``.float()``/...: afterwards ``encoder_params`` / ``decoder_params`` hold the
         networks' converted buffers again (a conversion replaces buffers, not parameters, so the
         functional copies would otherwise drift from the submodules a checkpoint saves)."""

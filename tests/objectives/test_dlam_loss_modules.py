@@ -229,6 +229,20 @@ class TestReduction:
             torch.testing.assert_close(out["sum"][key], 3 * out["mean"][key], rtol=1e-5, atol=0)
             torch.testing.assert_close(out["mean"][key], per_example.mean(), rtol=1e-4, atol=0)
 
+    def test_vq_loss_reduction(self, tiny_config):
+        tiny_config.quantize = True
+        encoder, decoder = build_model(tiny_config, "lam")
+        data = batch(3)
+        out = {
+            r: DLAMLoss(encoder, decoder, variant="lam", reduction=r).eval()(data)
+            for r in ("mean", "sum", "none")
+        }
+        encoded = TripletEncoder(encoder, pairs=FORWARD_PAIRS)(data.clone())
+        per_example = torch.stack([encoded["latent", p, "vq_loss"] for p in FORWARD_PAIRS]).mean(0)
+        torch.testing.assert_close(out["none"]["loss_vq"], per_example)
+        torch.testing.assert_close(out["sum"]["loss_vq"], 3 * out["mean"]["loss_vq"])
+        assert out["none"]["perplexity"].item() == out["mean"]["perplexity"].item()
+
     def test_nested_batch_gives_the_flat_per_example_values(self, tiny_config):
         loss = DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam", reduction="none")
         loss.eval()
