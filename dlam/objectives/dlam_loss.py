@@ -37,6 +37,25 @@ from dlam.variants import VariantSpec, get_variant
 __all__ = ["DLAMLoss"]
 
 
+class _LossParams(TensorDictParams):
+    """The loss's TensorDictParams, compared with itself as a plain object.
+
+    Weak-key containers, such as the one :class:`torch.utils.module_tracker.ModuleTracker`
+    (under :class:`~torch.utils.flop_counter.FlopCounterMode`) fills with every submodule,
+    compare a module with itself; TensorDictParams' element-wise ``==`` answers with a
+    TensorDict there, whose truth value raises. ``params == params`` is ``True`` here; any
+    other comparison stays element-wise.
+    """
+
+    def __eq__(self, other: object) -> bool | TensorDictBase:
+        return True if other is self else super().__eq__(other)
+
+    def __ne__(self, other: object) -> bool | TensorDictBase:
+        return False if other is self else super().__ne__(other)
+
+    __hash__ = TensorDictParams.__hash__
+
+
 def _transition_encoder(module: nn.Module) -> TransitionEncoder | None:
     """dlam's own encoder behind ``module`` (itself or a :class:`TripletEncoder`'s), if any."""
     if isinstance(module, TripletEncoder):
@@ -251,6 +270,10 @@ class DLAMLoss(LossModule):
         self.decoder = decoder
         self.convert_to_functional(encoder, "encoder", create_target_params=delay_encoder)
         self.convert_to_functional(decoder, "decoder", create_target_params=delay_decoder)
+        for name in ("encoder", "decoder"):
+            for params in (f"{name}_params", f"target_{name}_params"):
+                if params in self._modules:
+                    self._modules[params].__class__ = _LossParams
         self._wraps_encoder = isinstance(encoder, TransitionEncoder)
         self._wraps_decoder = isinstance(decoder, SourceConditionedDecoder)
         self.triplet_encoder = (

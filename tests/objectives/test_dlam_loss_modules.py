@@ -8,6 +8,7 @@ from safetensors.torch import load_model, save_model
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
 from torch import nn
+from torch.utils.flop_counter import FlopCounterMode
 from torchrl.objectives import SoftUpdate
 
 from dlam.keys import FORWARD_PAIRS, PAIR_FRAMES, PAIRS, loc_key, log_var_key, recon_key
@@ -151,6 +152,17 @@ class TestFunctional:
         saved = loss.state_dict()["decoder.latent_norm.running_rms"]
         assert saved.item() != 1.0
         assert saved.item() == loss.decoder_params["latent_norm", "running_rms"].item()
+
+    def test_flop_counter_sees_through_the_params(self, tiny_config):
+        loss = DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam", delay_encoder=True)
+        counter = FlopCounterMode(display=False)
+        with counter:
+            loss.total(loss(batch())).backward()
+        assert counter.get_total_flops() > 0
+        # Comparisons other than with itself stay element-wise.
+        other = loss.encoder_params.detach().clone()
+        assert (loss.encoder_params == other).all()
+        assert loss.encoder_params == loss.encoder_params
 
     def test_checkpoint_names_are_those_of_before(self, tiny_config, tmp_path):
         encoder, decoder = build_model(tiny_config, "dlam")
