@@ -155,6 +155,7 @@ class TestFunctional:
 
     def test_flop_counter_sees_through_the_params(self, tiny_config):
         loss = DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam", delay_encoder=True)
+        SoftUpdate(loss, eps=0.9)  # the target parameters have their updater
         counter = FlopCounterMode(display=False)
         with counter:
             loss.total(loss(batch())).backward()
