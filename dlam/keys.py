@@ -8,10 +8,13 @@ Pretraining (a triplet batch, batch size ``[B]``)::
 
     pixels            uint8 or float [B, 3, C, H, W]   frames a, a + k, a + 2k
     episode           int64 [B]                        episode id of the triplet
-    index             int64 [B]                        frame index of a inside its episode
+    frame_index       int64 [B]                        frame index of a inside its episode
     gap               int64 [B]                        the frame gap k
     ("latent", p, "loc")      float [B, K, d]          posterior mean of pair p
     ("latent", p, "log_var")  float [B, K, d]          clipped log-variance of pair p
+    ("latent", p, "scale")    float [B, K, d]          σ = exp(log_var / 2) (posterior module)
+    ("latent", p, "sample")   float [B, K, d]          a posterior draw (posterior module)
+    ("latent", p, "log_prob") float [B, K, d]          its element-wise log-density
     ("latent", p, "code")     int64 [B, K]             VQ code indices of pair p (quantizing
                                                        variants only)
     ("latent", p, "vq_loss")  float [B]                VQ codebook + commitment loss of pair p
@@ -80,8 +83,11 @@ __all__ = [
     "image_key",
     "latent_target_key",
     "loc_key",
+    "log_prob_key",
     "log_var_key",
     "recon_key",
+    "sample_key",
+    "scale_key",
     "vq_loss_key",
 ]
 
@@ -89,8 +95,10 @@ __all__ = [
 PIXELS_KEY = "pixels"
 #: Episode id ``[B]``.
 EPISODE_KEY = "episode"
-#: Frame index of the first triplet frame ``[B]``.
-INDEX_KEY = "index"
+#: Frame index of the first triplet frame ``[B]``. Not ``"index"``: that is the key under which
+#: :class:`~torchrl.data.TensorDictReplayBuffer` writes the storage index of each sampled item
+#: (which its priority updates read back), so a triplet stored in such a buffer keeps both.
+INDEX_KEY = "frame_index"
 #: Frame gap k ``[B]``.
 GAP_KEY = "gap"
 #: Index into the triplet sampler's ``cameras`` of the camera each triplet comes from, int64
@@ -134,6 +142,21 @@ def loc_key(pair: str) -> tuple[str, str, str]:
 def log_var_key(pair: str) -> tuple[str, str, str]:
     """``("latent", pair, "log_var")``: clipped log-variance ``[B, K, d]``."""
     return (LATENT_KEY, pair, "log_var")
+
+
+def scale_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "scale")``: posterior standard deviation σ = exp(ℓ / 2) ``[B, K, d]``."""
+    return (LATENT_KEY, pair, "scale")
+
+
+def sample_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "sample")``: a draw from the posterior of ``pair`` ``[B, K, d]``."""
+    return (LATENT_KEY, pair, "sample")
+
+
+def log_prob_key(pair: str) -> tuple[str, str, str]:
+    """``("latent", pair, "log_prob")``: element-wise log-density of the sample ``[B, K, d]``."""
+    return (LATENT_KEY, pair, "log_prob")
 
 
 def code_key(pair: str) -> tuple[str, str, str]:

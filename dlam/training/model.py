@@ -12,11 +12,14 @@ from dlam.variants import get_variant
 
 __all__ = ["LOSS_OPTIONS", "make_loss", "make_model_config", "split_model_group"]
 
+#: Keyword arguments of :class:`DLAMLoss` the trainer owns, not a ``model`` group: it needs the
+#: scalar (``reduction="mean"``) loss and keeps no target networks.
+_TRAINER_OWNED = ("variant", "reduction", "delay_encoder", "delay_decoder")
 #: Keyword arguments of :class:`DLAMLoss` a ``model`` group may set besides ``variant``.
 LOSS_OPTIONS: tuple[str, ...] = tuple(
     name
     for name, p in inspect.signature(DLAMLoss.__init__).parameters.items()
-    if p.kind is inspect.Parameter.KEYWORD_ONLY and name != "variant"
+    if p.kind is inspect.Parameter.KEYWORD_ONLY and name not in _TRAINER_OWNED
 )
 
 

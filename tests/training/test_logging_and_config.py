@@ -83,3 +83,7 @@ class TestConfigFactories:
             split_model_group({"variant": "dlam", "kl_coef": 1.0})
         with pytest.raises(ValueError, match="unknown variant"):
             split_model_group({"variant": "vae"})
+        # the trainer backpropagates the scalar loss and keeps no target networks
+        for option in ("reduction", "delay_encoder"):
+            with pytest.raises(ValueError, match="unknown model .loss. options"):
+                split_model_group({"variant": "dlam", option: "none"})
