@@ -21,6 +21,8 @@ __all__ = [
     "PolicyProtocol",
     "TaskResult",
     "get_protocol",
+    "paired_task_differences",
+    "pool_task_results",
     "render_policy_table",
     "render_success_table",
     "summarize_policy_results",
@@ -216,3 +218,61 @@ def render_policy_table(summary: Mapping[str, Any], *, name: str = "policy") -> 
         name=name,
         labels=TIER_LABELS,
     )
+
+
+def pool_task_results(
+    per_seed: Sequence[Mapping[str, Mapping[str, Any]]],
+) -> dict[str, dict[str, Any]]:
+    """Per-task outcomes pooled over seeds: successes and episodes summed, the rate and its Wilson
+    95 % interval computed on the sums.
+
+    Args:
+        per_seed: one ``results.json["tasks"]`` mapping (task → :meth:`TaskResult.to_json`) per
+            seed; a task missing from some seeds pools the seeds that have it.
+
+    Returns:
+        ``{task: {"episodes", "successes", "success_rate", "wilson95", "errors", "seeds"}}`` in the
+        first seed's task order (then tasks only later seeds have); ``errors`` counts the crashed
+        episodes, ``seeds`` how many seeds evaluated the task.
+    """
+    order: list[str] = []
+    for tasks in per_seed:
+        order += [t for t in tasks if t not in order]
+    pooled: dict[str, dict[str, Any]] = {}
+    for task in order:
+        entries = [tasks[task] for tasks in per_seed if task in tasks]
+        successes = sum(int(e["successes"]) for e in entries)
+        episodes = sum(int(e["episodes"]) for e in entries)
+        pooled[task] = {
+            "episodes": episodes,
+            "successes": successes,
+            "success_rate": successes / episodes if episodes else math.nan,
+            "wilson95": list(wilson_interval(successes, episodes)),
+            "errors": sum(len(e.get("errors", ())) for e in entries),
+            "seeds": len(entries),
+        }
+    return pooled
+
+
+def paired_task_differences(
+    rates: Mapping[str, float], baseline: Mapping[str, float]
+) -> dict[str, Any]:
+    """Per-task success differences ``rates − baseline`` on the tasks both evaluated.
+
+    Args:
+        rates: task → success rate of the policy.
+        baseline: task → success rate of the baseline (the action-only policy).
+
+    Returns:
+        ``{"tasks": n, "mean_difference": float (NaN for no common task), "better": int,
+        "worse": int, "tied": int}``: the mean over the common tasks of the differences and how
+        many tasks the policy is above, below and level with the baseline.
+    """
+    diffs = [rates[t] - baseline[t] for t in rates if t in baseline]
+    return {
+        "tasks": len(diffs),
+        "mean_difference": sum(diffs) / len(diffs) if diffs else math.nan,
+        "better": sum(d > 0 for d in diffs),
+        "worse": sum(d < 0 for d in diffs),
+        "tied": sum(d == 0 for d in diffs),
+    }

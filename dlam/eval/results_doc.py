@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from dlam.eval.libero_protocol import SUITE_LABELS
+from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
 from dlam.eval.stats import band_mean
 from dlam.eval.tables import fmt, markdown_table
 
@@ -519,8 +520,9 @@ def _percent_cell(values: Sequence[float | None]) -> str:
     return seed_cell([100 * v for v in values if v is not None], 1)
 
 
-def _protocol_line(result: Mapping[str, Any], seed: int) -> str:
-    """What the evaluation of ``result`` (a results.json) ran, in words."""
+def _protocol_line(result: Mapping[str, Any], seeds: Sequence[int]) -> str:
+    """What the evaluation of ``result`` (a results.json) ran, in words, and how the per-task
+    table reads (one seed's outcomes, or several seeds' pooled)."""
     head = f"Protocol `{result['protocol']}` (env preset `{result['env_preset']}`): "
     if result.get("benchmark") == "libero":
         states = result["init_states"]
@@ -535,16 +537,88 @@ def _protocol_line(result: Mapping[str, Any], seed: int) -> str:
             f"{result['episodes_per_task']} episodes per task, at most "
             f"{result['max_episode_steps']} steps"
         )
+    listed = ", ".join(str(s) for s in seeds)
+    which = f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
     return (
-        f"{head}, re-planning every {result['replan_every']} steps. Per task (seed {seed}): "
+        f"{head}, re-planning every {result['replan_every']} steps. Per task ({which}): "
         "success % [Wilson 95 % interval] (successes/episodes)."
     )
+
+
+def _task_cell(entry: Mapping[str, Any] | None) -> str:
+    """``success % [Wilson 95 %] (successes/episodes[, n crashed])`` of one task's outcomes."""
+    if entry is None:
+        return "n/a"
+    lo, hi = entry["wilson95"]
+    errors = entry["errors"]
+    crashed = len(errors) if isinstance(errors, list) else int(errors)
+    note = f", {crashed} crashed" if crashed else ""
+    return (
+        f"{100 * entry['success_rate']:.0f} [{100 * lo:.0f}, {100 * hi:.0f}] "
+        f"({entry['successes']}/{entry['episodes']}{note})"
+    )
+
+
+def _seed_tables(
+    seeds: dict[int, dict[str, Any]], policies: list[str]
+) -> tuple[list[str], list[str]]:
+    """With several seeds: each policy's task-mean success per seed and its mean ± sample std;
+    then per-task success pooled over seeds and each policy's paired per-task difference from
+    action_only (pooled rates)."""
+    order = sorted(seeds)
+    per_seed_rows = []
+    pooled: dict[str, dict[str, dict[str, Any]]] = {}
+    for p in policies:
+        means = [
+            seeds[s]["results"][p]["task_mean"] if p in seeds[s]["results"] else None for s in order
+        ]
+        per_seed_rows.append(
+            [p, *(fmt(100 * m, 1) if m is not None else "n/a" for m in means), _percent_cell(means)]
+        )
+        pooled[p] = pool_task_results(
+            [seeds[s]["results"][p]["tasks"] for s in order if p in seeds[s]["results"]]
+        )
+    tasks = list(pooled[policies[0]])
+    by_seed = [
+        "Task-mean success per seed (%):",
+        markdown_table(["policy", *(f"seed {s}" for s in order), "mean ± std"], per_seed_rows),
+    ]
+    task_rows = [[t, *(_task_cell(pooled[p].get(t)) for p in policies)] for t in tasks]
+    parts = [markdown_table(["task"] + policies, task_rows)]
+    baseline = "action_only"
+    others = [p for p in policies if p != baseline]
+    if baseline in pooled and others:
+        base_rates = {t: e["success_rate"] for t, e in pooled[baseline].items()}
+        rows = []
+        for p in others:
+            d = paired_task_differences(
+                {t: e["success_rate"] for t, e in pooled[p].items()}, base_rates
+            )
+            rows.append(
+                [
+                    p,
+                    str(d["tasks"]),
+                    fmt(100 * d["mean_difference"], 1, signed=True),
+                    str(d["better"]),
+                    str(d["worse"]),
+                    str(d["tied"]),
+                ]
+            )
+        parts += [
+            f"Paired per-task differences from {baseline} (success pooled over seeds, "
+            "percentage points):",
+            markdown_table(["policy", "tasks", "mean difference", "better", "worse", "tied"], rows),
+        ]
+    return by_seed, parts
 
 
 def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]) -> str:
     """The paper's Table 1 layout (MetaWorld: success % per tier and their macro average) or
     Table 2 layout (LIBERO: per suite and their average; suites not evaluated are ``n/a``) for
-    every policy, then per-task success with the Wilson 95 % interval of the first seed.
+    every policy, then per-task success with the Wilson 95 % interval: of the one seed, or with
+    several seeds, pooled over them after a table of each policy's task-mean success per seed
+    (and its mean ± sample std), followed by the paired per-task differences from action_only;
+    last the cost of the first seed's runs.
 
     Args:
         seeds: ``{seed: {"results": {policy: results.json}, "runs": {policy: facts}}}``.
@@ -570,22 +644,16 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
                 _percent_cell([r["task_mean"] for r in per_seed]),
             ]
         )
-    tasks = list(first["results"][policies[0]]["tasks"])
-    task_rows = []
-    for task in tasks:
-        row = [task]
-        for p in policies:
-            entry = first["results"][p]["tasks"].get(task)
-            if entry is None:
-                row.append("n/a")
-                continue
-            lo, hi = entry["wilson95"]
-            crashed = f", {len(entry['errors'])} crashed" if entry["errors"] else ""
-            row.append(
-                f"{100 * entry['success_rate']:.0f} [{100 * lo:.0f}, {100 * hi:.0f}] "
-                f"({entry['successes']}/{entry['episodes']}{crashed})"
-            )
-        task_rows.append(row)
+    by_seed: list[str] = []
+    if len(seeds) > 1:
+        by_seed, per_task = _seed_tables(seeds, policies)
+    else:
+        tasks = list(first["results"][policies[0]]["tasks"])
+        task_rows = [
+            [task, *(_task_cell(first["results"][p]["tasks"].get(task)) for p in policies)]
+            for task in tasks
+        ]
+        per_task = [markdown_table(["task"] + policies, task_rows)]
     cost = []
     for p in policies:
         facts = first["runs"].get(p, {})
@@ -607,8 +675,9 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
     return "\n\n".join(
         [
             markdown_table(header, rows),
-            _protocol_line(r0, min(seeds)),
-            markdown_table(["task"] + policies, task_rows),
+            *by_seed,
+            _protocol_line(r0, sorted(seeds)),
+            *per_task,
             markdown_table(
                 [
                     "policy",
