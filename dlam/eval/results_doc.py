@@ -29,6 +29,7 @@ __all__ = [
     "SeedRun",
     "claim_checks",
     "load_benchmark",
+    "load_policy_store",
     "policy_tables",
     "render_benchmark",
     "seed_cell",
@@ -113,6 +114,22 @@ def load_benchmark(
     }
     info = json.loads(info_path.read_text())
     return Benchmark(folder.name, info, seeds, figures, info.get("extra_wall_s", {}))
+
+
+def load_policy_store(folder: str | Path) -> tuple[dict[str, Any], dict[int, dict[str, Any]]]:
+    """Read one policy folder of the results store.
+
+    Args:
+        folder: ``docs/results/<name>`` of a policy experiment.
+
+    Returns:
+        ``run_info.json`` and ``{seed: {"results": {policy: results.json}, "runs": {policy:
+        facts}}}`` from its ``seed<s>.json`` files.
+    """
+    folder = Path(folder)
+    info = json.loads((folder / "run_info.json").read_text())
+    seeds = {int(p.stem[4:]): json.loads(p.read_text()) for p in sorted(folder.glob("seed*.json"))}
+    return info, seeds
 
 
 # --- cells ----------------------------------------------------------------------------------------

@@ -9,8 +9,9 @@ Two steps, both run by default::
 (``runs/results/<bench>/``: ``run_info.json``, ``seed<s>/<variant>/`` pretraining runs,
 ``seed<s>/compare/comparison.json``; policies: ``seed<s>/<policy>/eval/results.json``) and writes
 the compact store that is committed (``docs/results/<bench>/``: ``run_info.json``,
-``seed<s>.json``, the first seed's figures). *Render* builds the document from the store alone,
-so the committed doc can be regenerated without rerunning anything. No number in the document is
+``seed<s>.json``, the first seed's figures). *Render* builds the document and the
+machine-readable headline (``docs/results/headline.json``, :mod:`dlam.eval.headline`) from the
+store alone, so both can be regenerated without rerunning anything. No number in the document is
 typed: the prose of ``docs/results/notes.md`` is included verbatim and carries none.
 
 Which experiments there are, their order, titles and prose, and the document's title and
@@ -30,7 +31,13 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from dlam.eval.results_doc import load_benchmark, policy_tables, render_benchmark
+from dlam.eval.headline import HEADLINE_FILE, build_headline, headline_json
+from dlam.eval.results_doc import (
+    load_benchmark,
+    load_policy_store,
+    policy_tables,
+    render_benchmark,
+)
 from dlam.experiments import Document, Experiment, load_document, load_experiments
 from dlam.training.checkpoint import CHECKPOINTS_DIR
 
@@ -133,8 +140,7 @@ def gather_policies(source: Path, store: Path) -> int:
 
 
 def _policy_section(folder: Path, encoders: dict[str, str], title: str, description: str) -> str:
-    info = json.loads((folder / "run_info.json").read_text())
-    seeds = {int(p.stem[4:]): json.loads(p.read_text()) for p in sorted(folder.glob("seed*.json"))}
+    info, seeds = load_policy_store(folder)
     settings = "\n".join(f"- {k}: `{v}`" for k, v in info.get("settings", {}).items())
     return "\n\n".join(
         [
@@ -280,6 +286,9 @@ def main(argv: list[str] | None = None) -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(render_document(args.store, args.out))
     print(f"[dlam-results] wrote {args.out}")
+    headline = args.store / HEADLINE_FILE
+    headline.write_text(headline_json(build_headline(args.store)))
+    print(f"[dlam-results] wrote {headline}")
 
 
 if __name__ == "__main__":
