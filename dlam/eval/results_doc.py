@@ -635,7 +635,7 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
     every policy, then per-task success with the Wilson 95 % interval: of the one seed, or with
     several seeds, pooled over them after a table of each policy's task-mean success per seed
     (and its mean ± sample std), followed by the paired per-task differences from action_only;
-    last the cost of the first seed's runs.
+    last the cost of the first seed's runs (named so with several seeds).
 
     Args:
         seeds: ``{seed: {"results": {policy: results.json}, "runs": {policy: facts}}}``.
@@ -695,6 +695,7 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
             *by_seed,
             _protocol_line(r0, sorted(seeds)),
             *per_task,
+            *([f"Cost of the seed {min(seeds)} runs:"] if len(seeds) > 1 else []),
             markdown_table(
                 [
                     "policy",
