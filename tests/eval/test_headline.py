@@ -76,6 +76,14 @@ def _encoder(seed: int, gaps: dict[str, float] | None) -> dict:
     return record
 
 
+def _policy_experiment(split: str) -> Experiment:
+    """The fake store's policy experiment, its policies trained with ``split``."""
+    run = RunSpec(output="runs/pol", policy_data="data/demo", policy_train=(split,))
+    return Experiment(
+        name="pol", kind="policy", title="Transfer section", description="", source="pol", run=run
+    )
+
+
 def fake_store(store: Path) -> tuple[Experiment, ...]:
     """Two seeds of a pretrain experiment (``pre``: lam and dlam; seed 1 lacks dlam's
     operator residual) and two seeds of a policy experiment (``pol``: action_only and dlam on
@@ -120,14 +128,7 @@ def fake_store(store: Path) -> tuple[Experiment, ...]:
             comparison=True,
             run=RunSpec(output="runs/pre", collect=collect, pretrain=pretrain),
         ),
-        Experiment(
-            name="pol",
-            kind="policy",
-            title="Transfer section",
-            description="",
-            source="pol",
-            run=RunSpec(output="runs/pol", policy_data="data/demo", policy_train=("split=null",)),
-        ),
+        _policy_experiment("split=null"),
         Experiment(name="absent", kind="policy", title="No results", description="", source="x"),
     )
 
@@ -243,14 +244,7 @@ def test_headline_nulls_what_the_store_lacks(tmp_path) -> None:
 def test_demos_per_task_needs_every_episode_in_training(tmp_path) -> None:
     """A policy trained on a split of the episodes reports no demonstrations per task."""
     pre, pol, _ = fake_store(tmp_path)
-    split = Experiment(
-        name="pol",
-        kind="policy",
-        title="Transfer section",
-        description="",
-        source="pol",
-        run=RunSpec(output="runs/pol", policy_data="data/demo", policy_train=("split=train",)),
-    )
+    split = _policy_experiment("split=train")
     assert build_headline(tmp_path, (pre, pol))["transfer"]["pol"]["demos_per_task"] == 7
     assert build_headline(tmp_path, (pre, split))["transfer"]["pol"]["demos_per_task"] is None
 

@@ -13,18 +13,16 @@ from dlam.eval.policy_protocol import (
 )
 from dlam.eval.results_doc import policy_tables
 
+#: The evaluation settings of every fake results.json.
+SETTINGS = dict(
+    protocol="alam", env_preset="alam", episodes_per_task=4, max_episode_steps=200, replan_every=5
+)
+
 
 def _results(outcomes: dict[str, tuple[int, int]]) -> dict:
     """A results.json of the MetaWorld protocol: task → (successes, episodes)."""
     tasks = [TaskResult(t, [True] * k + [False] * (n - k)) for t, (k, n) in outcomes.items()]
-    return {
-        "protocol": "alam",
-        "env_preset": "alam",
-        "episodes_per_task": 4,
-        "max_episode_steps": 200,
-        "replan_every": 5,
-        **summarize_policy_results(tasks),
-    }
+    return {**SETTINGS, **summarize_policy_results(tasks)}
 
 
 #: seed → policy → task → (successes, episodes).
