@@ -19,7 +19,8 @@ How each value is read:
   and ``sigma_std_across_dims`` come from the variance report (σ averaged over the held-out k-gap
   transitions per dimension, then described across the K·d dimensions; ``null`` for point and
   fixed-σ variants, whose report measures no σ). The spread of σ across transitions is not
-  measured, so ``sigma_std_across_transitions`` is always ``null``. ``rho`` is the model's ρ.
+  measured, so ``sigma_std_across_transitions`` is always ``null``; ``sigma_std_across_dims`` is
+  the spread that is measured. ``rho`` is the model's ρ (``metrics.json["model"]["rho"]``).
 - transfer: ``protocol``, ``episodes_per_task`` (LIBERO: trials per task) and ``policy_steps``
   (the training facts' steps) are the common value of every evaluation, or the list of the
   distinct values where they differ; ``tasks`` the first policy's tasks; ``demos_per_task`` the
@@ -28,9 +29,10 @@ How each value is read:
 - per policy: ``success`` is the mean over seeds of the task mean (``results.json["task_mean"]``),
   ``success_per_seed`` the task means in seed order (``null`` for a seed without the policy),
   ``episodes`` all episodes of all seeds; ``encoder`` the pretraining run whose latents the
-  policy learnt (one path, or one per seed where the seeds used different runs), and
-  ``encoder_gap_db_at_label_gap`` the label-time gap over z = 0 of the encoder record
-  (``labels.json["informativeness"]``, mean over views, then over seeds).
+  policy learnt (one path, or one per seed, in seed order, where the seeds used different runs),
+  and ``encoder_gap_db_at_label_gap`` the label-time gap over z = 0 of the encoder record
+  (``labels.json["informativeness"]``, mean over views, then over seeds; ``null`` for labels
+  written before labelling measured it).
 """
 
 from __future__ import annotations
@@ -223,7 +225,7 @@ def transfer_block(
     for p in policies:
         results = [seeds[s]["results"].get(p) for s in order]
         per_seed = [r["task_mean"] if r and _finite(r["task_mean"]) else None for r in results]
-        encoders = [_encoder_run(r.get("encoder")) for r in results if r]
+        encoders = [_encoder_run(r.get("encoder")) if r else None for r in results]
         out["policies"][p] = {
             "encoder": encoders[0] if len(set(encoders)) == 1 else encoders,
             "encoder_gap_db_at_label_gap": _seed_mean(
