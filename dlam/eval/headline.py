@@ -11,9 +11,10 @@ How each value is read:
   block; each block also carries its own runs' ``commit`` and ``dirty`` (uncommitted changes),
   since the blocks come from runs of different code.
 - ``departures``: every ``model.*`` / ``model_size.*`` override among the experiment's
-  pretraining overrides (``run.pretrain``, then ``run.run_overrides``), in their order: the
-  settings of the model that depart from the paper's presets (the variants' own presets are the
-  variants; budget and data are in the section).
+  pretraining overrides (``run.pretrain``, ``run.run_overrides``, then those every trained run of
+  ``run.runs`` shares), in their order: the settings of the model that depart from the paper's
+  presets (the variants' own presets and a run's own probe are the variants; budget and data are
+  in the section).
 - per variant: means over the listed seeds of the 3k–5k / 1k–2k band values and the span-mean
   gaps of ``metrics.json``; a value missing or not finite in any seed is ``null``. ``sigma_mean``
   and ``sigma_std_across_dims`` come from the variance report (σ averaged over the held-out k-gap
@@ -120,12 +121,19 @@ def _common(values: Sequence[Any]) -> Any:
 
 
 def departures(experiment: Experiment) -> list[str]:
-    """The ``model.*`` / ``model_size.*`` overrides of the experiment's pretraining (``pretrain``,
-    then ``run_overrides``), in order (none for an experiment without a run)."""
-    if experiment.run is None:
+    """The ``model.*`` / ``model_size.*`` overrides of the experiment's pretraining, in order:
+    those of ``pretrain`` and ``run_overrides``, then those every run it trains gives itself
+    (none for an experiment without a run).
+
+    A run's own other model overrides are what the run (a named variant) probes, not a setting
+    of the experiment."""
+    run = experiment.run
+    if run is None:
         return []
-    overrides = (*experiment.run.pretrain, *experiment.run.run_overrides)
-    return [o for o in overrides if o.startswith(_MODEL_GROUPS)]
+    common = [o for o in (*run.pretrain, *run.run_overrides) if o.startswith(_MODEL_GROUPS)]
+    trained = [r.overrides for r in run.runs.values() if r.path is None]
+    shared = [o for o in (trained[0] if trained else ()) if all(o in t for t in trained)]
+    return common + [o for o in shared if o.startswith(_MODEL_GROUPS) and o not in common]
 
 
 def _provenance(info: Mapping[str, Any], title: str) -> dict[str, Any]:

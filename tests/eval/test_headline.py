@@ -10,7 +10,7 @@ import pytest
 
 from dlam.eval.headline import build_headline, departures, headline_json
 from dlam.experiments import Experiment
-from dlam.experiments.spec import RunSpec
+from dlam.experiments.spec import RunDefinition, RunSpec
 
 #: Seed-indexed values of the fake pretrain store's dlam variant (lam: first entry only).
 DLAM = {
@@ -259,6 +259,17 @@ def test_departures_are_the_model_overrides() -> None:
     assert departures(experiment) == ["model_size.fusion=early", "model.comp_coef=0.01"]
     made = Experiment(name="m", kind="pretrain", title="t", description="", made_by="e")
     assert departures(made) == []
+    si, probe = "model.scale_invariant_relations=true", "model.prior_coef=0"
+    runs = {
+        "dlam": RunDefinition(variant="dlam", overrides=("trainer.steps=5", si)),
+        "dlam_prior0": RunDefinition(variant="dlam", overrides=(si, probe)),
+        "lam": RunDefinition(path="runs/elsewhere/lam"),  # linked: overrides not recorded here
+    }
+    probes = Experiment(
+        name="p", kind="pretrain", title="t", description="", run=RunSpec(output="o", runs=runs)
+    )
+    # every trained run shares the scale-invariant relations; the prior switch is one run's probe
+    assert departures(probes) == [si]
 
 
 def test_headline_json_lists_scalars_on_one_line() -> None:
