@@ -26,7 +26,9 @@ How each value is read:
   (the training facts' steps) are the common value of every evaluation, or the list of the
   distinct values where they differ; ``tasks`` the first policy's tasks; ``demos_per_task`` the
   ``data.episodes_per_task`` of the collection (``run.collect``) that wrote the policies' data
-  (``run.policy_data``), when training used every episode (``split=null``), else ``null``.
+  (``run.policy_data``), when training used every episode (``split=null``), else ``null``;
+  ``render_matched`` whether the evaluations rendered what the demonstrations were rendered with
+  (:func:`render_matched`; ``null``: not recorded).
 - per policy: ``success`` is the mean over seeds of the task mean (``results.json["task_mean"]``),
   ``success_per_seed`` the task means in seed order (``null`` for a seed without the policy),
   ``episodes`` all episodes of all seeds; ``encoder`` the pretraining run whose latents the
@@ -57,6 +59,7 @@ __all__ = [
     "departures",
     "headline_json",
     "pretrain_block",
+    "render_matched",
     "transfer_block",
 ]
 
@@ -203,6 +206,20 @@ def demos_per_task(experiment: Experiment, experiments: Sequence[Experiment]) ->
     return None
 
 
+def render_matched(evaluations: Sequence[Mapping[str, Any]]) -> bool | None:
+    """Whether every evaluation rendered the cameras and render settings its policy's
+    demonstrations were rendered with: ``False`` when one recorded a mismatch
+    (``results.json["render"]["mismatches"]``, an evaluation run with
+    ``allow_render_mismatch=true``), ``None`` when one has no render record (evaluations made
+    before it was checked: unknown), else ``True``."""
+    records = [r.get("render") for r in evaluations]
+    if any(record and record.get("mismatches") for record in records):
+        return False
+    if not records or any(not record for record in records):
+        return None
+    return True
+
+
 def transfer_block(
     info: Mapping[str, Any],
     seeds: Mapping[int, Mapping[str, Any]],
@@ -228,6 +245,7 @@ def transfer_block(
         "seeds": order,
         "demos_per_task": demos_per_task(experiment, experiments),
         "policy_steps": _common([f.get("steps") for f in facts]),
+        "render_matched": render_matched(evaluations),
         "policies": {},
     }
     for p in policies:

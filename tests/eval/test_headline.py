@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from dlam.eval.headline import build_headline, departures, headline_json
+from dlam.eval.headline import build_headline, departures, headline_json, render_matched
 from dlam.experiments import Experiment
 from dlam.experiments.spec import RunDefinition, RunSpec
 
@@ -198,6 +198,7 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
                 "seeds": [0, 1],
                 "demos_per_task": 7,
                 "policy_steps": 300,
+                "render_matched": None,  # the fake evaluations record no render check
                 "policies": {
                     "action_only": {
                         "encoder": None,
@@ -289,3 +290,14 @@ def test_committed_headline_matches_its_metrics_files(monkeypatch) -> None:
         pytest.skip("no docs/results/headline.json in this checkout")
     monkeypatch.chdir(root)
     assert headline_json(build_headline(Path("docs/results"))) == path.read_text()
+
+
+def test_render_matched_reads_every_evaluation_s_render_record() -> None:
+    matched = {
+        "render": {"evaluated": {}, "trained": {}, "mismatches": [], "mismatch_allowed": False}
+    }
+    moved = {"render": {"mismatches": ["cameras.corner2.position: trained a vs evaluation b"]}}
+    assert render_matched([matched, matched]) is True
+    assert render_matched([matched, moved]) is False
+    assert render_matched([matched, {}]) is None  # an evaluation from before the check
+    assert render_matched([moved, {}]) is False  # a recorded mismatch settles it
