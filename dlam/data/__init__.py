@@ -28,7 +28,7 @@ from dlam.data.format import (
     incomplete_path,
 )
 from dlam.data.importing import ImportReport
-from dlam.data.lerobot import import_lerobot
+from dlam.data.lerobot import export_lerobot, import_lerobot
 from dlam.data.rollouts import episode_from_rollout
 from dlam.data.samplers import (
     VIEW_KEY,
@@ -73,6 +73,7 @@ __all__ = [
     "collect_video_folder",
     "episode_from_rollout",
     "episode_seed",
+    "export_lerobot",
     "import_lerobot",
     "import_video_folder",
     "incomplete_path",
