@@ -58,6 +58,13 @@ from dlam.training.policy_training import (
     policy_variant,
 )
 from dlam.training.pretrained import Pretrained, checkpoint_description, load_pretrained
+from dlam.training.pretrained_folder import (
+    PRETRAINED_FORMAT,
+    PretrainedFolderError,
+    from_pretrained,
+    read_pretrained_config,
+    save_pretrained,
+)
 from dlam.training.pretraining import RESUME_MUST_MATCH, PretrainTrainer
 from dlam.training.trainer import (
     TRAINER_RESUME_MUST_MATCH,
@@ -78,6 +85,7 @@ __all__ = [
     "LOSS_OPTIONS",
     "POLICY_KIND",
     "POLICY_RESUME_MUST_MATCH",
+    "PRETRAINED_FORMAT",
     "RESUME_MUST_MATCH",
     "TRAINER_RESUME_MUST_MATCH",
     "BatchStream",
@@ -90,6 +98,7 @@ __all__ = [
     "NonFiniteLossError",
     "PolicyBatchStream",
     "Pretrained",
+    "PretrainedFolderError",
     "PretrainTrainer",
     "TrainSummary",
     "Trainer",
@@ -106,6 +115,7 @@ __all__ = [
     "load_trainer_state",
     "load_weights",
     "fit_normalizer",
+    "from_pretrained",
     "make_actor_config",
     "make_latent_source",
     "make_logger",
@@ -121,10 +131,12 @@ __all__ = [
     "policy_variant",
     "read_checkpoint_config",
     "read_csv_scalars",
+    "read_pretrained_config",
     "resolve_checkpoint",
     "resolve_device",
     "run_directory",
     "save_checkpoint",
+    "save_pretrained",
     "split_model_group",
     "step_generator",
     "sum_loss_terms",

@@ -31,6 +31,10 @@ class LoadedPolicy:
         render: the render description of its training data (``metadata["render"]``,
             :mod:`dlam.data.format`); ``None`` for checkpoints of data without one (older
             datasets, imports, older checkpoints).
+        normalization: the ``normalization`` description of its ``config.json``
+            (:func:`~dlam.training.fit_normalizer`; the values are buffers of the actor);
+            ``None`` for checkpoints without one.
+        run_config: the resolved training run config (``None`` when not recorded).
     """
 
     actor: FlowMatchingActor
@@ -40,6 +44,25 @@ class LoadedPolicy:
     step: int
     path: Path
     render: dict[str, Any] | None = None
+    normalization: dict[str, Any] | None = None
+    run_config: dict[str, Any] | None = None
+
+    def save_pretrained(self, directory: str | os.PathLike, *, overwrite: bool = False) -> Path:
+        """Write a self-describing folder; see :func:`dlam.training.save_pretrained`."""
+        from dlam.training.pretrained_folder import save_pretrained
+
+        return save_pretrained(self, directory, overwrite=overwrite)
+
+    @classmethod
+    def from_pretrained(cls, directory: str | os.PathLike, *, device: str = "cpu") -> LoadedPolicy:
+        """Load a folder written by :meth:`save_pretrained` (safetensors and JSON only).
+
+        Raises:
+            PretrainedFolderError: not a dlam pretrained folder, or one holding an encoder.
+        """
+        from dlam.training.pretrained_folder import POLICY_FOLDER_KIND, from_pretrained
+
+        return from_pretrained(directory, kind=POLICY_FOLDER_KIND, device=device)
 
 
 def load_policy(path: str | os.PathLike, *, device: str = "cpu") -> LoadedPolicy:
@@ -66,4 +89,6 @@ def load_policy(path: str | os.PathLike, *, device: str = "cpu") -> LoadedPolicy
         step=step,
         path=directory,
         render=description.get("render"),
+        normalization=description.get("normalization"),
+        run_config=description.get("config"),
     )

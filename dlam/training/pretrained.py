@@ -52,7 +52,9 @@ class Pretrained:
         model_config: the network sizes.
         config: the resolved run config the checkpoint was trained with.
         step: optimizer updates done when it was saved.
-        path: the checkpoint directory.
+        path: the checkpoint (or pretrained folder) directory.
+        loss_options: the :class:`DLAMLoss` keyword arguments it was built with (λ weights, free
+            nats, ρ_max, ...); a pretrained folder records them to rebuild the loss.
     """
 
     encoder: TransitionEncoder
@@ -63,6 +65,26 @@ class Pretrained:
     config: dict[str, Any] = field(default_factory=dict)
     step: int = 0
     path: Path | None = None
+    loss_options: dict[str, Any] = field(default_factory=dict)
+
+    def save_pretrained(self, directory: str | os.PathLike, *, overwrite: bool = False) -> Path:
+        """Write a self-describing folder; see :func:`dlam.training.save_pretrained`."""
+        from dlam.training.pretrained_folder import save_pretrained
+
+        return save_pretrained(self, directory, overwrite=overwrite)
+
+    @classmethod
+    def from_pretrained(
+        cls, directory: str | os.PathLike, *, device: torch.device | str = "cpu"
+    ) -> Pretrained:
+        """Load a folder written by :meth:`save_pretrained` (safetensors and JSON only).
+
+        Raises:
+            PretrainedFolderError: not a dlam pretrained folder, or one holding a policy.
+        """
+        from dlam.training.pretrained_folder import ENCODER_KIND, from_pretrained
+
+        return from_pretrained(directory, kind=ENCODER_KIND, device=device)
 
     @property
     def spec(self) -> VariantSpec:
@@ -114,4 +136,5 @@ def load_pretrained(path: str | os.PathLike, *, device: torch.device | str = "cp
         config=dict(description.get("config", {})),
         step=step,
         path=directory,
+        loss_options=loss_options,
     )
