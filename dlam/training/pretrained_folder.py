@@ -181,7 +181,7 @@ def _card(config: Mapping[str, Any]) -> str:
         variant = config["variant"]
         model = ModelConfig.from_dict(config["model_config"])
         spec = get_variant(variant)
-        title = f"dlam {variant} latent-action model"
+        title = f"{variant} latent-action model (dlam)"
         relations = ", ".join(
             part
             for part, on in (
@@ -206,7 +206,11 @@ def _card(config: Mapping[str, Any]) -> str:
     else:
         actor = FlowActorConfig.from_dict(config["actor_config"])
         encoder = config.get("encoder")
-        variant = "policy" + (f"/{encoder['variant']}" if encoder else "")
+        policy_group = run.get("policy")
+        name = policy_group.get("name") if isinstance(policy_group, Mapping) else None
+        variant = (
+            "policy" + (f"/{name}" if name else "") + (f"/{encoder['variant']}" if encoder else "")
+        )
         title = f"dlam flow-matching policy ({variant})"
         latents = (
             f"and the latent means of the views {list(actor.latent_views)} of the encoder "
@@ -265,6 +269,15 @@ def _card(config: Mapping[str, Any]) -> str:
             "- render of the training data: "
             + (f"`{render.get('simulator')}`, recorded in config.json" if render else "none")
         )
+        features = config["normalization"].get("features") or {}
+        sources = {
+            n: f["source"] for n, f in features.items() if isinstance(f, Mapping) and "source" in f
+        }
+        if sources:
+            lines.append(
+                "- normalisation statistics: "
+                + "; ".join(f"`{n}` from {source}" for n, source in sources.items())
+            )
     lines += [
         "",
         'The full run config is `config.json["config"]`.',

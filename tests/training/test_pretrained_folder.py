@@ -68,8 +68,15 @@ def policy_checkpoint(root) -> LoadedPolicy:
         actor.config,
         encoder=encoder,
         replan_every=2,
-        config={"data_path": "data/mw-tiny", "trainer": {"steps": 7}},
-        normalization={**actor.normalizer.describe(), "std_floor": {"absolute": 1e-8}},
+        config={"data_path": "data/mw-tiny", "policy": {"name": "flow"}, "trainer": {"steps": 7}},
+        normalization={  # what fit_normalizer records
+            "mode": "mean_std",
+            "std_floor": {"absolute": 1e-8, "relative": 1e-2},
+            "features": {
+                name: {"shape": list(shape), "count": 50, "source": "split 'train' of mw-tiny"}
+                for name, shape in actor.normalizer.shapes.items()
+            },
+        },
         render={"simulator": "metaworld", "cameras": {}, "settings": {"shadows": False}},
     )
     CheckpointManager(root / "checkpoints").save(
@@ -182,7 +189,8 @@ class TestPolicyFolder:
         assert "normalizer.features.action.mean" in config["normalization"]["tensors"]
         assert config["encoder"]["variant"] == "dlam"
         card = (folder / "README.md").read_text()
-        assert "- variant: `policy/dlam`" in card and "- steps: 7" in card
+        assert "- variant: `policy/flow/dlam`" in card and "- steps: 7" in card
+        assert "`action` from split 'train' of mw-tiny" in card
         assert "LoadedPolicy.from_pretrained" in card and "`mean_std`" in card
 
 
