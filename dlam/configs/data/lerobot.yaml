@@ -1,4 +1,5 @@
-# A local LeRobot-format dataset (v2.x or v3.x layout; parquet needs pyarrow).
+# A local LeRobot-format dataset (v2.x or v3.x layout; parquet needs pyarrow), e.g. one written by
+# python -m dlam.data.lerobot export (whose dlam episode records import back).
 source: lerobot
 path: data/lerobot
 src: null                 # the LeRobot dataset root, holding meta/info.json (required)
