@@ -115,13 +115,20 @@ def assert_no_pickle(folder) -> None:
         assert head[:1] != pickle.PROTO and head != b"PK", path
 
 
+def save_and_reload(model, folder, monkeypatch):
+    """``model.save_pretrained(folder)``, checked pickle-free, then loaded by its class with
+    ``torch.load`` (the pickle reader) made to fail."""
+    assert model.save_pretrained(folder) == folder
+    assert_no_pickle(folder)
+    monkeypatch.setattr(torch, "load", lambda *a, **k: pytest.fail("torch.load was called"))
+    return type(model).from_pretrained(folder)
+
+
 class TestEncoderFolder:
     def test_round_trip_gives_the_same_means(self, tmp_path, monkeypatch):
-        pre = pretrained_checkpoint(tmp_path / "run")
-        folder = pre.save_pretrained(tmp_path / "folder")
-        assert_no_pickle(folder)
-        monkeypatch.setattr(torch, "load", lambda *a, **k: pytest.fail("torch.load was called"))
-        back = Pretrained.from_pretrained(folder)
+        pre, folder = pretrained_checkpoint(tmp_path / "run"), tmp_path / "folder"
+        back = save_and_reload(pre, folder, monkeypatch)
+        assert isinstance(back, Pretrained)
         assert (back.variant, back.step, back.path) == ("dlam", 12, folder)
         assert back.model_config == pre.model_config and back.loss_options == LOSS_OPTIONS
         assert back.config == RUN_CONFIG
@@ -156,11 +163,9 @@ class TestEncoderFolder:
 
 class TestPolicyFolder:
     def test_round_trip_generates_the_same_chunk(self, tmp_path, monkeypatch):
-        policy = policy_checkpoint(tmp_path / "run")
-        folder = policy.save_pretrained(tmp_path / "folder")
-        assert_no_pickle(folder)
-        monkeypatch.setattr(torch, "load", lambda *a, **k: pytest.fail("torch.load was called"))
-        back = LoadedPolicy.from_pretrained(folder)
+        policy, folder = policy_checkpoint(tmp_path / "run"), tmp_path / "folder"
+        back = save_and_reload(policy, folder, monkeypatch)
+        assert isinstance(back, LoadedPolicy)
         assert (back.step, back.replan_every, back.path) == (7, 2, folder)
         assert back.config == policy.config and back.encoder == policy.encoder
         assert back.render == policy.render and back.normalization == policy.normalization
