@@ -80,8 +80,9 @@ class TestExportLeRobot:
         for camera in CAMERAS:
             assert torch.equal(back.frames(camera), dataset.frames(camera))
 
-    def test_lossy_round_trip_within_codec_tolerance(self, dataset, tmp_path):
-        out = export_lerobot(dataset.path, tmp_path / "lr")  # h264, yuv420p, crf 18
+    @pytest.mark.parametrize("codec", ["h264", "av1"])
+    def test_lossy_round_trip_within_codec_tolerance(self, dataset, tmp_path, codec):
+        out = export_lerobot(dataset.path, tmp_path / "lr", codec=codec)  # yuv420p
         back = _import(out, tmp_path / "back")
         _assert_same_episodes(dataset, back)
         for camera in CAMERAS:
@@ -130,6 +131,21 @@ class TestExportLeRobot:
         )
         per_episode = (out / "meta/episodes_stats.jsonl").read_text().splitlines()
         assert len(per_episode) == 3
+
+    def test_frames_only_and_odd_sizes(self, tmp_path):
+        path = tmp_path / "odd"
+        frames = torch.randint(0, 256, (4, 3, 15, 15), generator=torch.Generator().manual_seed(0))
+        with EpisodeDatasetWriter(path, cameras=["top"], resolution=15, fps=FPS) as writer:
+            writer.add_episode({"top": frames.to(torch.uint8)}, task="look")
+        with pytest.raises(ValueError, match="even frame sizes.*h264_lossless"):
+            export_lerobot(path, tmp_path / "lr")
+        out = export_lerobot(path, tmp_path / "lr", codec="h264_lossless")
+        info = json.loads((out / "meta/info.json").read_text())
+        assert "action" not in info["features"] and "observation.state" not in info["features"]
+        back = import_lerobot(out, tmp_path / "back", resolution=15).dataset
+        assert not back.has_actions and back.episodes[0].task == "look"
+        assert back.episodes[0].instruction is None
+        assert torch.equal(back.frames("top"), frames.to(torch.uint8))
 
     def test_refusals(self, dataset, tmp_path):
         with pytest.raises(KeyError, match="h264_lossless"):
