@@ -44,7 +44,8 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from dlam.data.format import incomplete_path
+from dlam.data.dataset import EpisodeDataset, load_dataset
+from dlam.data.format import EpisodeRecord, incomplete_path
 from dlam.data.importing import ImportReport, finish_import
 from dlam.data.video import VideoDecodeError, read_video
 from dlam.data.writer import EpisodeDatasetWriter
@@ -388,7 +389,8 @@ class _Codec:
 
 #: Video codecs of :func:`export_lerobot`: ``h264`` (libx264, yuv420p, crf 18: LeRobot readers'
 #: most portable choice, even frame sizes only), ``h264_lossless`` (libx264rgb, rgb24, crf 0:
-#: bit-exact frames, larger files), ``av1`` (libsvtav1, yuv420p: LeRobot's own default).
+#: bit-exact frames, larger files), ``av1`` (libsvtav1, yuv420p: LeRobot's own default). The
+#: lossy ones put a keyframe every 2 frames (``g=2``, as LeRobot encodes) for fast seeking.
 EXPORT_CODECS: dict[str, _Codec] = {
     "h264": _Codec("libx264", "h264", "yuv420p", (("crf", "18"), ("g", "2")), False),
     "h264_lossless": _Codec(
@@ -429,15 +431,23 @@ def _feature_stats(values: np.ndarray) -> dict[str, Any]:
 
 
 def _image_stats(frames: torch.Tensor) -> dict[str, Any]:
-    """Per-channel statistics of uint8 frames ``[T, 3, H, W]`` in [0, 1], shape ``[3, 1, 1]``."""
-    x = frames.double().div_(255.0)
-    per_channel = {
-        "min": x.amin(dim=(0, 2, 3)),
-        "max": x.amax(dim=(0, 2, 3)),
-        "mean": x.mean(dim=(0, 2, 3)),
-        "std": x.std(dim=(0, 2, 3), correction=0),
-    }
-    out: dict[str, Any] = {k: v[:, None, None].tolist() for k, v in per_channel.items()}
+    """Per-channel statistics of uint8 frames ``[T, 3, H, W]`` in [0, 1], shape ``[3, 1, 1]``
+    (accumulated over blocks of frames, so a long episode is not copied as floats at once)."""
+    total = torch.zeros(3, dtype=torch.float64)
+    squares = torch.zeros(3, dtype=torch.float64)
+    low = torch.full((3,), 255, dtype=torch.uint8)
+    high = torch.zeros(3, dtype=torch.uint8)
+    for block in frames.split(64):
+        x = block.double()
+        total += x.sum(dim=(0, 2, 3))
+        squares += x.square().sum(dim=(0, 2, 3))
+        low = torch.minimum(low, block.amin(dim=(0, 2, 3)))
+        high = torch.maximum(high, block.amax(dim=(0, 2, 3)))
+    n = frames.shape[0] * frames.shape[2] * frames.shape[3]
+    mean = total / n
+    std = (squares / n - mean.square()).clamp_min(0).sqrt()
+    per_channel = {"min": low.double(), "max": high.double(), "mean": mean, "std": std}
+    out: dict[str, Any] = {k: (v / 255.0)[:, None, None].tolist() for k, v in per_channel.items()}
     out["count"] = [int(len(frames))]
     return out
 
@@ -514,8 +524,6 @@ def export_lerobot(
         FileExistsError: ``dst`` exists and ``overwrite`` is false.
         ValueError: a yuv420p codec and an odd frame size (use ``h264_lossless``).
     """
-    from dlam.data.dataset import load_dataset
-
     if codec not in EXPORT_CODECS:
         raise KeyError(f"Unknown codec {codec!r}; valid codecs: {sorted(EXPORT_CODECS)}.")
     setting = EXPORT_CODECS[codec]
@@ -529,94 +537,128 @@ def export_lerobot(
         )
     if dst.exists() and not overwrite:
         raise FileExistsError(f"{dst} exists; pass overwrite=True to replace it.")
-    pq, _ = _pyarrow("writing the data files")
-    import pyarrow as pa
-
+    _pyarrow("writing the data files")
     rate = Fraction(fps if fps is not None else dataset.fps).limit_denominator(1001)
-    video_keys = {camera: IMAGE_FEATURE_PREFIX + camera for camera in dataset.cameras}
-    actions, states = dataset.actions, dataset.states
-    tasks: dict[str, int] = {}
-    episodes, episodes_stats = [], []
     tmp = incomplete_path(dst)
     shutil.rmtree(tmp, ignore_errors=True)
-    (tmp / "meta").mkdir(parents=True)
-    for record in tqdm(dataset.episodes, desc=f"export {dataset.path.name}", disable=not progress):
-        index, span = record.id, slice(record.start, record.stop)
-        text = record.instruction or record.task
-        task_index = tasks.setdefault(text, len(tasks))
-        names = {"episode_chunk": index // CHUNKS_SIZE, "episode_index": index}
-        steps = np.arange(record.length)
-        columns: dict[str, np.ndarray] = {}
-        if actions is not None:
-            columns[_ACTION] = actions[span].numpy()
-        if states is not None:
-            columns[_STATE] = states[span].numpy()
-        columns["timestamp"] = (steps / float(rate)).astype(np.float32)
-        columns["frame_index"] = steps
-        columns["episode_index"] = np.full(record.length, index)
-        columns["index"] = steps + record.start
-        columns["task_index"] = np.full(record.length, task_index)
-        table = {
-            name: (
-                pa.FixedSizeListArray.from_arrays(pa.array(v.reshape(-1), pa.float32()), v.shape[1])
-                if v.ndim == 2
-                else pa.array(v)
-            )
-            for name, v in columns.items()
-        }
-        data_file = tmp / _DATA_PATH.format(**names)
-        data_file.parent.mkdir(parents=True, exist_ok=True)
-        pq.write_table(pa.table(table), data_file)
-        stats = {
-            name: _feature_stats(v.reshape(len(v), -1) if v.ndim == 1 else v)
-            for name, v in columns.items()
-        }
-        for camera, key in video_keys.items():
-            frames = dataset.frames(camera)[span]
-            file = tmp / _VIDEO_PATH.format(video_key=key, **names)
-            _write_episode_video(file, frames.permute(0, 2, 3, 1).numpy(), fps=rate, codec=setting)
-            stats[key] = _image_stats(frames)
-        episodes.append(
-            {
-                "episode_index": index,
-                "tasks": [text],
-                "length": record.length,
-                "dlam": {
-                    "task": record.task,
-                    "instruction": record.instruction,
-                    "success": record.success,
-                    "split": record.split,
-                    "source": record.source,
-                },
-            }
-        )
-        episodes_stats.append({"episode_index": index, "stats": stats})
+    try:
+        _write_export(dataset, tmp, rate=rate, codec=codec, progress=progress)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if dst.exists():
+        shutil.rmtree(dst)
+    tmp.rename(dst)
+    return dst
 
+
+def _episode_columns(
+    dataset: EpisodeDataset, record: EpisodeRecord, *, rate: Fraction, task_index: int
+) -> dict[str, np.ndarray]:
+    """The LeRobot parquet columns of one episode: ``[T, D]`` vectors, ``[T]`` scalars."""
+    span, steps = slice(record.start, record.stop), np.arange(record.length)
+    columns: dict[str, np.ndarray] = {}
+    if dataset.actions is not None:
+        columns[_ACTION] = dataset.actions[span].numpy()
+    if dataset.states is not None:
+        columns[_STATE] = dataset.states[span].numpy()
+    columns["timestamp"] = (steps / float(rate)).astype(np.float32)
+    columns["frame_index"] = steps
+    columns["episode_index"] = np.full(record.length, record.id)
+    columns["index"] = steps + record.start
+    columns["task_index"] = np.full(record.length, task_index)
+    return columns
+
+
+def _write_parquet(file: Path, columns: dict[str, np.ndarray]) -> None:
+    """Writes ``columns`` as one parquet table, vectors as fixed-size float32 lists."""
+    import pyarrow as pa
+
+    pq, _ = _pyarrow("writing the data files")
+    arrays = {
+        name: (
+            pa.FixedSizeListArray.from_arrays(pa.array(v.reshape(-1), pa.float32()), v.shape[1])
+            if v.ndim == 2
+            else pa.array(v)
+        )
+        for name, v in columns.items()
+    }
+    file.parent.mkdir(parents=True, exist_ok=True)
+    pq.write_table(pa.table(arrays), file)
+
+
+def _export_features(
+    dataset: EpisodeDataset, video_keys: Sequence[str], *, rate: Fraction, setting: _Codec
+) -> dict[str, Any]:
+    """The ``features`` of ``info.json``: the videos, action, state and the index columns."""
+    height, width = dataset.resolution
+    video_info = {
+        "video.fps": float(rate),
+        "video.height": height,
+        "video.width": width,
+        "video.channels": 3,
+        "video.codec": setting.name,
+        "video.pix_fmt": setting.pix_fmt,
+        "video.is_depth_map": False,
+        "has_audio": False,
+    }
     features: dict[str, Any] = {
         key: {
             "dtype": "video",
             "shape": [height, width, 3],
             "names": ["height", "width", "channels"],
-            "info": {
-                "video.fps": float(rate),
-                "video.height": height,
-                "video.width": width,
-                "video.channels": 3,
-                "video.codec": setting.name,
-                "video.pix_fmt": setting.pix_fmt,
-                "video.is_depth_map": False,
-                "has_audio": False,
-            },
+            "info": dict(video_info),
         }
-        for key in video_keys.values()
+        for key in video_keys
     }
-    if actions is not None:
-        features[_ACTION] = _vector_feature(actions.shape[1])
-    if states is not None:
-        features[_STATE] = _vector_feature(states.shape[1])
+    if dataset.actions is not None:
+        features[_ACTION] = _vector_feature(dataset.actions.shape[1])
+    if dataset.states is not None:
+        features[_STATE] = _vector_feature(dataset.states.shape[1])
     features["timestamp"] = {"dtype": "float32", "shape": [1], "names": None}
     for name in ("frame_index", "episode_index", "index", "task_index"):
         features[name] = {"dtype": "int64", "shape": [1], "names": None}
+    return features
+
+
+def _write_export(
+    dataset: EpisodeDataset, out: Path, *, rate: Fraction, codec: str, progress: bool
+) -> None:
+    """Writes every file of :func:`export_lerobot` under ``out``."""
+    setting = EXPORT_CODECS[codec]
+    video_keys = {camera: IMAGE_FEATURE_PREFIX + camera for camera in dataset.cameras}
+    tasks: dict[str, int] = {}
+    episodes, episodes_stats = [], []
+    for record in tqdm(dataset.episodes, desc=f"export {dataset.path.name}", disable=not progress):
+        text = record.instruction or record.task
+        names = {"episode_chunk": record.id // CHUNKS_SIZE, "episode_index": record.id}
+        columns = _episode_columns(
+            dataset, record, rate=rate, task_index=tasks.setdefault(text, len(tasks))
+        )
+        _write_parquet(out / _DATA_PATH.format(**names), columns)
+        stats = {name: _feature_stats(v.reshape(len(v), -1)) for name, v in columns.items()}
+        for camera, key in video_keys.items():
+            frames = dataset.frames(camera)[record.start : record.stop]
+            file = out / _VIDEO_PATH.format(video_key=key, **names)
+            _write_episode_video(file, frames.permute(0, 2, 3, 1).numpy(), fps=rate, codec=setting)
+            stats[key] = _image_stats(frames)
+        dlam_record = {
+            "task": record.task,
+            "instruction": record.instruction,
+            "success": record.success,
+            "split": record.split,
+            "source": record.source,
+        }
+        episodes.append(
+            {
+                "episode_index": record.id,
+                "tasks": [text],
+                "length": record.length,
+                "dlam": dlam_record,
+            }
+        )
+        episodes_stats.append({"episode_index": record.id, "stats": stats})
+
     num_episodes = dataset.num_episodes
     info = {
         "codebase_version": LEROBOT_EXPORT_VERSION,
@@ -631,16 +673,20 @@ def export_lerobot(
         "splits": {"train": f"0:{num_episodes}"},
         "data_path": _DATA_PATH,
         "video_path": _VIDEO_PATH,
-        "features": features,
+        "features": _export_features(
+            dataset, list(video_keys.values()), rate=rate, setting=setting
+        ),
         "dlam": {
             "source": str(dataset.path),
             "cameras": {key: camera for camera, key in video_keys.items()},
-            "resolution": [height, width],
+            "resolution": list(dataset.resolution),
             "codec": codec,
+            "lossless": setting.lossless,
             "render": dataset.metadata.get("render"),
         },
     }
-    meta = tmp / "meta"
+    meta = out / "meta"
+    meta.mkdir(parents=True, exist_ok=True)
     (meta / "info.json").write_text(json.dumps(info, indent=4))
     _write_jsonl(meta / "episodes.jsonl", episodes)
     _write_jsonl(meta / "tasks.jsonl", [{"task_index": i, "task": t} for t, i in tasks.items()])
@@ -650,10 +696,6 @@ def export_lerobot(
         for name in episodes_stats[0]["stats"]
     }
     (meta / "stats.json").write_text(json.dumps(pooled, indent=4))
-    if dst.exists():
-        shutil.rmtree(dst)
-    tmp.rename(dst)
-    return dst
 
 
 # -- command line ------------------------------------------------------------------------------

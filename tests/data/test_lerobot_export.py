@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from dlam.data import EpisodeDatasetWriter, export_lerobot, import_lerobot, load_dataset
+from dlam.data import EpisodeDatasetWriter, export_lerobot, import_lerobot, lerobot, load_dataset
 from dlam.data.lerobot import LEROBOT_EXPORT_VERSION, main
 
 pq = pytest.importorskip("pyarrow.parquet", reason="LeRobot parquet files need pyarrow")
@@ -146,6 +146,15 @@ class TestExportLeRobot:
         assert not back.has_actions and back.episodes[0].task == "look"
         assert back.episodes[0].instruction is None
         assert torch.equal(back.frames("top"), frames.to(torch.uint8))
+
+    def test_failed_export_leaves_nothing(self, dataset, tmp_path, monkeypatch):
+        def fail(*args, **kwargs):
+            raise OSError("disk full")
+
+        monkeypatch.setattr(lerobot, "_write_episode_video", fail)
+        with pytest.raises(OSError, match="disk full"):
+            export_lerobot(dataset.path, tmp_path / "lr")
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["dlam"]
 
     def test_refusals(self, dataset, tmp_path):
         with pytest.raises(KeyError, match="h264_lossless"):
