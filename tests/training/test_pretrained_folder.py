@@ -8,7 +8,7 @@ import pickle
 
 import pytest
 import torch
-from policy.policy_helpers import STATE_DIM, VIEWS, actor_config
+from policy.policy_helpers import ACTION_DIM, STATE_DIM, VIEWS, actor_config
 from tensordict import NonTensorStack, TensorDict
 from tiny_model import TINY_MODEL_SIZES
 
@@ -197,6 +197,31 @@ class TestPolicyFolder:
         assert "- variant: `policy/flow/dlam`" in card and "- steps: 7" in card
         assert "`action` from split 'train' of mw-tiny" in card
         assert "LoadedPolicy.from_pretrained" in card and "`mean_std`" in card
+
+    def test_action_only_policy_without_normalisation(self, tmp_path, monkeypatch):
+        config = actor_config(latent_views=(), num_latents=0, latent_dim=0)
+        policy = LoadedPolicy(
+            actor=FlowMatchingActor(config).eval(),
+            config=config,
+            encoder=None,
+            replan_every=3,
+            step=0,
+            path=None,
+        )
+        back = save_and_reload(policy, tmp_path / "folder", monkeypatch)
+        assert back.encoder is None and back.normalization == {
+            "mode": "none",
+            "features": {"action": [ACTION_DIM], "state": [STATE_DIM]},
+        }
+        batch = policy_batch()
+        with torch.no_grad():
+            chunks = [
+                p.actor.generate(batch, generator=torch.Generator().manual_seed(4))
+                for p in (policy, back)
+            ]
+        assert torch.equal(chunks[0][0], chunks[1][0]) and chunks[1][1] == {}
+        card = (tmp_path / "folder" / "README.md").read_text()
+        assert "action-only" in card and "- variant: `policy`" in card and "- data: not" in card
 
 
 class TestRefusals:
