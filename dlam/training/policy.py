@@ -66,11 +66,16 @@ class LoadedPolicy:
 
 
 def load_policy(path: str | os.PathLike, *, device: str = "cpu") -> LoadedPolicy:
-    """Rebuild the actor of a policy checkpoint (a run dir, ``checkpoints`` dir or step dir).
+    """Rebuild the actor of a policy checkpoint (a run dir, ``checkpoints`` dir or step dir), or
+    of a pretrained folder (:func:`~dlam.training.save_pretrained`).
 
     Raises:
         CheckpointError: missing/corrupt, or a pretraining (not a policy) checkpoint.
     """
+    from dlam.training.pretrained_folder import is_pretrained_folder
+
+    if is_pretrained_folder(path):
+        return LoadedPolicy.from_pretrained(path, device=device)
     directory, description = read_checkpoint_config(path)
     if description.get("kind") != POLICY_KIND:
         raise CheckpointError(

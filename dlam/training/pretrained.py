@@ -102,7 +102,8 @@ def load_pretrained(path: str | os.PathLike, *, device: torch.device | str = "cp
 
     Args:
         path: a checkpoint directory, a ``checkpoints`` directory or a run output directory (the
-            ``latest`` checkpoint is taken).
+            ``latest`` checkpoint is taken), or a pretrained folder
+            (:func:`~dlam.training.save_pretrained`; loaded with ``Pretrained.from_pretrained``).
 
     Keyword Args:
         device: where to put the modules.
@@ -117,6 +118,10 @@ def load_pretrained(path: str | os.PathLike, *, device: torch.device | str = "cp
         >>> pre = load_pretrained("runs/pretrain/dlam-seed0")  # doctest: +SKIP
         >>> loc, log_var = pre.encoder(source, target)  # doctest: +SKIP
     """
+    from dlam.training.pretrained_folder import is_pretrained_folder
+
+    if is_pretrained_folder(path):
+        return Pretrained.from_pretrained(path, device=device)
     directory, description = read_checkpoint_config(path)
     try:
         variant = get_variant(description["variant"]).name

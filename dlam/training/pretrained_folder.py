@@ -59,6 +59,7 @@ __all__ = [
     "PRETRAINED_VERSION",
     "PretrainedFolderError",
     "from_pretrained",
+    "is_pretrained_folder",
     "read_pretrained_config",
     "save_pretrained",
 ]
@@ -385,6 +386,17 @@ def save_pretrained(
 
 
 # -- reading -----------------------------------------------------------------------------------
+
+
+def is_pretrained_folder(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a directory whose ``config.json`` has the pretrained-folder format
+    (nothing else is checked; :func:`read_pretrained_config` checks the rest)."""
+    config_file = Path(path) / CONFIG_FILE
+    try:
+        config = json.loads(config_file.read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(config, dict) and config.get("format") == PRETRAINED_FORMAT
 
 
 def read_pretrained_config(

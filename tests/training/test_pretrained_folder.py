@@ -224,6 +224,20 @@ class TestPolicyFolder:
         assert "action-only" in card and "- variant: `policy`" in card and "- data: not" in card
 
 
+class TestLoadersTakeFolders:
+    def test_load_pretrained_and_load_policy_read_folders(self, tmp_path):
+        encoder = pretrained_checkpoint(tmp_path / "run").save_pretrained(tmp_path / "enc")
+        policy = policy_checkpoint(tmp_path / "prun").save_pretrained(tmp_path / "pol")
+        pre = load_pretrained(encoder)
+        assert isinstance(pre, Pretrained) and (pre.path, pre.step) == (encoder, 12)
+        loaded = load_policy(policy)
+        assert isinstance(loaded, LoadedPolicy) and (loaded.path, loaded.step) == (policy, 7)
+        with pytest.raises(PretrainedFolderError, match="holds a dlam policy"):
+            load_pretrained(policy)
+        with pytest.raises(PretrainedFolderError, match="holds a dlam encoder"):
+            load_policy(encoder)
+
+
 class TestRefusals:
     def test_wrong_kind(self, tmp_path):
         folder = pretrained_checkpoint(tmp_path / "run").save_pretrained(tmp_path / "enc")
