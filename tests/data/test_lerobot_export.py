@@ -60,12 +60,13 @@ def _import(src, dst):
 def _assert_same_episodes(a, b) -> None:
     assert b.cameras == a.cameras and b.fps == a.fps and b.resolution == a.resolution
     for x, y in zip(a.episodes, b.episodes, strict=True):
-        assert (y.start, y.length, y.task, y.instruction, y.success) == (
+        assert (y.start, y.length, y.task, y.instruction, y.success, y.split) == (
             x.start,
             x.length,
             x.task,
             x.instruction,
             x.success,
+            x.split,
         )
     assert torch.equal(b.actions, a.actions) and torch.equal(b.states, a.states)
     assert torch.equal(b.data["step"], a.data["step"])
