@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-from dlam.data import EpisodeDatasetWriter, export_lerobot, import_lerobot, lerobot, load_dataset
-from dlam.data.lerobot import LEROBOT_EXPORT_VERSION, main
+from dlam.data import EpisodeDatasetWriter, export_lerobot, import_lerobot, load_dataset
+from dlam.data.lerobot import LEROBOT_EXPORT_VERSION, main, writer
 
 pq = pytest.importorskip("pyarrow.parquet", reason="LeRobot parquet files need pyarrow")
 
@@ -152,7 +152,7 @@ class TestExportLeRobot:
         def fail(*args, **kwargs):
             raise OSError("disk full")
 
-        monkeypatch.setattr(lerobot, "_write_episode_video", fail)
+        monkeypatch.setattr(writer, "_write_episode_video", fail)
         with pytest.raises(OSError, match="disk full"):
             export_lerobot(dataset.path, tmp_path / "lr")
         assert sorted(p.name for p in tmp_path.iterdir()) == ["dlam"]
