@@ -7,8 +7,9 @@ import pytest
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
+from torchrl.collectors import Collector
 from torchrl.data import Bounded, Composite, Unbounded
-from torchrl.envs import EnvBase, InitTracker, TransformedEnv
+from torchrl.envs import EnvBase, InitTracker, SerialEnv, TransformedEnv
 
 from dlam.keys import ACTION_CHUNK_KEY
 from dlam.modules import ChunkExecutor, chunk_executor
@@ -17,29 +18,34 @@ HORIZON, ACTION_DIM = 4, 3
 
 
 class TaggingActor(TensorDictModuleBase):
-    """Writes chunks ``[H, 3]`` whose step ``h`` is ``(observed episode id, call index, h)``."""
+    """Writes chunks ``[*B, H, 3]`` whose step ``h`` is ``(observation, call index, h)`` (the
+    observation tells the env and episode the chunk was made in); records the batch size of
+    every call in ``batches``."""
 
     def __init__(self) -> None:
         super().__init__()
         self.in_keys, self.out_keys = ["observation"], [ACTION_CHUNK_KEY]
         self.calls = 0
+        self.batches: list[tuple[int, ...]] = []
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        steps = torch.arange(HORIZON, dtype=torch.float32)
-        episode = tensordict["observation"][0].expand(HORIZON)
-        call = torch.full((HORIZON,), float(self.calls))
-        tensordict.set(ACTION_CHUNK_KEY, torch.stack([episode, call, steps], dim=-1))
+        batch = tensordict.batch_size
+        steps = torch.arange(HORIZON, dtype=torch.float32).expand(*batch, HORIZON)
+        observed = tensordict["observation"][..., :1].expand(*batch, HORIZON)
+        call = torch.full((*batch, HORIZON), float(self.calls))
+        tensordict.set(ACTION_CHUNK_KEY, torch.stack([observed, call, steps], dim=-1))
         self.calls += 1
+        self.batches.append(tuple(batch))
         return tensordict
 
 
 class EpisodeCounterEnv(EnvBase):
-    """Observes the index of its current episode (counted from 0 at the first reset); an
-    episode is done after ``length`` steps."""
+    """Observes ``offset`` + the index of its current episode (counted from 0 at the first
+    reset); an episode is done after ``length`` steps."""
 
-    def __init__(self, length: int) -> None:
+    def __init__(self, length: int, offset: int = 0) -> None:
         super().__init__(batch_size=torch.Size([]))
-        self.length = length
+        self.length, self.offset = length, offset
         self.episode, self.t = -1, 0
         self.observation_spec = Composite(observation=Unbounded(shape=(1,)))
         self.action_spec = Bounded(-1e6, 1e6, shape=(ACTION_DIM,))
@@ -47,14 +53,14 @@ class EpisodeCounterEnv(EnvBase):
 
     def _reset(self, tensordict: TensorDictBase | None) -> TensorDict:
         self.episode, self.t = self.episode + 1, 0
-        return TensorDict({"observation": torch.tensor([float(self.episode)])})
+        return TensorDict({"observation": torch.tensor([float(self.offset + self.episode)])})
 
     def _step(self, tensordict: TensorDictBase) -> TensorDict:
         self.t += 1
         done = torch.tensor([self.t >= self.length])
         return TensorDict(
             {
-                "observation": torch.tensor([float(self.episode)]),
+                "observation": torch.tensor([float(self.offset + self.episode)]),
                 "reward": torch.zeros(1),
                 "done": done,
                 "terminated": done.clone(),
@@ -72,6 +78,49 @@ def make_env(length: int) -> TransformedEnv:
 def tags(rollout: TensorDictBase) -> list[tuple[int, int, int]]:
     """``(episode the chunk was made in, actor call, chunk step)`` of every executed action."""
     return [tuple(int(v) for v in action) for action in rollout["action"]]
+
+
+#: Two envs whose episodes end at different steps (5 and 2 steps; env 1 observes 100 + its
+#: episode), executed with ``replan_every`` 3.
+LENGTHS, OFFSETS, REPLAN, STEPS = (5, 2), (0, 100), 3, 10
+
+
+def make_batched_env() -> TransformedEnv:
+    makers = [
+        lambda length=length, offset=offset: EpisodeCounterEnv(length, offset)
+        for length, offset in zip(LENGTHS, OFFSETS, strict=True)
+    ]
+    return TransformedEnv(SerialEnv(2, makers), InitTracker())
+
+
+def expected_batched_tags() -> tuple[list[list[tuple[int, int]]], list[tuple[int, ...]]]:
+    """Per env, ``(observation, chunk step)`` of each of ``STEPS`` executed actions, and the
+    batch size of every actor call, for envs that each re-plan at their own resets and after
+    ``REPLAN`` of their own steps: at step ``t`` env ``i`` is ``t % L_i`` steps into episode
+    ``t // L_i``, and ``(t % L_i) % REPLAN`` steps into its chunk."""
+    per_env = [
+        [(offset + t // length, (t % length) % REPLAN) for t in range(STEPS)]
+        for length, offset in zip(LENGTHS, OFFSETS, strict=True)
+    ]
+    replanning = [sum(steps[t][1] == 0 for steps in per_env) for t in range(STEPS)]
+    return per_env, [(n,) for n in replanning if n]
+
+
+def check_batched_actions(
+    actions: torch.Tensor, actor: TaggingActor, *, probe_calls: int = 0
+) -> None:
+    """``actions [2, STEPS, 3]``: each env's actions come from chunks made from its own
+    observation after its latest reset, at the chunk step it has reached; a chunk that an env
+    keeps executing is the one it was given (one call index per chunk). The actor is called on
+    the re-planning envs only, after ``probe_calls`` calls made before the rollout."""
+    per_env, batches = expected_batched_tags()
+    for env, expected in enumerate(per_env):
+        got = [(int(a[0]), int(a[2])) for a in actions[env]]
+        assert got == expected, f"env {env}"
+        calls = [int(a[1]) for a in actions[env]]
+        for t in range(1, STEPS):
+            assert (calls[t] == calls[t - 1]) == (expected[t][1] > 0), f"env {env} step {t}"
+    assert actor.batches[probe_calls:] == batches
 
 
 class TestChunkExecutor:
@@ -101,6 +150,50 @@ class TestChunkExecutor:
         policy = chunk_executor(TaggingActor(), horizon=HORIZON, replan_every=3)
         rollout = make_env(2).rollout(5, policy, break_when_any_done=False)
         assert tags(rollout) == [(0, 0, 0), (0, 0, 1), (1, 1, 0), (1, 1, 1), (2, 2, 0)]
+
+    def test_batched_envs_replan_at_their_own_resets(self):
+        """SerialEnv of two envs resetting at different steps (env 1 every 2 steps, env 0 every
+        5): only the env at a reset re-plans; the other keeps executing its queued chunk."""
+        actor = TaggingActor()
+        policy = chunk_executor(actor, horizon=HORIZON, replan_every=REPLAN)
+        env = make_batched_env()
+        rollout = env.rollout(STEPS, policy, break_when_any_done=False)
+        env.close()
+        assert rollout["action"].shape == (2, STEPS, ACTION_DIM)
+        check_batched_actions(rollout["action"], actor)
+        # the chunk recorded at a step is the one the env executes from
+        chunks, actions = rollout[ACTION_CHUNK_KEY], rollout["action"]
+        steps = actions[..., 2].long()
+        torch.testing.assert_close(
+            chunks.gather(-2, steps[..., None, None].expand(-1, -1, 1, ACTION_DIM)).squeeze(-2),
+            actions,
+        )
+
+    def test_collector_with_two_envs(self):
+        actor = TaggingActor()
+        policy = chunk_executor(actor, horizon=HORIZON, replan_every=REPLAN)
+        collector = Collector(
+            make_batched_env(), policy, frames_per_batch=2 * STEPS, total_frames=2 * STEPS
+        )
+        batches = list(collector)
+        collector.shutdown()
+        assert len(batches) == 1 and batches[0]["action"].shape == (2, STEPS, ACTION_DIM)
+        # the Collector runs the policy once at construction to learn its output keys
+        check_batched_actions(batches[0]["action"], actor, probe_calls=1)
+
+    def test_refuses_another_batch_mid_episode(self):
+        policy = chunk_executor(TaggingActor(), horizon=HORIZON, replan_every=REPLAN)
+        td = TensorDict(
+            {"observation": torch.zeros(2, 1), "is_init": torch.ones(2, 1, dtype=bool)}, [2]
+        )
+        policy(td)
+        td3 = TensorDict(
+            {"observation": torch.zeros(3, 1), "is_init": torch.zeros(3, 1, dtype=bool)}, [3]
+        )
+        with pytest.raises(ValueError, match=r"queues chunks of batch \(2,\); got batch \(3,\)"):
+            policy(td3)
+        td3["is_init"][:] = True
+        assert policy(td3)["action"].shape == (3, ACTION_DIM)
 
     def test_reset_forgets_the_queue(self):
         actor = TaggingActor()
