@@ -120,7 +120,12 @@ class FlowMatchingLoss(LossModule):
 
     Args:
         actor: a :class:`FlowVelocityModel` (the :class:`~dlam.modules.FlowMatchingActor`); its
-            ``latent_views`` decide which latent streams are trained (none: action-only).
+            ``latent_views`` decide which latent streams are trained (none: action-only). The
+            images, instruction and state are read through the actor (``actor.condition``), so
+            from the actor's keys (:meth:`FlowMatchingActor.set_keys
+            <dlam.modules.FlowMatchingActor.set_keys>`); they lead :attr:`in_keys`. The target
+            chunk is read from the actor's ``tensor_keys.action_chunk`` when it has one (the
+            key it writes its chunks to) unless :meth:`set_keys` names another.
 
     Keyword Args:
         action_coef (float): λ_u. Defaults to 1.
@@ -173,6 +178,9 @@ class FlowMatchingLoss(LossModule):
             raise ValueError(f"time_min must be in [0, 1), got {time_min}")
         self.actor = actor
         self.latent_views = tuple(actor.latent_views)
+        actor_chunk = getattr(getattr(actor, "tensor_keys", None), "action_chunk", None)
+        if actor_chunk is not None:
+            self.set_keys(action_chunk=actor_chunk)
         if isinstance(latent_coef, Mapping):
             missing = sorted(set(self.latent_views) - set(latent_coef))
             extra = sorted(set(latent_coef) - set(self.latent_views))
@@ -198,8 +206,15 @@ class FlowMatchingLoss(LossModule):
 
     @property
     def in_keys(self) -> list[NestedKey]:
+        """The actor's in_keys (the conditioning), then the target chunk, its padding mask and
+        every latent view's target."""
         keys = self.tensor_keys
-        return [keys.action_chunk, keys.action_is_pad, *map(self.latent_key, self.latent_views)]
+        return [
+            *getattr(self.actor, "in_keys", ()),
+            keys.action_chunk,
+            keys.action_is_pad,
+            *map(self.latent_key, self.latent_views),
+        ]
 
     @property
     def out_keys(self) -> list[str]:

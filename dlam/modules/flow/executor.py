@@ -43,8 +43,9 @@ class ChunkExecutor(TensorDictModuleBase):
         replan_every: executed actions between actor calls, in ``[1, H]``.
         action_key: where the executed action goes. Defaults to ``"action"``.
         init_key: the reset flag ``[*B, 1]``. Defaults to ``"is_init"``.
-        chunk_key: the actor's action chunk ``[*B, H, A]``. Defaults to
-            ``("vla_action", "chunk")``.
+        chunk_key: the actor's action chunk ``[*B, H, A]``. Defaults to the actor's
+            ``tensor_keys.action_chunk`` when it has one (:meth:`FlowMatchingActor.set_keys
+            <dlam.modules.FlowMatchingActor.set_keys>`), else ``("vla_action", "chunk")``.
 
     Raises:
         ValueError: ``replan_every`` below 1, or (forward) above the chunk length, or (forward) a
@@ -60,13 +61,16 @@ class ChunkExecutor(TensorDictModuleBase):
         replan_every: int,
         action_key: NestedKey = "action",
         init_key: NestedKey = "is_init",
-        chunk_key: NestedKey = ACTION_CHUNK_KEY,
+        chunk_key: NestedKey | None = None,
     ) -> None:
         super().__init__()
         if replan_every < 1:
             raise ValueError(f"replan_every must be >= 1, got {replan_every}")
         self.actor = actor
         self.replan_every = replan_every
+        if chunk_key is None:
+            actor_keys = getattr(actor, "tensor_keys", None)
+            chunk_key = getattr(actor_keys, "action_chunk", ACTION_CHUNK_KEY)
         self.action_key, self.init_key, self.chunk_key = action_key, init_key, chunk_key
         self.in_keys = [*actor.in_keys, init_key]
         self.out_keys = [*actor.out_keys, action_key]

@@ -23,7 +23,8 @@ normalised inside :meth:`FlowMatchingActor.condition`, training targets pass thr
 returned (then clamped to ``action_clip``), so every key below is in the data's units. The
 statistics are buffers of :attr:`FlowMatchingActor.normalizer` (in the weights file).
 
-Keys (batch ``[B]``; an unbatched input is accepted and answered unbatched)::
+Keys (batch ``[B]``; an unbatched input is accepted and answered unbatched), the defaults of
+:class:`FlowMatchingActor._AcceptedKeys` (change them with :meth:`FlowMatchingActor.set_keys`)::
 
     in:  ("observation", "image", <view>)   uint8 [B, 3, H, W]   every view
          language_instruction               str / NonTensorStack of B str
@@ -36,13 +37,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass, fields
 
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
 from torch import nn
 
-from dlam.keys import ACTION_CHUNK_KEY, INSTRUCTION_KEY, STATE_KEY, generated_latent_key, image_key
+from dlam.keys import ACTION_CHUNK_KEY, IMAGE_KEY, INSTRUCTION_KEY, STATE_KEY
 from dlam.modules.flow.config import FlowActorConfig
 from dlam.modules.flow.inference import (
     KeyValueCache,
@@ -101,6 +104,13 @@ def block_causal_mask(
     return torch.where(query < 0, is_cond_key, is_cond_key | (chunk & (key >= 0)))
 
 
+def _view_key(keys: NestedKey | Mapping[str, NestedKey], view: str) -> NestedKey:
+    """``keys[view]`` for a per-view mapping, else ``(*keys, view)`` under the root ``keys``."""
+    if isinstance(keys, Mapping):
+        return keys[view]
+    return (*keys, view) if isinstance(keys, tuple) else (keys, view)
+
+
 def time_embedding(tau: torch.Tensor, width: int) -> torch.Tensor:
     """Sinusoidal embedding of ``τ [B]`` in [0, 1] → ``[B, width]`` (periods 4e-3 … 4)."""
     half = width // 2
@@ -111,7 +121,8 @@ def time_embedding(tau: torch.Tensor, width: int) -> torch.Tensor:
 
 
 class FlowMatchingActor(TensorDictModuleBase):
-    """The flow-matching policy as a TensorDict module (see the module docstring for its keys).
+    """The flow-matching policy as a TensorDict module (see the module docstring for its keys;
+    :meth:`set_keys` renames them, as :class:`torchrl.modules.vla.VLAWrapperBase` does).
 
     Args:
         config (FlowActorConfig): sizes and choices.
@@ -132,17 +143,46 @@ class FlowMatchingActor(TensorDictModuleBase):
         >>> td.set_non_tensor("language_instruction", "reach the goal")  # doctest: +SKIP
         >>> actor(td)["vla_action", "chunk"].shape  # doctest: +SKIP
         torch.Size([3, 5, 4])
+        >>> actor.set_keys(image={"corner2": "pixels"}, action_chunk="action_chunk").in_keys
+        ['pixels', 'language_instruction']
     """
+
+    @dataclass
+    class _AcceptedKeys:
+        """Configurable keys (``set_keys(name=None)`` restores a default).
+
+        Attributes:
+            image (NestedKey or mapping of view to NestedKey): the frames ``uint8 [B, 3, H, W]``
+                of every view: a root, view ``v`` read from ``(*image, v)``, or one key per view
+                (``{view: key}``, naming every view). Defaults to ``("observation", "image")``.
+            state (NestedKey): the state ``float [B, S]`` (read when ``state_dim`` is set).
+                Defaults to ``("observation", "state")``.
+            instruction (NestedKey): the instruction (str / NonTensorStack of B str). Defaults to
+                ``"language_instruction"``.
+            action_chunk (NestedKey): the generated action chunk ``float [B, H, A]``. Defaults
+                to ``("vla_action", "chunk")``.
+            generated_latent (NestedKey or mapping of view to NestedKey): the generated
+                latent-mean chunk ``float [B, H, K, d]`` of every latent view: a root (view
+                ``v`` written to ``(*generated_latent, v)``) or one key per latent view.
+                Defaults to ``("vla_action", "latent")``.
+        """
+
+        image: NestedKey | Mapping[str, NestedKey] = IMAGE_KEY
+        state: NestedKey = STATE_KEY
+        instruction: NestedKey = INSTRUCTION_KEY
+        action_chunk: NestedKey = ACTION_CHUNK_KEY
+        # the root of dlam.keys.generated_latent_key
+        generated_latent: NestedKey | Mapping[str, NestedKey] = (ACTION_CHUNK_KEY[0], "latent")
+
+    default_keys = _AcceptedKeys
 
     def __init__(self, config: FlowActorConfig) -> None:
         super().__init__()
         self.config = config
         cfg = config
         self.latent_views = cfg.latent_views
-        self.in_keys = [*(image_key(v) for v in cfg.views), INSTRUCTION_KEY] + (
-            [STATE_KEY] if cfg.state_dim else []
-        )
-        self.out_keys = [ACTION_CHUNK_KEY, *(generated_latent_key(v) for v in cfg.latent_views)]
+        self._tensor_keys = self._AcceptedKeys()
+        self._update_keys()
         width = cfg.width
         self.image_encoders = nn.ModuleDict(
             {
@@ -172,6 +212,66 @@ class FlowMatchingActor(TensorDictModuleBase):
         self.time_mlp = nn.Sequential(nn.Linear(width, width), nn.SiLU(), nn.Linear(width, width))
         self.transformer = Transformer(width, cfg.depth, cfg.num_heads, mlp_ratio=cfg.mlp_ratio)
         self.normalizer = Normalizer(self.feature_shapes, mode=cfg.normalization)
+
+    # -- keys ---------------------------------------------------------------------------------
+
+    @property
+    def tensor_keys(self) -> _AcceptedKeys:
+        """The keys in use (:class:`_AcceptedKeys`)."""
+        return self._tensor_keys
+
+    def set_keys(self, **kwargs: NestedKey | Mapping[str, NestedKey] | None) -> FlowMatchingActor:
+        """Rename keys: each keyword is a field of :class:`_AcceptedKeys`; ``None`` restores
+        its default. ``in_keys`` and ``out_keys`` follow.
+
+        Returns:
+            ``self``.
+
+        Raises:
+            ValueError: an unknown name (the message lists the accepted ones), or a per-view
+                mapping that misses or adds views (``image``: the config's ``views``;
+                ``generated_latent``: its ``latent_views``).
+        """
+        accepted = [f.name for f in fields(self._AcceptedKeys)]
+        defaults = self._AcceptedKeys()
+        for name, value in kwargs.items():
+            if name not in accepted:
+                raise ValueError(f"{name!r} is not an accepted key; accepted keys are {accepted}")
+            if value is None:
+                value = getattr(defaults, name)
+            views = {"image": self.config.views, "generated_latent": self.latent_views}.get(name)
+            if isinstance(value, Mapping):
+                if views is None:
+                    raise ValueError(f"{name!r} takes one key, got the mapping {dict(value)}")
+                missing = [v for v in views if v not in value]
+                extra = sorted(set(value) - set(views))
+                if missing or extra:
+                    raise ValueError(
+                        f"{name!r} maps views {sorted(value)}; expected {list(views)} "
+                        f"(missing {missing}, unknown {extra})"
+                    )
+                value = dict(value)
+            setattr(self._tensor_keys, name, value)
+        self._update_keys()
+        return self
+
+    def image_key(self, view: str) -> NestedKey:
+        """Where the frames of ``view`` are read."""
+        return _view_key(self._tensor_keys.image, view)
+
+    def generated_latent_key(self, view: str) -> NestedKey:
+        """Where the generated latent chunk of latent view ``view`` is written."""
+        return _view_key(self._tensor_keys.generated_latent, view)
+
+    def _update_keys(self) -> None:
+        keys = self._tensor_keys
+        self.in_keys = [*(self.image_key(v) for v in self.config.views), keys.instruction] + (
+            [keys.state] if self.config.state_dim else []
+        )
+        self.out_keys = [
+            keys.action_chunk,
+            *(self.generated_latent_key(v) for v in self.latent_views),
+        ]
 
     @property
     def feature_shapes(self) -> dict[str, tuple[int, ...]]:
@@ -205,28 +305,28 @@ class FlowMatchingActor(TensorDictModuleBase):
     def condition(self, tensordict: TensorDictBase) -> torch.Tensor:
         """Conditioning tokens ``[B, Nc, width]`` of a batched tensordict ``[B]``."""
         tokens = []
+        keys = self._tensor_keys
         for i, (view, encoder) in enumerate(self.image_encoders.items()):
-            frames = tensordict.get(image_key(view), default=None)
+            key = self.image_key(view)
+            frames = tensordict.get(key, default=None)
             if frames is None:
-                raise KeyError(
-                    f"FlowMatchingActor needs the image of view {view!r} at {image_key(view)!r}"
-                )
+                raise KeyError(f"FlowMatchingActor needs the image of view {view!r} at {key!r}")
             if frames.ndim != 4 or frames.shape[-2:] != (self.config.image_size,) * 2:
                 raise ValueError(
-                    f"{image_key(view)!r} has shape {tuple(frames.shape)}; expected "
+                    f"{key!r} has shape {tuple(frames.shape)}; expected "
                     f"[B, 3, {self.config.image_size}, {self.config.image_size}]"
                 )
             tokens.append(encoder(frames) + self.view_embed[i])
         batch = tokens[0].shape[0]
-        value = tensordict.get(INSTRUCTION_KEY, default=None)
+        value = tensordict.get(keys.instruction, default=None)
         if value is None:
-            raise KeyError(f"FlowMatchingActor needs {INSTRUCTION_KEY!r}")
+            raise KeyError(f"FlowMatchingActor needs {keys.instruction!r}")
         tokens.append(self.instruction(instruction_list(value, batch)))
         if self.state_proj is not None:
-            state = tensordict.get(STATE_KEY, default=None)
+            state = tensordict.get(keys.state, default=None)
             if state is None or state.shape[-1] != self.config.state_dim:
                 got = None if state is None else tuple(state.shape)
-                raise ValueError(f"{STATE_KEY!r} must be [B, {self.config.state_dim}]; got {got}")
+                raise ValueError(f"{keys.state!r} must be [B, {self.config.state_dim}]; got {got}")
             state = self.normalizer.normalize(STATE_FEATURE, state.float())
             tokens.append(self.state_proj(state).unsqueeze(1))
         dtype = tokens[0].dtype
@@ -419,7 +519,7 @@ class FlowMatchingActor(TensorDictModuleBase):
         action, latents = self.generate(source)
         if unbatched:
             action, latents = action[0], {v: z[0] for v, z in latents.items()}
-        tensordict.set(ACTION_CHUNK_KEY, action)
+        tensordict.set(self._tensor_keys.action_chunk, action)
         for view, z in latents.items():
-            tensordict.set(generated_latent_key(view), z)
+            tensordict.set(self.generated_latent_key(view), z)
         return tensordict
