@@ -271,8 +271,7 @@ def main(
     fixed = buffer.sample()
 
     def objective(batch: TensorDictBase) -> torch.Tensor:
-        out = loss(batch)
-        return sum(value for name, value in out.items() if name.startswith("loss_"))
+        return DLAMLoss.total(loss(batch))  # the sum of the (pre-weighted) loss_* entries
 
     with torch.no_grad():
         before = objective(fixed.clone()).item()
@@ -315,8 +314,7 @@ def main(
     flow_losses = []
     for _ in range(flow_steps):
         sample = label(windows[torch.randint(windows.shape[0], (batch_size,))])
-        out = flow_loss(sample)
-        total = sum(value for name, value in out.items() if name.startswith("loss_"))
+        total = DLAMLoss.total(flow_loss(sample))  # any dlam loss: the sum of its loss_* entries
         optimizer.zero_grad()
         total.backward()
         optimizer.step()

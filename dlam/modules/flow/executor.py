@@ -114,7 +114,7 @@ class ChunkExecutor(TensorDictModuleBase):
         if bool(replan.all()):
             # the actor writes its outputs into ``tensordict`` itself
             self._queue = self._plan(tensordict)
-            self._used = torch.zeros(tensordict.batch_size, dtype=torch.long)
+            self._used = torch.zeros_like(replan, dtype=torch.long)
         else:
             if bool(replan.any()):
                 # out of place: earlier steps' tensordicts hold the old queue's tensors
