@@ -43,6 +43,16 @@ def fake_cpu(monkeypatch: pytest.MonkeyPatch):
 
 
 @pytest.fixture
+def one_thread():
+    """Torch on one thread for the test (the 2 shared cores are contended: two spinning OpenMP
+    threads run several times slower than one)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+@pytest.fixture
 def tiny_config() -> ModelConfig:
     return ModelConfig(**TINY_MODEL_SIZES)
 

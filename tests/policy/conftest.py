@@ -5,19 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-import torch
 from policy_helpers import save_pretrained, write_tiny_dataset
 
 from dlam.data import EpisodeDataset
 
 
 @pytest.fixture(autouse=True)
-def _one_thread():
-    # the 2 shared cores are contended: one thread is ~100x faster than two here
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+def _one_thread(one_thread) -> None:
+    """Every policy test on one thread (``one_thread`` of tests/conftest.py)."""
 
 
 @pytest.fixture
