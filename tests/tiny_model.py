@@ -10,3 +10,21 @@ TINY_MODEL_SIZES = dict(
     num_latents=2,
     latent_dim=4,
 )
+
+
+def randomise_decoder_output(decoder, seed: int = 0):
+    """Give ``decoder`` (a :class:`~dlam.modules.SourceConditionedDecoder`) an output that
+    depends on what it reads, and return it.
+
+    The library starts the output layer at zero weights and bias 0.5, so an untrained decoder
+    returns 0.5 whatever its source and means: a test of what the decoder reads would pass
+    whatever it read. This redraws the output weights from a fixed-seed normal (the library's
+    initialisation is left alone).
+    """
+    import torch
+
+    weight = decoder.to_pixels.weight
+    generator = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        weight.copy_(torch.randn(weight.shape, generator=generator) / weight.shape[1] ** 0.5)
+    return decoder

@@ -2,6 +2,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule, TensorDictSequential
+from tiny_model import randomise_decoder_output
 
 from dlam.keys import loc_key, log_var_key, recon_key
 from dlam.modules import (
@@ -98,13 +99,22 @@ class TestModel:
 
     def test_decoder_sees_only_source_and_mean(self, tiny_config):
         encoder, decoder = build_model(tiny_config, "dlam")
-        td = TensorDict({"pixels": torch.rand(2, 3, 3, 16, 16)}, [2])
-        TripletEncoder(encoder)(td)
-        before = TripletDecoder(decoder)(td.clone())[recon_key("ab")]
-        td[log_var_key("ab")] = td[log_var_key("ab")] + 5.0  # the log-variance must not matter
-        td["pixels"][:, 1] = torch.rand(2, 3, 16, 16)  # nor the target frame
-        after = TripletDecoder(decoder)(td)[recon_key("ab")]
-        torch.testing.assert_close(before, after)
+        randomise_decoder_output(decoder)  # the zero-initialised output hides what it reads
+        module = TripletDecoder(decoder)
+        td = TripletEncoder(encoder)(TensorDict({"pixels": torch.rand(2, 3, 3, 16, 16)}, [2]))
+        before = module(td.clone())[recon_key("ab")]
+        # neither the log-variance nor the target frame (b) may matter
+        other = td.clone()
+        other[log_var_key("ab")] = other[log_var_key("ab")] + 5.0
+        other["pixels"][:, 1] = torch.rand(2, 3, 16, 16)
+        torch.testing.assert_close(module(other)[recon_key("ab")], before)
+        # the source frame (a) and the mean do
+        other = td.clone()
+        other["pixels"][:, 0] = torch.rand(2, 3, 16, 16)
+        assert (module(other)[recon_key("ab")] - before).abs().amax() > 1e-3
+        other = td.clone()
+        other[loc_key("ab")] = other[loc_key("ab")] + torch.randn(2, 2, 4)
+        assert (module(other)[recon_key("ab")] - before).abs().amax() > 1e-3
 
     def test_paper_preset_sizes(self):
         cfg = MODEL_PRESETS["paper"]

@@ -1,6 +1,7 @@
 import pytest
 import torch
 from tensordict import TensorDict
+from tiny_model import randomise_decoder_output
 
 from dlam.keys import loc_key, log_var_key
 from dlam.modules import build_model
@@ -57,8 +58,15 @@ def test_weighted_entries_match_component_coefficients(tiny_config):
 
 def test_gradients_reach_encoder_decoder_and_rho(tiny_config):
     enc, dec = build_model(tiny_config, "dlam")
+    randomise_decoder_output(dec)  # the zero-initialised output passes no gradient back
     loss = DLAMLoss(enc, dec, variant="dlam")
-    loss.total(loss(batch())).backward()
+    out = loss(batch())
+    # the reconstruction term alone reaches the encoder, through the decoder's reading of the mean
+    rec_grads = torch.autograd.grad(
+        out["loss_rec"], list(enc.parameters()), retain_graph=True, allow_unused=True
+    )
+    assert sum(float(g.abs().sum()) for g in rec_grads if g is not None) > 0
+    loss.total(out).backward()
     assert all(p.grad is not None for p in enc.parameters())
     assert all(p.grad is not None for p in dec.parameters())
     assert loss.composition.rho_raw.grad is not None

@@ -7,6 +7,7 @@ import torch
 from safetensors.torch import load_model, save_model
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
+from tiny_model import randomise_decoder_output
 from torch import nn
 from torch.utils.flop_counter import FlopCounterMode
 from torchrl.objectives import SoftUpdate
@@ -188,7 +189,9 @@ def _dotted(key: str | tuple[str, ...]) -> str:
 
 class TestKeys:
     def test_set_keys_reads_the_renamed_pixels(self, tiny_config):
-        loss = DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam").eval()
+        encoder, decoder = build_model(tiny_config, "dlam")
+        randomise_decoder_output(decoder)  # else loss_rec is the same whatever is decoded
+        loss = DLAMLoss(encoder, decoder, variant="dlam").eval()
         data = batch()
         reference = loss(data)
         loss.set_keys(pixels="obs")
@@ -199,7 +202,9 @@ class TestKeys:
             loss(data)
 
     def test_set_keys_renames_the_posterior_and_reconstruction_keys(self, tiny_config):
-        loss = DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam").eval()
+        encoder, decoder = build_model(tiny_config, "dlam")
+        randomise_decoder_output(decoder)  # else loss_rec is the same whatever is decoded
+        loss = DLAMLoss(encoder, decoder, variant="dlam").eval()
         data = batch()
         reference = loss(data)
         loss.set_keys(loc_ba=("z", "ba"), recon_ac=("rec", "ac"))
@@ -213,7 +218,9 @@ class TestKeys:
             loss.set_keys(latent="x")
 
     def test_keyword_call_returns_the_out_keys(self, tiny_config):
-        loss = DLAMLoss(*build_model(tiny_config, "dlam"), variant="dlam").eval()
+        encoder, decoder = build_model(tiny_config, "dlam")
+        randomise_decoder_output(decoder)  # else loss_rec is the same whatever is decoded
+        loss = DLAMLoss(encoder, decoder, variant="dlam").eval()
         data = batch()
         values = loss(pixels=data["pixels"])
         reference = loss(data)

@@ -10,6 +10,7 @@ import pytest
 import torch
 from safetensors.torch import save_file
 from tensordict import TensorDict
+from tiny_model import randomise_decoder_output
 
 from dlam.modules import ModelConfig
 from dlam.training import (
@@ -28,8 +29,10 @@ LOSS_OPTIONS = {"comp_coef": 0.05, "rev_coef": 0.05}
 
 
 def save_run(root: Path, config: ModelConfig, step: int = 7, variant: str = "dlam"):
-    """A trained-looking loss (ρ moved off 0) saved as the step-``step`` checkpoint of ``root``."""
+    """A trained-looking loss (ρ moved off 0, a decoder whose output depends on its inputs) saved
+    as the step-``step`` checkpoint of ``root``."""
     loss = make_loss(config, variant, **LOSS_OPTIONS)
+    randomise_decoder_output(loss.decoder, seed=step)
     if variant == "dlam":
         with torch.no_grad():
             loss.composition.rho_raw.fill_(0.37)
@@ -100,7 +103,11 @@ class TestLoadPretrained:
         for a, b in zip(loss.encoder(source, target), pre.encoder(source, target), strict=True):
             assert torch.equal(a, b)
         loc = torch.randn(2, tiny_config.num_latents, tiny_config.latent_dim)
-        assert torch.equal(loss.decoder(source, loc), pre.decoder(source, loc))
+        decoded = pre.decoder(source, loc)
+        assert torch.equal(loss.decoder(source, loc), decoded)
+        # a fresh decoder returns 0.5 everywhere: the restored one must not
+        fresh = make_loss(tiny_config, "dlam", **LOSS_OPTIONS).eval()
+        assert (fresh.decoder(source, loc) - decoded).abs().amax() > 1e-3
         batch = TensorDict({"pixels": torch.rand(2, 3, 3, 16, 16)}, [2])
         expected, actual = loss(batch), pre.loss(batch)
         for key in expected.keys():
