@@ -1,5 +1,5 @@
 """Figures of the evaluation (matplotlib, Agg backend): paper Figure 4 A/B curves, a reconstruction
-strip, and the PCA of held-out means with σ ellipses (Figure 3)."""
+strip and grid, and the PCA of held-out means with σ ellipses (Figure 3)."""
 
 from __future__ import annotations
 
@@ -16,11 +16,14 @@ from matplotlib.patches import Ellipse  # noqa: E402
 from dlam.eval.spans import COPY_SOURCE  # noqa: E402
 
 __all__ = [
+    "GRID_COLUMNS",
     "plot_latent_pca",
     "plot_reconstruction_curves",
+    "plot_reconstruction_grid",
     "plot_reconstruction_strip",
     "plot_relation_curves",
     "projected_ellipses",
+    "reconstruction_grid",
 ]
 
 _REFERENCE_STYLE = {"color": "0.55", "linestyle": ":", "linewidth": 1.5}
@@ -179,7 +182,19 @@ def plot_reconstruction_strip(
             source = examples["source"][w] if r == 0 else None
             cells.append([source] + [examples[row][w, c] for c in range(len(span_labels))])
             labels.append(f"#{w} {names.get(row, row)}")
-    height, width = examples["source"].shape[-2:]
+    return _save_mosaic(cells, ["source", *span_labels], labels, path)
+
+
+def _save_mosaic(
+    cells: list[list[torch.Tensor | None]],
+    column_labels: list[str],
+    row_labels: list[str],
+    path: str | Path,
+    *,
+    title: str = "",
+) -> Path:
+    """Draw :func:`_mosaic` of ``cells`` with a label per column (on top) and per row."""
+    height, width = next(c for row in cells for c in row if c is not None).shape[-2:]
     pad = max(1, height // 16)
     image = _mosaic(cells, pad)
     cell_inches = 0.9
@@ -188,14 +203,93 @@ def plot_reconstruction_strip(
     )
     ax.imshow(image.numpy(), interpolation="nearest")
     ax.set_xticks([c * (width + pad) + width / 2 for c in range(len(cells[0]))])
-    ax.set_xticklabels(["source", *span_labels], fontsize=8)
+    ax.set_xticklabels(column_labels, fontsize=8)
     ax.xaxis.tick_top()
     ax.set_yticks([r * (height + pad) + height / 2 for r in range(len(cells))])
-    ax.set_yticklabels(labels, fontsize=7)
+    ax.set_yticklabels(row_labels, fontsize=7)
     ax.tick_params(length=0)
     for spine in ax.spines.values():
         spine.set_visible(False)
+    if title:
+        ax.set_title(title, fontsize=8, pad=18)
     return _save(fig, path)
+
+
+#: The columns of :func:`reconstruction_grid`: ``{example entry: column label}``.
+GRID_COLUMNS: dict[str, str] = {
+    "source": "source",
+    "target": "target",
+    "direct": "true z",
+    "zero": "z = 0",
+    "shuffled": "other z",
+}
+
+
+def _grid_cells(
+    examples: dict[str, torch.Tensor], columns: tuple[str, ...], span: int, max_windows: int | None
+) -> list[list[torch.Tensor | None]]:
+    missing = [c for c in columns if c not in examples]
+    if missing:
+        raise KeyError(f"the examples lack {missing}; they hold {sorted(examples)}")
+    num = examples["source"].shape[0] if max_windows is None else max_windows
+    num = min(num, examples["source"].shape[0])
+    return [
+        [examples[c][w] if c == "source" else examples[c][w, span] for c in columns]
+        for w in range(num)
+    ]
+
+
+def reconstruction_grid(
+    examples: dict[str, torch.Tensor],
+    *,
+    columns: tuple[str, ...] = tuple(GRID_COLUMNS),
+    span: int = 0,
+    max_windows: int | None = None,
+) -> torch.Tensor:
+    """One row per window, one column per entry of ``columns``, as one image.
+
+    Args:
+        examples: :attr:`~dlam.eval.spans.ReconstructionSweep.examples` (``"source"``
+            ``[E, C, H, W]``, others ``[E, H, C, H, W]``).
+
+    Keyword Args:
+        columns: the entries shown, in order. Defaults to :data:`GRID_COLUMNS` (source | target
+            | decoded with the true z | with z = 0 | with another window's z).
+        span: which span (index into the sweep's spans) of the non-source entries.
+        max_windows: rows shown (``None``: every example window).
+
+    Returns:
+        float ``[H', W', C]`` in [0, 1], white gaps between cells.
+    """
+    cells = _grid_cells(examples, columns, span, max_windows)
+    return _mosaic(cells, max(1, examples["source"].shape[-2] // 16))
+
+
+def plot_reconstruction_grid(
+    examples: dict[str, torch.Tensor],
+    path: str | Path,
+    *,
+    columns: tuple[str, ...] = tuple(GRID_COLUMNS),
+    span: int = 0,
+    max_windows: int | None = None,
+    title: str = "",
+) -> Path:
+    """:func:`reconstruction_grid` drawn with column and row labels, written to ``path`` (PNG).
+
+    Args:
+        examples: as :func:`reconstruction_grid`.
+        path: the PNG to write.
+
+    Keyword Args:
+        columns, span, max_windows: as :func:`reconstruction_grid`.
+        title: figure title.
+
+    Returns:
+        ``path``.
+    """
+    cells = _grid_cells(examples, columns, span, max_windows)
+    labels = [GRID_COLUMNS.get(c, c) for c in columns]
+    return _save_mosaic(cells, labels, [f"#{w}" for w in range(len(cells))], path, title=title)
 
 
 def projected_ellipses(

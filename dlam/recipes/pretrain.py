@@ -15,7 +15,9 @@ Examples::
     python -m dlam.recipes.pretrain model_size=paper trainer.device=cuda trainer.batch_size=128
 
 Outputs under ``output_dir``: ``checkpoints/`` (see :mod:`dlam.training.checkpoint`; load one with
-:func:`dlam.training.load_pretrained`), ``logs/scalars/train/*.csv`` and hydra's ``.hydra/``.
+:func:`dlam.training.load_pretrained`), ``logs/scalars/train/*.csv``, the watch's
+``logs/scalars/watch/*.csv`` and ``logs/images/watch/reconstruction/step_*.png`` (every
+``trainer.eval_every`` steps, :mod:`dlam.training.watch`) and hydra's ``.hydra/``.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from dlam.training import (
     run_directory,
     split_model_group,
 )
+from dlam.training.watch import make_latent_watch
 
 __all__ = ["CONFIG_PATH", "main", "run"]
 
@@ -49,7 +52,7 @@ def run(cfg: DictConfig) -> TrainSummary:
     """Build every part from the composed config, in a fixed order, and train.
 
     Order: trainer settings and process group → threads and seed → model and loss → data stream
-    → optimizer and schedule → checkpoints → trainer (→ resume) → logger → loop.
+    → optimizer and schedule → watched batch → checkpoints → trainer (→ resume) → logger → loop.
     """
     config = OmegaConf.to_container(cfg, resolve=True)
     settings = TrainerConfig.from_dict(config["trainer"])
@@ -74,6 +77,13 @@ def _train(
         world_size=context.world_size,
     )
     optimizer, scheduler = make_optimization(loss, config["optim"], total_steps=settings.steps)
+    watch = make_latent_watch(
+        stream,
+        config["data"],
+        sampler=config.get("sampler"),
+        image_size=model_config.image_size,
+        settings=settings,
+    )
 
     output_dir = Path(config["output_dir"])
     trainer = PretrainTrainer(
@@ -86,6 +96,7 @@ def _train(
         description=checkpoint_description(
             variant=variant, model_config=model_config, loss_options=loss_options, config=config
         ),
+        watch=watch,
         **run_directory(output_dir, config["logger"], keep_checkpoints=settings.keep_checkpoints),
     )
     trainer.start(resume=config["resume"])

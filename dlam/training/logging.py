@@ -2,6 +2,8 @@
 
 Metrics are slash-namespaced (``train/loss_rec``, ``perf/steps_per_s``). The CSV logger writes
 ``<log_dir>/<exp_name>/scalars/<namespace>/<name>.csv`` with one ``step,value`` row per log step.
+Images (:func:`log_image`) go to TensorBoard and W&B as images; the CSV logger has none, its
+callers write PNG files under :func:`csv_image_dir` instead.
 """
 
 from __future__ import annotations
@@ -12,10 +14,13 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import torch
 from torchrl.record.loggers import Logger
 
 __all__ = [
     "LOGGER_BACKENDS",
+    "csv_image_dir",
+    "log_image",
     "logger_resume_state",
     "make_logger",
     "read_csv_scalars",
@@ -129,3 +134,40 @@ def read_csv_scalars(log_dir: str | Path, exp_name: str = "logs") -> dict[str, d
         with path.open() as f:
             out[name] = {int(step): float(value) for step, value in csv.reader(f)}
     return out
+
+
+def csv_image_dir(logger: Logger | None) -> Path | None:
+    """``<log_dir>/<exp_name>/images`` of a CSV logger (next to its ``scalars/``), else ``None``."""
+    if logger is None or type(logger).__name__ != "CSVLogger":
+        return None
+    return Path(logger.experiment.log_dir) / "images"
+
+
+def log_image(logger: Logger | None, name: str, image: torch.Tensor, step: int) -> bool:
+    """Log one image where the backend has images (TensorBoard, W&B).
+
+    TorchRL's loggers have no image call: TensorBoard gets ``add_image`` on its writer, W&B a
+    ``wandb.Image`` through :meth:`~torchrl.record.loggers.Logger.log_metrics` (its step
+    bookkeeping is the scalars').
+
+    Args:
+        logger: the run's logger (``None``: nothing is logged).
+        name: slash-namespaced tag (``watch/reconstruction``).
+        image: float ``[H, W, C]`` in [0, 1].
+        step: the training step.
+
+    Returns:
+        Whether the backend took the image (``False`` for CSV and ``None``: write a PNG instead,
+        see :func:`csv_image_dir`).
+    """
+    kind = type(logger).__name__
+    if kind == "TensorboardLogger":
+        logger.experiment.add_image(name, image.clamp(0, 1), global_step=step, dataformats="HWC")
+        return True
+    if kind == "WandbLogger":
+        import wandb
+
+        pixels = (image.clamp(0, 1) * 255).round().to(torch.uint8).cpu().numpy()
+        logger.log_metrics({name: wandb.Image(pixels)}, step=step)
+        return True
+    return False

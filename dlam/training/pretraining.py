@@ -1,8 +1,11 @@
 """The pretraining loop: :class:`~dlam.training.Trainer` on a :class:`~dlam.objectives.DLAMLoss`.
 
 What pretraining adds to the shared loop: the relation warm-up counter of the loss continues from
-a resumed step, the progress bar shows ρ and σ, throughput counts triplets, and a resume must
-share the model, data and optimiser settings with its checkpoint.
+a resumed step, the progress bar shows ρ and σ, throughput counts triplets, a resume must
+share the model, data and optimiser settings with its checkpoint, and the trainer's ``watch``
+(:class:`~dlam.training.watch.LatentWatch`, built by
+:func:`~dlam.training.watch.make_latent_watch`) shows every ``trainer.eval_every`` steps whether
+the decoder uses the latent.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ class PretrainTrainer(Trainer):
     Keyword Args:
         **kwargs: the keyword arguments of :class:`~dlam.training.Trainer` (``config``,
             ``context``, ``checkpoints``, ``logger``, ``description``, ``log_dir``,
-            ``log_name``); ``variant`` defaults to the loss's variant name, ``name`` to
+            ``log_name``, ``watch``); ``variant`` defaults to the loss's variant name, ``name`` to
             ``"pretrain <variant>"``, ``samples_name`` to ``"triplets"`` and
             ``resume_must_match`` to :data:`RESUME_MUST_MATCH`.
     """

@@ -6,7 +6,10 @@ One step ``s`` (counted from 1) draws this rank's batch of ``s`` from a
 :mod:`dlam.precision` chooses it) and sums its ``loss_*`` entries into the objective,
 backpropagates (DDP averages gradients), clips the global gradient norm, checks every loss entry
 and the gradient norm for NaN/Inf, then updates the weights and the learning rate. Metrics are
-summed on-device and reduced once per ``log_every`` steps.
+summed on-device and reduced once per ``log_every`` steps. Every ``eval_every`` steps rank 0 runs
+the optional watch (:class:`TrainingWatch`; pretraining's is :class:`~dlam.training.watch.
+LatentWatch`) in evaluation mode, without gradients and with the global RNG forked, so that the
+training numbers are those of a run without it.
 
 What differs between the recipes is passed in (the model whose weights are saved, the checkpoint
 variant, the config entries a resume must share, the throughput's unit) or overridden in a
@@ -19,10 +22,11 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -32,7 +36,7 @@ from torchrl.record.loggers import Logger
 from tqdm.auto import tqdm
 
 from dlam.objectives import check_finite_losses
-from dlam.precision import PRECISIONS, resolve_precision
+from dlam.precision import PRECISIONS, Precision, resolve_precision
 from dlam.training.checkpoint import (
     CheckpointError,
     CheckpointManager,
@@ -55,6 +59,7 @@ __all__ = [
     "TrainSummary",
     "Trainer",
     "TrainerConfig",
+    "TrainingWatch",
     "run_directory",
     "sum_loss_terms",
 ]
@@ -105,6 +110,12 @@ class TrainerConfig:
         stop_after: debug: leave the loop after this global step without the final checkpoint,
             as a killed run would (``None``: run to ``steps``).
         progress: show a tqdm progress bar on rank 0.
+        eval_every: steps between evaluations of the trainer's watch (0: never; pretraining's
+            watch decodes a fixed held-out batch, :mod:`dlam.training.watch`; policy training has
+            none, so it ignores this).
+        eval_windows: triplets of the watched batch (at least 2).
+        eval_min_gap_db: the watch's "latent not used" threshold on PSNR(true z) − PSNR(z = 0).
+        eval_patience: evaluations in a row under ``eval_min_gap_db`` before the warning.
     """
 
     steps: int = 20000
@@ -121,13 +132,28 @@ class TrainerConfig:
     nan_check_every: int = 1
     stop_after: int | None = None
     progress: bool = True
+    eval_every: int = 0
+    eval_windows: int = 4
+    eval_min_gap_db: float = 0.5
+    eval_patience: int = 3
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:
             raise ValueError(f"trainer.precision={self.precision!r}; expected one of {PRECISIONS}")
-        for name in ("steps", "batch_size", "checkpoint_every", "log_every", "nan_check_every"):
+        for name in (
+            "steps",
+            "batch_size",
+            "checkpoint_every",
+            "log_every",
+            "nan_check_every",
+            "eval_patience",
+        ):
             if getattr(self, name) < 1:
                 raise ValueError(f"trainer.{name} must be >= 1, got {getattr(self, name)}")
+        if self.eval_every < 0:
+            raise ValueError(f"trainer.eval_every must be >= 0 (0: off), got {self.eval_every}")
+        if self.eval_windows < 2:
+            raise ValueError(f"trainer.eval_windows must be >= 2, got {self.eval_windows}")
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> TrainerConfig:
@@ -145,13 +171,46 @@ class TrainerConfig:
         torch.manual_seed(self.seed)
 
 
+class TrainingWatch(Protocol):
+    """What :class:`Trainer` runs every ``eval_every`` steps on rank 0 (in evaluation mode, under
+    ``torch.no_grad()``, the global RNG forked); its state is saved with the checkpoints."""
+
+    def __call__(
+        self, loss: LossModule, *, step: int, logger: Logger | None, precision: Precision
+    ) -> dict[str, float]:
+        """Evaluate ``loss``'s networks at ``step``, log through ``logger``; the logged scalars."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """What a resumed run needs to continue the watch (JSON-like, in ``trainer.pt``)."""
+        ...
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Continue from a :meth:`state_dict` (``{}`` for checkpoints written without a watch)."""
+        ...
+
+
+@contextmanager
+def _evaluating(module: nn.Module, device: torch.device) -> Iterator[None]:
+    """``module`` in evaluation mode, no gradients, the global RNG (and the device's) forked."""
+    was_training = module.training
+    devices = [device] if device.type == "cuda" else []
+    with torch.random.fork_rng(devices=devices), torch.no_grad():
+        module.eval()
+        try:
+            yield
+        finally:
+            module.train(was_training)
+
+
 @dataclass
 class TrainSummary:
     """What :meth:`Trainer.train` returns.
 
     Attributes:
         step: the last completed step.
-        metrics: the last logged metrics (``train/...``, ``perf/...``).
+        metrics: the last logged metrics (``train/...``, ``perf/...``, and ``watch/...`` of the
+            last evaluation of the watch).
         checkpoint: the newest checkpoint directory (``None`` if none was written).
     """
 
@@ -244,6 +303,7 @@ class Trainer:
         samples_name (str, optional): logs ``perf/<samples_name>_per_s`` (global samples per
             second) when given.
         log_dir, log_name: where a CSV logger writes (to drop rows past a resumed checkpoint).
+        watch (TrainingWatch, optional): run every ``config.eval_every`` steps on rank 0.
     """
 
     def __init__(
@@ -265,8 +325,10 @@ class Trainer:
         samples_name: str | None = None,
         log_dir: str | Path | None = None,
         log_name: str = "logs",
+        watch: TrainingWatch | None = None,
     ) -> None:
         self.loss = loss
+        self.watch = watch
         self.model = loss if model is None else model
         self.optimizer = optimizer
         self.scheduler = scheduler
@@ -400,6 +462,8 @@ class Trainer:
         restore_rng_state(state["rng"])
         self.stream.load_state_dict(state[_DATA_STATE if _DATA_STATE in state else _LEGACY_DATA])
         self.meter.load_state_dict(state["meter"], device=device)
+        if self.watch is not None:
+            self.watch.load_state_dict(state.get("watch", {}))
         self.step = int(state["step"])
         if self.step != step:
             raise CheckpointError(f"{directory}: weights are from step {step}, state {self.step}")
@@ -471,6 +535,7 @@ class Trainer:
             "meter": self.meter.state_dict(),
             "logger": logger_resume_state(self.logger),
             "world_size": self.context.world_size,
+            "watch": self.watch.state_dict() if self.watch is not None else {},
         }
 
     def save(self) -> Path | None:
@@ -490,6 +555,15 @@ class Trainer:
             self.logger.log_metrics(metrics, step=self.step)
         bar.set_postfix(self.progress_postfix(metrics), refresh=False)
 
+    def evaluate(self) -> dict[str, float]:
+        """Run the watch on the current step (rank 0; ``{}`` elsewhere or without a watch)."""
+        if self.watch is None or not self.context.is_main:
+            return {}
+        with _evaluating(self.loss, self.context.device):
+            return self.watch(
+                self.loss, step=self.step, logger=self.logger, precision=self.precision
+            )
+
     # -- the loop -------------------------------------------------------------------------------
 
     def train(self) -> TrainSummary:
@@ -497,6 +571,7 @@ class Trainer:
         cfg = self.config
         self.loss.train()
         last_metrics: dict[str, float] = {}
+        watched: dict[str, float] = {}
         bar = tqdm(
             total=cfg.steps,
             initial=self.step,
@@ -540,6 +615,10 @@ class Trainer:
                         )
                     self._log(last_metrics, bar)
                     tic, tic_step = time.perf_counter(), step
+                if cfg.eval_every and step % cfg.eval_every == 0:
+                    started = time.perf_counter()
+                    watched.update(self.evaluate())
+                    tic += time.perf_counter() - started  # throughput counts training only
                 if step % cfg.checkpoint_every == 0 or step == cfg.steps:
                     self.save()
                 if cfg.stop_after is not None and step >= cfg.stop_after and step < cfg.steps:
@@ -550,7 +629,7 @@ class Trainer:
             if self.logger is not None:
                 self.logger.flush()
         latest = self.checkpoints.latest() if self.checkpoints is not None else None
-        return TrainSummary(self.step, last_metrics, latest)
+        return TrainSummary(self.step, {**last_metrics, **watched}, latest)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(step={self.step}, config={asdict(self.config)})"
