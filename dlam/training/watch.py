@@ -92,9 +92,7 @@ def watch_windows(
             log.info("the watch draws from the training data: %s", err)
     batch = batch_fn(num_windows, step_generator(seed, WATCH_STEP))
     pixels = batch.get(PIXELS_KEY)
-    episodes = (
-        batch.get(EPISODE_KEY) if EPISODE_KEY in batch.keys() else torch.arange(num_windows)
-    )
+    episodes = batch.get(EPISODE_KEY) if EPISODE_KEY in batch.keys() else torch.arange(num_windows)
     return TensorDict({PIXELS_KEY: pixels, EPISODE_KEY: episodes}, [num_windows]), origin
 
 
