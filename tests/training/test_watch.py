@@ -15,6 +15,7 @@ from PIL import Image
 from tensordict import TensorDict
 from tiny_model import TINY_MODEL_SIZES
 
+from dlam.data import EpisodeDatasetWriter, load_dataset
 from dlam.eval import EvalModel, EvalSettings, evaluate, psnr
 from dlam.eval.plots import reconstruction_grid
 from dlam.modules import SourceConditionedDecoder, TransitionOutput
@@ -24,7 +25,7 @@ from dlam.recipes.pretrain import run
 from dlam.training import TrainerConfig, load_pretrained, make_triplet_source, read_csv_scalars
 from dlam.training.data import step_generator
 from dlam.training.logging import log_image
-from dlam.training.watch import LatentWatch
+from dlam.training.watch import LatentWatch, watch_windows
 from dlam.variants import get_variant
 
 #: A 16 px, width-32, one-block model on a small sprite video (as tests/recipes/test_pretrain.py).
@@ -275,3 +276,36 @@ def test_log_image_uses_tensorboard_images_and_declines_csv(tmp_path):
 
     assert not log_image(CSVLogger("logs", log_dir=str(tmp_path)), "x", image, 1)
     assert not log_image(None, "x", image, 1)
+
+
+def write_dataset(path: Path, *, heldout_fraction: float) -> Path:
+    """8 episodes of 12 frames, one camera; every pixel of frame t of episode e holds 16 e + t."""
+    with EpisodeDatasetWriter(
+        path, cameras=["cam"], resolution=8, fps=10, heldout_fraction=heldout_fraction
+    ) as writer:
+        for e in range(8):
+            code = (16 * e + torch.arange(12)).to(torch.uint8)
+            writer.add_episode({"cam": code[:, None, None, None].expand(12, 3, 8, 8)}, task="t")
+    return path
+
+
+@pytest.mark.parametrize(("fraction", "split"), [(0.25, "heldout"), (0.0, "train")])
+def test_windows_come_from_the_heldout_split_when_there_is_one(tmp_path, fraction, split):
+    data = {
+        "source": "dataset",
+        "path": str(write_dataset(tmp_path / "d", heldout_fraction=fraction)),
+    }
+    sampler = {"gaps": 2}
+    stream = make_triplet_source(data, sampler=sampler, image_size=8, batch_size=4, seed=0)
+    watched, origin = watch_windows(
+        stream, data, sampler=sampler, image_size=8, num_windows=6, seed=0
+    )
+    again, _ = watch_windows(stream, data, sampler=sampler, image_size=8, num_windows=6, seed=0)
+    assert torch.equal(watched["pixels"], again["pixels"])  # rebuilt identically (resume)
+    assert origin.startswith("held-out" if split == "heldout" else "training data")
+    code = watched["pixels"][:, :, 0, 0, 0].long()  # [W, 3]: 16 e + t
+    episodes = code[:, 0] // 16
+    assert torch.equal(watched["episode"], episodes)
+    assert torch.equal(code[:, 1] - code[:, 0], torch.full((6,), 2))  # a, a + k, a + 2k
+    expected = set(load_dataset(data["path"]).split(split).tolist())
+    assert set(episodes.tolist()) <= expected
