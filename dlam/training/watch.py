@@ -138,8 +138,8 @@ class LatentWatch:
             bands={},
         )
         self.origin = origin
-        #: the steps of the current run of evaluations under ``min_gap_db`` (resumed with the run)
-        self.low_steps: list[int] = []
+        #: evaluations in a row under ``min_gap_db``, the step of the first (resumed with the run)
+        self.low_count, self.low_since = 0, None
 
     def measure(self, model: EvalModel) -> tuple[dict[str, float], torch.Tensor]:
         """The gaps and PSNRs of ``model`` on the windows, and their reconstruction grid.
@@ -212,27 +212,32 @@ class LatentWatch:
 
     def _check(self, gap_zero_db: float, step: int) -> None:
         if not gap_zero_db >= self.min_gap_db:  # NaN counts as unused
-            self.low_steps.append(step)
+            self.low_count += 1
+            self.low_since = step if self.low_since is None else self.low_since
         else:
-            self.low_steps = []
-        if len(self.low_steps) >= self.patience:
+            self.low_count, self.low_since = 0, None
+        if self.low_count >= self.patience:
             log.warning(
-                "latent not used: decoding the watched batch with z = 0 has been within %.2f dB "
-                "of decoding it with the true z for %d evaluations in a row (steps %s; threshold "
-                "%g dB, trainer.eval_min_gap_db): the decoder ignores the latent",
+                "latent not used: at step %d, decoding the watched batch with the true z beats "
+                "z = 0 by %+.2f dB, under %g dB (trainer.eval_min_gap_db) for %d evaluations in a "
+                "row since step %d: the decoder ignores the latent",
+                step,
                 gap_zero_db,
-                len(self.low_steps),
-                ", ".join(str(s) for s in self.low_steps),
                 self.min_gap_db,
+                self.low_count,
+                self.low_since,
             )
 
     def state_dict(self) -> dict[str, Any]:
-        """``{"low_steps"}``: the current run of low-gap evaluations (in ``trainer.pt``)."""
-        return {"low_steps": list(self.low_steps)}
+        """``{"low_count", "low_since"}``: the current run of evaluations under the threshold
+        and its first step (saved in ``trainer.pt``)."""
+        return {"low_count": self.low_count, "low_since": self.low_since}
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Continue from a :meth:`state_dict` (an empty one: no low-gap evaluation yet)."""
-        self.low_steps = [int(s) for s in state.get("low_steps", [])]
+        self.low_count = int(state.get("low_count", 0))
+        since = state.get("low_since")
+        self.low_since = None if since is None else int(since)
 
 
 def make_latent_watch(

@@ -135,7 +135,9 @@ class TestWatchedRun:
         with caplog.at_level(logging.WARNING, logger=WATCH_LOGGER):
             run(compose_pretrain(tmp_path / "full", *common))
         warned = [r.getMessage() for r in caplog.records if WARNING in r.getMessage()]
-        assert len(warned) == 2 and "steps 1, 2, 3" in warned[0] and "steps 1, 2, 3, 4" in warned[1]
+        assert len(warned) == 2
+        assert "at step 3" in warned[0] and "for 3 evaluations in a row since step 1" in warned[0]
+        assert "at step 4" in warned[1] and "for 4 evaluations in a row since step 1" in warned[1]
         gaps = curves(tmp_path / "full", "watch/gap_zero_db")["watch/gap_zero_db"]
         assert gaps == dict.fromkeys((1, 2, 3, 4), 0.0)  # z = 0 decodes exactly as the true z
         # killed after step 2 (checkpointed), resumed: the count continues, the batch is the same
@@ -206,7 +208,7 @@ class TestLatentWatch:
             if any(WARNING in r.getMessage() for r in caplog.records):
                 warned.append(step)
         assert warned == [3]
-        assert watch.state_dict() == {"low_steps": [5, 6]}
+        assert watch.state_dict() == {"low_count": 2, "low_since": 5}
 
     def test_no_warning_when_the_decoder_reads_z(self, caplog):
         watch = LatentWatch(windows(), min_gap_db=0.5, patience=1)
@@ -217,14 +219,14 @@ class TestLatentWatch:
                     > 10.0
                 )
         assert not [r for r in caplog.records if WARNING in r.getMessage()]
-        assert watch.low_steps == []
+        assert watch.state_dict() == {"low_count": 0, "low_since": None}
 
     def test_state_round_trip(self):
         watch = LatentWatch(windows(), patience=2)
-        watch.load_state_dict({"low_steps": [4]})
-        assert watch.low_steps == [4]
+        watch.load_state_dict({"low_count": 1, "low_since": 4})
+        assert (watch.low_count, watch.low_since) == (1, 4)
         watch.load_state_dict({})
-        assert watch.low_steps == []
+        assert (watch.low_count, watch.low_since) == (0, None)
 
     def test_refusals(self):
         with pytest.raises(ValueError, match="at least 2 windows"):
