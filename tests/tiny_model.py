@@ -11,6 +11,20 @@ TINY_MODEL_SIZES = dict(
     latent_dim=4,
 )
 
+#: Overrides of the pretraining recipe: the tiny model on a small sprite video (a step takes
+#: milliseconds), logged every step.
+TINY_PRETRAIN_OVERRIDES = [
+    *(f"model_size.{key}={value}" for key, value in TINY_MODEL_SIZES.items()),
+    "data.num_episodes=8",
+    "data.episode_length=16",
+    "data.gap=3",
+    "trainer=smoke",
+    "trainer.num_threads=1",
+    "trainer.precision=fp32",
+    "optim.warmup_steps=2",
+    "optim.lr=1e-3",
+]
+
 
 def randomise_decoder_output(decoder, seed: int = 0):
     """Give ``decoder`` (a :class:`~dlam.modules.SourceConditionedDecoder`) an output that

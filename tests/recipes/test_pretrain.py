@@ -15,7 +15,7 @@ import torch
 import yaml
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
-from tiny_model import TINY_MODEL_SIZES
+from tiny_model import TINY_PRETRAIN_OVERRIDES
 
 from dlam.modules import MODEL_PRESETS, ModelConfig, build_model
 from dlam.objectives import DLAMLoss
@@ -32,17 +32,7 @@ from dlam.training import (
 from dlam.variants import VARIANTS
 
 #: A 16 px, width-32, one-block model on a small sprite video: a step takes milliseconds.
-TINY = [
-    *(f"model_size.{key}={value}" for key, value in TINY_MODEL_SIZES.items()),
-    "data.num_episodes=8",
-    "data.episode_length=16",
-    "data.gap=3",
-    "trainer=smoke",
-    "trainer.num_threads=1",
-    "trainer.precision=fp32",
-    "optim.warmup_steps=2",
-    "optim.lr=1e-3",
-]
+TINY = TINY_PRETRAIN_OVERRIDES
 
 LOG_DIR = "logs"
 

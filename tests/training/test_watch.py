@@ -13,7 +13,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
 from PIL import Image
 from tensordict import TensorDict
-from tiny_model import TINY_MODEL_SIZES
+from tiny_model import TINY_PRETRAIN_OVERRIDES
 
 from dlam.data import EpisodeDatasetWriter, load_dataset
 from dlam.eval import EvalModel, EvalSettings, evaluate, psnr
@@ -28,18 +28,8 @@ from dlam.training.logging import log_image
 from dlam.training.watch import LatentWatch, watch_windows
 from dlam.variants import get_variant
 
-#: A 16 px, width-32, one-block model on a small sprite video (as tests/recipes/test_pretrain.py).
-TINY = [
-    *(f"model_size.{key}={value}" for key, value in TINY_MODEL_SIZES.items()),
-    "data.num_episodes=8",
-    "data.episode_length=16",
-    "data.gap=3",
-    "trainer=smoke",
-    "trainer.num_threads=1",
-    "trainer.precision=fp32",
-    "optim.warmup_steps=2",
-    "optim.lr=1e-3",
-]
+#: A 16 px, width-32, one-block model on a small sprite video: a step takes milliseconds.
+TINY = TINY_PRETRAIN_OVERRIDES
 WARNING = "latent not used"
 WATCH_LOGGER = "dlam.training.watch"
 
