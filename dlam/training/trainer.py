@@ -7,9 +7,10 @@ One step ``s`` (counted from 1) draws this rank's batch of ``s`` from a
 backpropagates (DDP averages gradients), clips the global gradient norm, checks every loss entry
 and the gradient norm for NaN/Inf, then updates the weights and the learning rate. Metrics are
 summed on-device and reduced once per ``log_every`` steps. Every ``eval_every`` steps rank 0 runs
-the optional watch (:class:`TrainingWatch`; pretraining's is :class:`~dlam.training.watch.
-LatentWatch`) in evaluation mode, without gradients and with the global RNG forked, so that the
-training numbers are those of a run without it.
+the optional watch (:class:`TrainingWatch`; pretraining's is
+:class:`~dlam.training.watch.LatentWatch`) in evaluation mode, without gradients and with the
+global RNG forked, so that the training numbers are those of a run without it; its time is left
+out of the throughput.
 
 What differs between the recipes is passed in (the model whose weights are saved, the checkpoint
 variant, the config entries a resume must share, the throughput's unit) or overridden in a
