@@ -47,6 +47,34 @@ class LoadedPolicy:
     normalization: dict[str, Any] | None = None
     run_config: dict[str, Any] | None = None
 
+    @classmethod
+    def from_description(
+        cls,
+        actor: FlowMatchingActor,
+        description: dict[str, Any],
+        *,
+        step: int,
+        path: Path,
+        device: str = "cpu",
+    ) -> LoadedPolicy:
+        """The loaded policy of ``actor`` (its weights in place) and the ``config.json`` that
+        describes it (a checkpoint's or a pretrained folder's: ``actor_config``, ``encoder``,
+        ``replan_every``, ``render``, ``normalization``, ``config``)."""
+        config = actor.config
+        normalization = dict(description.get("normalization") or {})
+        normalization.pop("tensors", None)  # a pretrained folder's names of the buffers
+        return cls(
+            actor=actor.to(device).eval(),
+            config=config,
+            encoder=description.get("encoder"),
+            replan_every=int(description.get("replan_every", config.horizon)),
+            step=step,
+            path=path,
+            render=description.get("render"),
+            normalization=normalization or None,
+            run_config=description.get("config"),
+        )
+
     def save_pretrained(self, directory: str | os.PathLike, *, overwrite: bool = False) -> Path:
         """Write a self-describing folder; see :func:`dlam.training.save_pretrained`."""
         from dlam.training.pretrained_folder import save_pretrained
@@ -86,14 +114,6 @@ def load_policy(path: str | os.PathLike, *, device: str = "cpu") -> LoadedPolicy
     config = FlowActorConfig.from_dict(description["actor_config"])
     actor = FlowMatchingActor(config)
     step = load_weights(actor, directory, device=device)
-    return LoadedPolicy(
-        actor=actor.to(device).eval(),
-        config=config,
-        encoder=description.get("encoder"),
-        replan_every=int(description.get("replan_every", config.horizon)),
-        step=step,
-        path=directory,
-        render=description.get("render"),
-        normalization=description.get("normalization"),
-        run_config=description.get("config"),
+    return LoadedPolicy.from_description(
+        actor, description, step=step, path=directory, device=device
     )

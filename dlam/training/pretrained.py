@@ -67,6 +67,32 @@ class Pretrained:
     path: Path | None = None
     loss_options: dict[str, Any] = field(default_factory=dict)
 
+    @classmethod
+    def from_loss(
+        cls,
+        loss: DLAMLoss,
+        description: dict[str, Any],
+        *,
+        step: int,
+        path: Path,
+        device: torch.device | str = "cpu",
+    ) -> Pretrained:
+        """The pretrained model of ``loss`` (its weights in place, moved to ``device`` in eval
+        mode) and the description it was built from (``variant``, ``model_config``,
+        ``loss_options``, ``config``: a checkpoint's or a pretrained folder's ``config.json``)."""
+        loss.to(device).eval()
+        return cls(
+            encoder=loss.encoder,
+            decoder=loss.decoder,
+            loss=loss,
+            variant=get_variant(description["variant"]).name,
+            model_config=ModelConfig.from_dict(description["model_config"]),
+            config=dict(description.get("config") or {}),
+            step=step,
+            path=path,
+            loss_options=dict(description.get("loss_options") or {}),
+        )
+
     def save_pretrained(self, directory: str | os.PathLike, *, overwrite: bool = False) -> Path:
         """Write a self-describing folder; see :func:`dlam.training.save_pretrained`."""
         from dlam.training.pretrained_folder import save_pretrained
@@ -131,15 +157,4 @@ def load_pretrained(path: str | os.PathLike, *, device: torch.device | str = "cp
         raise CheckpointError(f"{directory}/config.json does not describe a model: {err}") from err
     loss = make_loss(model_config, variant, **loss_options)
     step = load_weights(loss, directory, device=device)
-    loss.to(device).eval()
-    return Pretrained(
-        encoder=loss.encoder,
-        decoder=loss.decoder,
-        loss=loss,
-        variant=variant,
-        model_config=model_config,
-        config=dict(description.get("config", {})),
-        step=step,
-        path=directory,
-        loss_options=loss_options,
-    )
+    return Pretrained.from_loss(loss, description, step=step, path=directory, device=device)

@@ -519,29 +519,6 @@ def from_pretrained(
         ) from err
     if config["kind"] == ENCODER_KIND:
         _load_weights(loss, directory, device)
-        loss.to(device).eval()
-        return Pretrained(
-            encoder=loss.encoder,
-            decoder=loss.decoder,
-            loss=loss,
-            variant=variant,
-            model_config=model_config,
-            config=dict(config.get("config") or {}),
-            step=step,
-            path=directory,
-            loss_options=loss_options,
-        )
+        return Pretrained.from_loss(loss, config, step=step, path=directory, device=device)
     _load_weights(actor, directory, device)
-    normalization = dict(config.get("normalization") or {})
-    normalization.pop("tensors", None)
-    return LoadedPolicy(
-        actor=actor.to(device).eval(),
-        config=actor_config,
-        encoder=config.get("encoder"),
-        replan_every=int(config.get("replan_every", actor_config.horizon)),
-        step=step,
-        path=directory,
-        render=config.get("render"),
-        normalization=normalization or None,
-        run_config=config.get("config"),
-    )
+    return LoadedPolicy.from_description(actor, config, step=step, path=directory, device=device)
