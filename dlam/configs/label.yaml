@@ -23,6 +23,8 @@ overwrite: false
 progress: true
 
 hydra:
+  job_logging:
+    disable_existing_loggers: false   # quiet, without silencing the process's loggers
   output_subdir: null
   run:
     dir: .
