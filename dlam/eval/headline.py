@@ -26,7 +26,8 @@ How each value is read:
   (the training facts' steps) are the common value of every evaluation, or the list of the
   distinct values where they differ; ``tasks`` the first policy's tasks; ``demos_per_task`` the
   ``data.episodes_per_task`` of the collection (``run.collect``) that wrote the policies' data
-  (``run.policy_data``), when training used every episode (``split=null``), else ``null``;
+  (``run.policy_data``, else ``policy_train``'s ``data_path``), when training used every
+  episode (``split=null``), else ``null``;
   ``render_matched`` whether the evaluations rendered what the demonstrations were rendered with
   (:func:`render_matched`; ``null``: not recorded).
 - per policy: ``success`` is the mean over seeds of the task mean (``results.json["task_mean"]``),
@@ -193,14 +194,18 @@ def _override(overrides: Sequence[str], key: str) -> str | None:
 
 def demos_per_task(experiment: Experiment, experiments: Sequence[Experiment]) -> int | None:
     """Collected episodes per task of the policies' data (``data.episodes_per_task`` of the
-    experiment whose ``run.collect`` wrote ``run.policy_data``), when training used every episode
-    (``split=null``); ``None`` when any of that is not recorded."""
+    experiment whose ``run.collect`` wrote the policies' training data: ``run.policy_data``, else
+    the ``data_path`` of ``run.policy_train``), when training used every episode (``split=null``);
+    ``None`` when any of that is not recorded."""
     run = _run_of(experiment, experiments)
-    if run is None or run.policy_data is None or _override(run.policy_train, "split") != "null":
+    if run is None or _override(run.policy_train, "split") != "null":
+        return None
+    data = run.policy_data or _override(run.policy_train, "data_path")
+    if data is None:
         return None
     for other in experiments:
         collect = other.run.collect if other.run is not None else None
-        if collect and _override(collect, "data.path") == run.policy_data:
+        if collect and _override(collect, "data.path") == data:
             count = _override(collect, "data.episodes_per_task")
             return int(count) if count is not None else None
     return None

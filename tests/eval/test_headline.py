@@ -250,6 +250,21 @@ def test_demos_per_task_needs_every_episode_in_training(tmp_path) -> None:
     assert build_headline(tmp_path, (pre, split))["transfer"]["pol"]["demos_per_task"] is None
 
 
+def test_demos_per_task_of_an_action_only_experiment_reads_its_training_data(tmp_path) -> None:
+    """No ``policy_data`` (no encoder labels): the demonstrations are those of the collection
+    that wrote ``policy_train``'s ``data_path``, here the experiment's own collection."""
+    _, _, _ = fake_store(tmp_path)
+    run = RunSpec(
+        output="runs/pol",
+        collect=("data.path=runs/pol/data", "data.episodes_per_task=20"),
+        policy_train=("data_path=runs/pol/data", "split=null"),
+    )
+    own = Experiment(
+        name="pol", kind="policy", title="Transfer section", description="", source="pol", run=run
+    )
+    assert build_headline(tmp_path, (own,))["transfer"]["pol"]["demos_per_task"] == 20
+
+
 def test_departures_are_the_model_overrides() -> None:
     run = RunSpec(
         output="o",
