@@ -145,7 +145,7 @@ def replay_episode(
         tolerance: a step whose state error exceeds it (or whose image error exceeds
             ``255 * tolerance`` levels, at least 1) is divergent.
         preset: replay in this evaluation preset's env (see the module docstring; ``None``:
-            the collection's env).
+            the collection's env, with the render settings of its ``data.env_preset``).
         make_env: the env factory with the signature of :func:`dlam.envs.make_metaworld_env`
             (default: that one, which the collection used, with ``preset``'s settings when
             given).
@@ -157,11 +157,15 @@ def replay_episode(
     info = _check_source(dataset)
     if make_env is None:
         from dlam.envs import make_metaworld_env as make_env
-    settings: dict[str, Any] = {}
     if preset is not None:
         from dlam.envs import METAWORLD_PRESETS
 
-        settings = dict(METAWORLD_PRESETS[preset])
+        settings: dict[str, Any] = dict(METAWORLD_PRESETS[preset])
+    else:
+        # the collection's env: the render settings of the preset it was collected under
+        from dlam.envs.metaworld import metaworld_render_settings
+
+        settings = metaworld_render_settings(str(info.get("env_preset", "default")))
     task, index = _source_episode(dataset, episode)
     seed = episode_seed(int(info.get("seed", 0)), task, index)
     limit = info.get("max_episode_steps", 200)

@@ -82,6 +82,30 @@ class TestReplayDemonstrations:
         assert (result.max_image_error > 10) == moved, result
         assert result.agrees != moved
 
+    def test_collection_under_a_preset_replays_in_that_preset_by_default(self, tmp_path):
+        """Data collected with ``env_preset=alam`` (corner2 moved) replay exactly without naming
+        the preset: the replay reads it from the dataset."""
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            path = collect_metaworld(
+                tmp_path / "mw_alam",
+                tasks=["reach"],
+                episodes_per_task=1,
+                cameras=["corner2"],
+                resolution=16,
+                max_episode_steps=20,
+                env_preset="alam",
+                heldout_fraction=0.0,
+                progress=False,
+            )
+            (result,) = replay_demonstrations(path)
+            (default_pose,) = replay_demonstrations(path, preset="default")
+        finally:
+            torch.set_num_threads(threads)
+        assert result.agrees and result.max_image_error == 0.0
+        assert default_pose.max_image_error > 10  # the same episode from corner2's default pose
+
     def test_command_line(self, reach_data, tmp_path, capsys):
         out = tmp_path / "replay.json"
         assert main([str(reach_data), "--no-images", "--json", str(out)]) == 0
