@@ -31,7 +31,7 @@ run:
   collect: ["data.path=${vars.data}", "data.env_preset=alam",
     "data.tasks=[reach,push,pick-place,door-open,drawer-open,drawer-close,button-press-topdown,peg-insert-side,window-open,window-close]",
     "data.episodes_per_task=20", "data.max_episode_steps=200", "data.heldout_fraction=0.1"]
-  seeds: [0]
+  seeds: [0, 1]
   policies: [action_only]
   policy_train: ["data_path=${vars.data}", "split=null", "trainer.steps=${vars.steps}",
     "trainer.batch_size=32", "optim.warmup_steps=100"]
