@@ -19,9 +19,10 @@ How each value is read:
   gaps of ``metrics.json``; a value missing or not finite in any seed is ``null``. ``sigma_mean``
   and ``sigma_std_across_dims`` come from the variance report (σ averaged over the held-out k-gap
   transitions per dimension, then described across the K·d dimensions; ``null`` for point and
-  fixed-σ variants, whose report measures no σ). The spread of σ across transitions is not
-  measured, so ``sigma_std_across_transitions`` is always ``null``; ``sigma_std_across_dims`` is
-  the spread that is measured. ``rho`` is the model's ρ (``metrics.json["model"]["rho"]``).
+  fixed-σ variants, whose report measures no σ); ``sigma_std_across_transitions`` is each
+  dimension's spread of σ over the held-out transitions, averaged over the dimensions (``null``
+  for reports written before it was measured). ``rho`` is the model's ρ
+  (``metrics.json["model"]["rho"]``).
 - transfer: ``protocol``, ``episodes_per_task`` (LIBERO: trials per task) and ``policy_steps``
   (the training facts' steps) are the common value of every evaluation, or the list of the
   distinct values where they differ; ``tasks`` the first policy's tasks; ``demos_per_task`` the
@@ -96,7 +97,7 @@ VARIANT_FIELDS: dict[str, Callable[[Metrics], Any]] = {
     "cumulative_psnr_3k5k": _at("bands", "3k-5k", "cumulative_psnr"),
     "copy_psnr_3k5k": _at("bands", "3k-5k", "copy_source_psnr"),
     "sigma_mean": _at("variance", "sigma", "mean"),
-    "sigma_std_across_transitions": lambda m: None,
+    "sigma_std_across_transitions": _at("variance", "sigma", "std_across_transitions"),
     "sigma_std_across_dims": _at("variance", "sigma", "std_across_dims"),
     "rho": _at("model", "rho"),
 }

@@ -40,7 +40,10 @@ def variance_report(
     Returns:
         ``status`` (``"ok"``, ``"fixed"``, ``"skipped"``), ``note``, ``rho`` and, when ok,
         ``sigma`` (``mean``, ``std_across_dims``, ``min``, ``max``, ``median`` of the per-dimension
-        mean σ), ``log_var_mean``, ``fraction_at_lower_bound``, ``fraction_at_upper_bound``,
+        mean σ, and ``std_across_transitions``: each dimension's standard deviation of σ over the
+        transitions, averaged over the dimensions), ``log_var_mean``,
+        ``log_var_std_across_transitions`` (the same spread of ℓ), ``fraction_at_lower_bound``,
+        ``fraction_at_upper_bound``,
         ``log_var_bounds``, and ``composition_log_var_gap`` (mean |ℓ_direct − ℓ_composed| per span,
         with the model's ρ and with ρ = 0).
     """
@@ -51,7 +54,12 @@ def variance_report(
         return {**out, "status": "fixed", "note": "σ ≡ 1 by construction (fixed-σ head)"}
     loc, log_var = latents.chain(latents.num_segments)
     flat = log_var.flatten(0, 1).flatten(1)
-    sigma = (0.5 * flat).exp().mean(0)
+    per_transition = (0.5 * flat).exp()
+    sigma = per_transition.mean(0)
+    # whether σ follows the transition: each dimension's spread over the transitions, averaged
+    # over the dimensions (0 when every transition gets the same variance)
+    spread = per_transition.std(0).mean() if flat.shape[0] > 1 else per_transition.new_zeros(())
+    log_var_spread = flat.std(0).mean() if flat.shape[0] > 1 else flat.new_zeros(())
     out.update(
         status="ok",
         note="σ = exp(ℓ/2) of the held-out k-gap transitions; per-dimension means across K·d",
@@ -61,8 +69,10 @@ def variance_report(
             "min": float(sigma.min()),
             "max": float(sigma.max()),
             "median": float(sigma.median()),
+            "std_across_transitions": float(spread),
         },
         log_var_mean=float(flat.mean()),
+        log_var_std_across_transitions=float(log_var_spread),
         log_var_bounds=list(bounds) if bounds else None,
     )
     if bounds is not None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 import torch
@@ -204,3 +205,24 @@ class TestRecipes:
         assert unique_names(["runs/a/ckpt.pt", "other/a/ckpt.pt"], None) == ["a", "a-2"]
         with pytest.raises(ValueError, match="distinct"):
             unique_names(["x", "y"], ["n", "n"])
+
+
+def test_variance_report_spreads_across_transitions_and_dimensions() -> None:
+    """σ = exp(ℓ/2) per transition; the spread across transitions is each dimension's standard
+    deviation over the transitions, averaged over dimensions; across dims, of the mean σ."""
+    from dlam.eval.latents import WindowLatents
+    from dlam.eval.variance import variance_report
+    from dlam.variants import get_variant
+
+    # 1 window, 2 adjacent transitions (pairs 0->1, 1->2) and the span-2 pair, K = 1, d = 2
+    log_var = torch.tensor([[[[0.0, 0.0]]], [[[2.0 * math.log(3.0), 0.0]]], [[[0.0, 0.0]]]])
+    latents = WindowLatents([(0, 1), (1, 2), (0, 2)], torch.zeros(3, 1, 1, 2), log_var)
+    report = variance_report(latents, variant=get_variant("dlam"), rho=0.0, bounds=None, spans=[])
+    # dim 0: σ = 1 then 3 (mean 2, sample std √2); dim 1: σ = 1, 1 (mean 1, std 0)
+    assert report["sigma"]["mean"] == pytest.approx(1.5)
+    assert report["sigma"]["std_across_dims"] == pytest.approx(math.sqrt(0.5))
+    assert report["sigma"]["std_across_transitions"] == pytest.approx(math.sqrt(2.0) / 2)
+    # ℓ: dim 0 is 0 then 2 ln 3 (sample std √2 ln 3), dim 1 constant
+    assert report["log_var_std_across_transitions"] == pytest.approx(
+        math.sqrt(2.0) * math.log(3) / 2
+    )
