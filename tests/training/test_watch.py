@@ -9,6 +9,7 @@ from types import SimpleNamespace
 
 import pytest
 import torch
+from eval.eval_fakes import AddDecoder, CopyDecoder
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
 from PIL import Image
@@ -154,16 +155,6 @@ class DifferenceEncoder:
     def encode_pairs(self, frames: torch.Tensor, pairs: list[tuple[int, int]]) -> TransitionOutput:
         loc = torch.stack([(frames[:, j] - frames[:, i]).flatten(2) for i, j in pairs])
         return TransitionOutput(loc, torch.zeros_like(loc))
-
-
-class AddDecoder:
-    def __call__(self, source: torch.Tensor, loc: torch.Tensor) -> torch.Tensor:
-        return source + loc.reshape(source.shape)
-
-
-class CopyDecoder:
-    def __call__(self, source: torch.Tensor, loc: torch.Tensor) -> torch.Tensor:
-        return source.clone()
 
 
 def fake_loss(decoder) -> SimpleNamespace:
