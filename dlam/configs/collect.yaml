@@ -9,3 +9,8 @@ defaults:
 resume: true
 overwrite: false
 progress: true
+
+# The named preset of this run (preset=NAME on the command line: dlam.configs.presets).
+preset:
+  name: null
+  departures: []

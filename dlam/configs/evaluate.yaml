@@ -50,6 +50,11 @@ thresholds:
   kl_threshold: 0.01
   var_threshold: 0.01
 
+# The named preset of this run (preset=NAME on the command line: dlam.configs.presets).
+preset:
+  name: null
+  departures: []
+
 hydra:
   run:
     dir: ${output_dir}

@@ -23,6 +23,11 @@ sampler:
 # Continue from output_dir/checkpoints/latest (starts fresh when there is none yet).
 resume: false
 
+# The named preset of this run (preset=NAME on the command line: dlam.configs.presets).
+preset:
+  name: null
+  departures: []
+
 hydra:
   run:
     dir: ${output_dir}

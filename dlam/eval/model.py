@@ -34,6 +34,12 @@ class SourceDecoder(Protocol):
         ...
 
 
+def _preset_of(pretrained: Any) -> dict[str, Any]:
+    """``{"preset": {"name", "departures"}}`` of the run config, or ``{}`` without a preset."""
+    preset = (getattr(pretrained, "config", None) or {}).get("preset") or {}
+    return {"preset": dict(preset)} if preset.get("name") else {}
+
+
 @dataclass
 class EvalModel:
     """A transition model as the evaluation sees it.
@@ -91,7 +97,7 @@ class EvalModel:
             rho,
             name or variant.name,
             precision,
-            {"step": getattr(pretrained, "step", None)},
+            {"step": getattr(pretrained, "step", None), **_preset_of(pretrained)},
         )
 
     @property

@@ -12,6 +12,7 @@ from dlam.eval.action_probe import PROBE_TARGET_KEYS
 from dlam.eval.plots import (
     plot_latent_pca,
     plot_reconstruction_curves,
+    plot_reconstruction_grid,
     plot_reconstruction_strip,
     plot_relation_curves,
 )
@@ -23,6 +24,7 @@ __all__ = ["FIGURES", "render_report", "save_figures", "write_metrics", "write_o
 
 #: Figure file names written by :func:`save_figures`.
 FIGURES: dict[str, str] = {
+    "grid": "reconstruction_grid.png",
     "relations": "relations_vs_span.png",
     "reconstruction": "psnr_vs_span.png",
     "strip": "reconstruction_strip.png",
@@ -38,10 +40,17 @@ def write_metrics(metrics: dict[str, Any], path: str | Path) -> Path:
     return path
 
 
+def _span_labels(m: dict[str, Any]) -> list[str]:
+    """``a+<frames>`` (or ``a+<h>k``) of each reconstruction span."""
+    if "reconstruction_frames" in m["spans"]:
+        return [f"a+{f}" for f in m["spans"]["reconstruction_frames"]]
+    return [f"a+{h}k" for h in m["spans"]["reconstruction"]]
+
+
 def save_figures(
     result: EvalResult, out_dir: str | Path, *, windows: TensorDictBase | None = None
 ) -> dict[str, str]:
-    """Write the four figures of one evaluation.
+    """Write the five figures of one evaluation.
 
     Args:
         result: what :func:`~dlam.eval.suite.evaluate` returned.
@@ -57,13 +66,14 @@ def save_figures(
     out_dir = Path(out_dir)
     m = result.metrics
     name = m["model"]["name"]
+    plot_reconstruction_grid(
+        result.sweep.examples,
+        out_dir / FIGURES["grid"],
+        title=f"{name}: held-out windows, target {_span_labels(m)[0]}",
+    )
     plot_relation_curves({name: m}, out_dir / FIGURES["relations"])
     plot_reconstruction_curves({name: m}, out_dir / FIGURES["reconstruction"])
-    if "reconstruction_frames" in m["spans"]:
-        labels = [f"a+{f}" for f in m["spans"]["reconstruction_frames"]]
-    else:
-        labels = [f"a+{h}k" for h in m["spans"]["reconstruction"]]
-    plot_reconstruction_strip(result.sweep.examples, labels, out_dir / FIGURES["strip"])
+    plot_reconstruction_strip(result.sweep.examples, _span_labels(m), out_dir / FIGURES["strip"])
     loc, log_var = result.latents.chain(result.latents.num_segments)
     color, label = None, ""
     if windows is not None:
@@ -266,6 +276,27 @@ def _variance_section(m: dict[str, Any]) -> str:
     )
 
 
+def _summary_lines(m: dict[str, Any]) -> str:
+    """Gaps averaged over spans, σ, ρ and the training preset, as a list."""
+    inf, var, model = m["informativeness"], m["variance"], m["model"]
+    sigma = var.get("sigma") or {}
+    lines = [
+        f"- true z over z = 0: **{fmt(inf.get('gap_zero_db_mean'), 2, signed=True)} dB**; over "
+        f"another window's z: **{fmt(inf.get('gap_shuffled_db_mean'), 2, signed=True)} dB** "
+        "(PSNR, averaged over the spans below)",
+        f"- σ: mean {fmt(sigma.get('mean'), 4)}, spread across transitions "
+        f"{fmt(sigma.get('std_across_transitions'), 4)}, across dimensions "
+        f"{fmt(sigma.get('std_across_dims'), 4)}; ρ = {fmt(model.get('rho'), 4)}",
+    ]
+    preset = model.get("preset") or {}
+    if preset.get("name"):
+        departures = ", ".join(f"`{d}`" for d in preset.get("departures") or ()) or "none"
+        lines.append(
+            f"- trained under `preset={preset['name']}`; departures from the paper: {departures}"
+        )
+    return "\n".join(lines)
+
+
 def render_report(metrics: dict[str, Any], figures: dict[str, str] | None = None) -> str:
     """``report.md`` of one evaluation.
 
@@ -288,11 +319,17 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str] | None = None
     collapsed = "YES" if metrics["informativeness"]["collapsed"] else "no"
     parts = [
         f"# Transition evaluation: {model['name']} ({model['variant']})",
+        _image("reconstruction grid", figures.get("grid")),
+        "Held-out windows, one per row: source | target | decoded with the true z | with z = 0 "
+        "| with another window's z."
+        if figures.get("grid")
+        else "",
         f"**Verdict — collapsed: {collapsed}.** {metrics['informativeness']['verdict']}",
+        _summary_lines(metrics),
+        _image("relation residuals", figures.get("relations")),
         provenance,
         _informativeness_section(metrics),
         "## Relation residuals (paper Figure 4A)",
-        _image("relation residuals", figures.get("relations")),
         "R_sym per window, mean ± s.e. over windows. *const.*: what a constant non-zero latent "
         "scores; *other window*: the right-hand side taken from another window. R_comp uses the "
         "length-aware probe C_h = Σ z_i / √h; the last columns compose with the model's own "

@@ -36,6 +36,7 @@ from typing import Any
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
+from dlam.configs.presets import with_preset
 from dlam.data import COLLECTION_SOURCES
 from dlam.recipes import CONFIG_PATH
 
@@ -71,6 +72,7 @@ def run(cfg: DictConfig, **factories: Any) -> Path:
     )
 
 
+@with_preset("collect")
 @hydra.main(version_base=None, config_path=CONFIG_PATH, config_name="collect")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point of ``python -m dlam.recipes.collect``."""

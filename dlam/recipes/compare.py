@@ -20,6 +20,7 @@ import hydra
 import torch
 from omegaconf import DictConfig
 
+from dlam.configs.presets import with_preset
 from dlam.eval import (
     evaluate,
     jsonable,
@@ -72,6 +73,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, Any]]:
     return metrics_by_name
 
 
+@with_preset("compare")
 @hydra.main(config_path=CONFIG_PATH, config_name="compare", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point (``dlam-compare``)."""

@@ -20,6 +20,7 @@ import hydra
 import torch
 from omegaconf import DictConfig
 
+from dlam.configs.presets import with_preset
 from dlam.eval import evaluate, load_model, load_windows, settings_from_config, write_outputs
 from dlam.precision import resolve_precision
 from dlam.recipes import CONFIG_PATH
@@ -43,6 +44,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     return result.metrics
 
 
+@with_preset("evaluate")
 @hydra.main(config_path=CONFIG_PATH, config_name="evaluate", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point (``dlam-evaluate``)."""

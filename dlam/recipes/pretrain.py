@@ -28,6 +28,7 @@ from typing import Any
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
+from dlam.configs.presets import with_preset
 from dlam.recipes import CONFIG_PATH
 from dlam.training import (
     DistributedContext,
@@ -104,6 +105,7 @@ def _train(
     return trainer.train()
 
 
+@with_preset("pretrain")
 @hydra.main(config_path=CONFIG_PATH, config_name="pretrain", version_base=None)
 def main(cfg: DictConfig) -> None:
     """The ``dlam-pretrain`` console script."""

@@ -260,6 +260,13 @@ def _card(config: Mapping[str, Any]) -> str:
             "- departures from the paper: "
             + (", ".join(f"`{k}={v}`" for k, v in departures.items()) or "none recorded")
         )
+        preset = run.get("preset") if isinstance(run.get("preset"), Mapping) else {}
+        if preset.get("name"):
+            lines.append(
+                f"- preset: `{preset['name']}` (departures it lists: "
+                + (", ".join(f"`{d}`" for d in preset.get("departures") or ()) or "none")
+                + ")"
+            )
         lines.append(
             "- other settings off their defaults: "
             + (", ".join(f"`{k}={v}`" for k, v in others.items()) or "none")

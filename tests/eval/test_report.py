@@ -21,7 +21,7 @@ from dlam.eval import (
     unique_names,
     write_outputs,
 )
-from dlam.eval.report import FIGURES
+from dlam.eval.report import FIGURES, render_report
 from dlam.modules import build_model
 from dlam.recipes import CONFIG_DIR, compare
 from dlam.recipes import evaluate as evaluate_recipe
@@ -97,6 +97,34 @@ class TestOutputs:
         for name in FIGURES.values():
             assert f"({name})" in report
         assert "LPIPS: not computed" in report
+
+    def test_report_opens_with_the_grid_then_the_gaps_sigma_rho_and_preset(
+        self, dlam_result, windows, tmp_path
+    ):
+        metrics = {
+            **dlam_result.metrics,
+            "model": {
+                **dlam_result.metrics["model"],
+                "preset": {"name": "synthetic_pan", "departures": ["model_size.fusion=early"]},
+            },
+        }
+        report = render_report(metrics, dict(FIGURES)).split("\n\n")
+        assert report[1] == f"![reconstruction grid]({FIGURES['grid']})"
+        assert report[2].startswith("Held-out windows, one per row: source | target")
+        inf = metrics["informativeness"]
+        zero = sum(inf["gap_zero_db"]["mean"]) / len(inf["gap_zero_db"]["mean"])
+        other = sum(inf["gap_shuffled_db"]["mean"]) / len(inf["gap_shuffled_db"]["mean"])
+        summary = report[4].splitlines()
+        assert f"**{zero:+.2f} dB**" in summary[0] and f"**{other:+.2f} dB**" in summary[0]
+        sigma = metrics["variance"]["sigma"]["mean"]
+        assert f"σ: mean {sigma:.4f}" in summary[1] and "ρ = 0.2000" in summary[1]
+        assert summary[2] == (
+            "- trained under `preset=synthetic_pan`; departures from the paper: "
+            "`model_size.fusion=early`"
+        )
+        assert report[5] == f"![relation residuals]({FIGURES['relations']})"
+        without = render_report(dlam_result.metrics, dict(FIGURES))
+        assert "trained under" not in without
 
     def test_point_variant_skips_variance(self, windows, tmp_path):
         model = fake_model(

@@ -33,7 +33,11 @@ from dlam.training import (
 RES = TINY_MODEL_SIZES["image_size"]
 #: A loss option and a model-size departure off their defaults, recorded in the card.
 LOSS_OPTIONS = {"free_nats": 0.25, "rho_max": 0.5}
-RUN_CONFIG = {"data": {"path": "data/mw-tiny"}, "trainer": {"steps": 40}}
+RUN_CONFIG = {
+    "data": {"path": "data/mw-tiny"},
+    "trainer": {"steps": 40},
+    "preset": {"name": "metaworld_wrist", "departures": ["model_size.decoder_latent_norm=true"]},
+}
 
 
 def pretrained_checkpoint(root) -> Pretrained:
@@ -159,6 +163,16 @@ class TestEncoderFolder:
         assert "- data: `data/mw-tiny`" in card
         assert "departures from the paper: `model_size.decoder_latent_norm=True`" in card
         assert "`model.free_nats=0.25`" in card and "Pretrained.from_pretrained" in card
+        assert (
+            "- preset: `metaworld_wrist` (departures it lists: "
+            "`model_size.decoder_latent_norm=true`)"
+        ) in card
+
+    def test_the_evaluation_reads_the_preset_of_the_run(self, tmp_path):
+        from dlam.eval import EvalModel
+
+        info = EvalModel.from_pretrained(pretrained_checkpoint(tmp_path / "run")).describe()
+        assert info["preset"] == RUN_CONFIG["preset"]
 
 
 class TestPolicyFolder:
