@@ -125,6 +125,7 @@ def load_windows(
             num_distractors=int(s.num_distractors),
             seed=int(s.seed),
             video=str(s.get("video", "sprites")),
+            noise_levels=_float_list(s.get("noise_levels")),
         )
         source = f"synthetic {s.get('video', 'sprites')}"
         return windows, {**info, "source": source, "video_seed": int(s.seed)}
@@ -163,6 +164,10 @@ def load_windows(
         "camera": camera,
         "split": cfg.split,
     }
+
+
+def _float_list(values: Any) -> list[float] | None:
+    return None if values is None else [float(v) for v in values]
 
 
 def settings_from_config(cfg: DictConfig) -> EvalSettings:

@@ -244,7 +244,7 @@ def _variance_section(m: dict[str, Any]) -> str:
     v = m["variance"]
     head = f"## Variance\n\nρ = {fmt(v['rho'], 4)}. "
     if v["status"] != "ok":
-        return head + v["note"] + "."
+        return "\n\n".join([head + v["note"] + ".", *_true_uncertainty_lines(v)])
     s = v["sigma"]
     gap = v["composition_log_var_gap"]
     gap_rows = [
@@ -262,8 +262,30 @@ def _variance_section(m: dict[str, Any]) -> str:
             f"{_percent(v.get('fraction_at_upper_bound'))}",
             "Mean |ℓ_direct − ℓ_composed| (normalized operator, left to right):",
             markdown_table(["span (segments)", "model ρ", "ρ = 0"], gap_rows),
+            *_true_uncertainty_lines(v),
         ]
     )
+
+
+def _true_uncertainty_lines(v: dict[str, Any]) -> list[str]:
+    """σ against the video's known uncertainty level, when the windows carry one."""
+    by_level = v.get("sigma_by_level")
+    if by_level is None:
+        return []
+    line = f"Known uncertainty: Spearman(σ, level) = {fmt(v.get('true_uncertainty_spearman'), 3)}"
+    if "sigma_displacement_spearman" in v:
+        line += f"; Spearman(σ, |displacement|) = {fmt(v['sigma_displacement_spearman'], 3)}"
+    rows = [
+        [fmt(level, 3), str(count), fmt(mean, 4), fmt(std, 4)]
+        for level, count, mean, std in zip(
+            by_level["level"],
+            by_level["num_windows"],
+            by_level["sigma_mean"],
+            by_level["sigma_std"],
+            strict=True,
+        )
+    ]
+    return [line + ".", markdown_table(["level", "windows", "mean σ", "std σ"], rows)]
 
 
 def render_report(metrics: dict[str, Any], figures: dict[str, str] | None = None) -> str:

@@ -11,6 +11,7 @@ from typing import Any
 import torch
 from tensordict import TensorDictBase
 
+from dlam.data.synthetic import TRUE_UNCERTAINTY_KEY
 from dlam.eval.action_probe import action_probe
 from dlam.eval.informativeness import CollapseThresholds, informativeness_report
 from dlam.eval.latents import WindowLatents, encode_windows
@@ -258,6 +259,8 @@ def evaluate(
         rho=model.rho,
         bounds=model.log_var_bounds,
         spans=[h for h in rel_spans if h >= 2],
+        true_uncertainty=windows.get(TRUE_UNCERTAINTY_KEY, None),
+        displacement=windows.get("displacement", None),
     )
     metrics["seconds"] = time.perf_counter() - started
     return EvalResult(metrics, latents, sweep)

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 from typing import Any
 
+import torch
+
 from dlam.eval.latents import WindowLatents
+from dlam.eval.uncertainty import uncertainty_report
 from dlam.modules.operators import compose_sequence
 from dlam.variants import VariantSpec
 
@@ -20,6 +23,8 @@ def variance_report(
     bounds: tuple[float, float] | None,
     spans: list[int],
     bound_tolerance: float = 0.1,
+    true_uncertainty: torch.Tensor | None = None,
+    displacement: torch.Tensor | None = None,
 ) -> dict[str, Any]:
     """The ``"variance"`` entry of ``metrics.json``.
 
@@ -36,6 +41,10 @@ def variance_report(
         spans: spans h (segments) for the composed-vs-direct log-variance gap.
         bound_tolerance: an entry counts as "at a bound" within this distance of ℓ_min / ℓ_max.
             Defaults to 0.1.
+        true_uncertainty: ``[W]`` the windows' known uncertainty (synthetic videos with a level,
+            :func:`~dlam.data.synthetic.make_uncertain_translation_video`), or ``None``.
+        displacement: ``[W, n', 2]`` the windows' known k-gap displacements (``n' ≥ n``), read
+            only with ``true_uncertainty``.
 
     Returns:
         ``status`` (``"ok"``, ``"fixed"``, ``"skipped"``), ``note``, ``rho`` and, when ok,
@@ -45,14 +54,27 @@ def variance_report(
         ``log_var_std_across_transitions`` (the same spread of ℓ), ``fraction_at_lower_bound``,
         ``fraction_at_upper_bound``,
         ``log_var_bounds``, and ``composition_log_var_gap`` (mean |ℓ_direct − ℓ_composed| per span,
-        with the model's ρ and with ρ = 0).
+        with the model's ρ and with ρ = 0). With ``true_uncertainty`` (also when fixed, σ ≡ 1):
+        ``true_uncertainty_spearman`` (Spearman's rank correlation, ties averaged, of each window's
+        σ, the mean of exp(ℓ/2) over its k-gap transitions, tokens and dimensions, with its true
+        uncertainty; NaN when undefined, e.g. for a constant σ), ``sigma_by_level`` (columns
+        ``level``, ``sigma_mean``, ``sigma_std``, ``num_windows``), ``sigma_displacement_spearman``
+        (the same σ against the window's mean displacement length, when ``displacement`` is
+        given) and ``true_uncertainty_note``.
     """
     out: dict[str, Any] = {"rho": rho}
     if not variant.distributional or latents.log_var is None:
         return {**out, "status": "skipped", "note": "point-valued variant: no σ to report"}
+    n = latents.num_segments
+    if displacement is not None:
+        displacement = displacement[:, :n]
     if variant.head == "fixed_sigma":
-        return {**out, "status": "fixed", "note": "σ ≡ 1 by construction (fixed-σ head)"}
-    loc, log_var = latents.chain(latents.num_segments)
+        out.update(status="fixed", note="σ ≡ 1 by construction (fixed-σ head)")
+        if true_uncertainty is not None:
+            ones = torch.ones(true_uncertainty.shape[0])
+            out.update(_truth_entries(ones, true_uncertainty, displacement))
+        return out
+    loc, log_var = latents.chain(n)
     flat = log_var.flatten(0, 1).flatten(1)
     per_transition = (0.5 * flat).exp()
     sigma = per_transition.mean(0)
@@ -86,4 +108,19 @@ def variance_report(
             composed = compose_sequence(chain_loc, chain_log_var, operator="normalized", rho=r)[1]
             gaps[name].append(float((composed - direct).abs().mean()))
     out["composition_log_var_gap"] = {"spans": list(spans), **gaps}
+    if true_uncertainty is not None:
+        window_sigma = (0.5 * log_var).exp().flatten(1).mean(1)  # [W]
+        out.update(_truth_entries(window_sigma, true_uncertainty, displacement))
     return out
+
+
+def _truth_entries(
+    window_sigma: torch.Tensor, truth: torch.Tensor, displacement: torch.Tensor | None
+) -> dict[str, Any]:
+    return {
+        **uncertainty_report(window_sigma, truth, displacement=displacement),
+        "true_uncertainty_note": (
+            "per window: σ = mean of exp(ℓ/2) over its k-gap transitions, tokens and dims, ranked "
+            "against the video's known level (Spearman, ties averaged)"
+        ),
+    }

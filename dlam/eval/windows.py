@@ -6,10 +6,18 @@ layout from :func:`~dlam.data.synthetic.make_sprite_video` for tests and the con
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 from tensordict import TensorDict
 
-from dlam.data.synthetic import make_sprite_video, make_translation_video
+from dlam.data.synthetic import (
+    TRUE_UNCERTAINTY_KEY,
+    UNCERTAIN_VIDEOS,
+    make_sprite_video,
+    make_translation_video,
+    make_uncertain_translation_video,
+)
 from dlam.keys import EPISODE_KEY, INDEX_KEY, PIXELS_KEY
 
 __all__ = ["sprite_eval_windows"]
@@ -27,6 +35,7 @@ def sprite_eval_windows(
     num_distractors: int = 0,
     seed: int = 1,
     video: str = "sprites",
+    noise_levels: Sequence[float] | None = None,
 ) -> TensorDict:
     """Windows of ``num_segments`` k-gap segments from fresh synthetic episodes.
 
@@ -42,12 +51,17 @@ def sprite_eval_windows(
         seed: video and sampling seed; use one that pretraining did not see (default 1).
         video: ``"sprites"`` (:func:`make_sprite_video`) or ``"translation"``
             (:func:`make_translation_video`, a panning camera; ``sprite_size`` and
-            ``num_distractors`` do not apply).
+            ``num_distractors`` do not apply), or ``"jittered_translation"`` /
+            ``"pixel_noise_translation"`` (:func:`make_uncertain_translation_video`, the panning
+            camera with a known per-episode uncertainty level).
+        noise_levels: the levels of the last two; ``None``: their defaults.
 
     Returns:
         TensorDict ``[W]``: ``pixels`` uint8 ``[W, n + 1, 3, H, W]``, ``episode`` and
         ``frame_index`` (:data:`~dlam.keys.INDEX_KEY`) int64 ``[W]``, ``displacement`` float
-        ``[W, n, 2]`` (the agent's (row, col) motion over each segment).
+        ``[W, n, 2]`` (the agent's (row, col) motion over each segment) and, for the videos with
+        a known level, ``true_uncertainty`` float ``[W]`` (the ground truth of the window's k-gap
+        transitions, :meth:`~dlam.data.synthetic.SpriteVideo.true_uncertainty`).
     """
     span = gap * num_segments
     length = episode_length if episode_length is not None else span + 1 + gap
@@ -64,14 +78,25 @@ def sprite_eval_windows(
         )
     elif video == "translation":
         frames = make_translation_video(num_episodes, length, image_size=image_size, seed=seed)
+    elif video in UNCERTAIN_VIDEOS:
+        frames = make_uncertain_translation_video(
+            num_episodes,
+            length,
+            noise=UNCERTAIN_VIDEOS[video],
+            noise_levels=noise_levels,
+            image_size=image_size,
+            seed=seed,
+        )
     else:
-        raise ValueError(f"video={video!r}; expected 'sprites' or 'translation'")
+        raise ValueError(
+            f"video={video!r}; expected 'sprites', 'translation' or one of {list(UNCERTAIN_VIDEOS)}"
+        )
     gen = torch.Generator().manual_seed(seed)
     episode = torch.randint(num_episodes, (num_windows,), generator=gen)
     index = torch.randint(length - span, (num_windows,), generator=gen)
     steps = index[:, None] + gap * torch.arange(num_segments + 1)
     agent = frames.positions[episode[:, None], steps, 0]
-    return TensorDict(
+    out = TensorDict(
         {
             PIXELS_KEY: frames.frames[episode[:, None], steps],
             EPISODE_KEY: episode,
@@ -80,3 +105,6 @@ def sprite_eval_windows(
         },
         [num_windows],
     )
+    if frames.noise_level is not None:
+        out.set(TRUE_UNCERTAINTY_KEY, frames.true_uncertainty(episode, gap))
+    return out

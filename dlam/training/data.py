@@ -268,15 +268,17 @@ class PolicyBatchStream:
         self.sampler.load_state_dict(state)
 
 
-_SYNTHETIC_VIDEOS = ("sprites", "translation")
+_SYNTHETIC_VIDEOS = ("sprites", "translation", "jittered_translation", "pixel_noise_translation")
 
 
 def _synthetic_batch_fn(
     cfg: Mapping[str, Any], image_size: int, sampler: Mapping[str, Any]
 ) -> BatchFn:
     from dlam.data.synthetic import (
+        UNCERTAIN_VIDEOS,
         make_sprite_video,
         make_translation_video,
+        make_uncertain_translation_video,
         sample_sprite_triplets,
     )
 
@@ -299,6 +301,15 @@ def _synthetic_batch_fn(
     elif kind == "translation":
         video = make_translation_video(
             int(cfg["num_episodes"]), int(cfg["episode_length"]), **common
+        )
+    elif kind in UNCERTAIN_VIDEOS:
+        levels = cfg.get("noise_levels")
+        video = make_uncertain_translation_video(
+            int(cfg["num_episodes"]),
+            int(cfg["episode_length"]),
+            noise=UNCERTAIN_VIDEOS[kind],
+            noise_levels=None if levels is None else [float(v) for v in levels],
+            **common,
         )
     else:
         raise ValueError(f"data.video={kind!r}; expected one of {_SYNTHETIC_VIDEOS}")
@@ -369,7 +380,9 @@ def make_triplet_source(
 
     Args:
         cfg: the ``data`` group. ``source`` picks the kind: ``"synthetic"`` (procedural video;
-            keys ``video`` (``"sprites"`` or ``"translation"``, a panning texture),
+            keys ``video`` (``"sprites"``, ``"translation"``, a panning texture, or
+            ``"jittered_translation"`` / ``"pixel_noise_translation"``, the panning texture with
+            a known per-episode uncertainty level from ``noise_levels``),
             ``num_episodes``, ``episode_length``, ``gap``, ``max_speed``, ``seed``, and for
             sprites ``sprite_size``, ``num_distractors``, ``textured_background``) or any other
             name for an on-disk episode dataset at ``path`` (``metaworld``, ``video_folder``,

@@ -17,6 +17,7 @@ order:
   - libero
   - libero_policy
   - synthetic_scale_invariant
+  - synthetic_uncertainty
   - metaworld_gripper_si
   - metaworld_gripper_probes
   - metaworld_gripper_probes2
