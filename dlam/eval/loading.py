@@ -11,6 +11,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict
 
+from dlam.data.synthetic import DEFAULT_NOISE_LEVELS, UNCERTAIN_VIDEOS
 from dlam.eval.informativeness import CollapseThresholds
 from dlam.eval.model import EvalModel
 from dlam.eval.suite import EvalSettings
@@ -115,6 +116,8 @@ def load_windows(
     info: dict[str, Any] = {"gap": int(cfg.gap), "seed": int(cfg.seed)}
     if synthetic:
         s = cfg.synthetic_data
+        video = str(s.get("video", "sprites"))
+        levels = _float_list(s.get("noise_levels"))
         windows = sprite_eval_windows(
             int(cfg.num_windows),
             gap=int(cfg.gap),
@@ -124,11 +127,14 @@ def load_windows(
             num_episodes=int(s.num_episodes),
             num_distractors=int(s.num_distractors),
             seed=int(s.seed),
-            video=str(s.get("video", "sprites")),
-            noise_levels=_float_list(s.get("noise_levels")),
+            video=video,
+            noise_levels=levels,
         )
-        source = f"synthetic {s.get('video', 'sprites')}"
-        return windows, {**info, "source": source, "video_seed": int(s.seed)}
+        info.update(source=f"synthetic {video}", video_seed=int(s.seed))
+        if video in UNCERTAIN_VIDEOS:  # the levels the windows' true uncertainty comes from
+            kind = UNCERTAIN_VIDEOS[video]
+            info.update(noise=kind, noise_levels=levels or list(DEFAULT_NOISE_LEVELS[kind]))
+        return windows, info
     if cfg.data_path is None:
         raise ValueError("set data_path=<dataset folder> or synthetic=true")
     import dlam.data as data

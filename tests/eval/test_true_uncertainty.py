@@ -267,7 +267,9 @@ def test_pretrain_then_evaluate_writes_the_metric(tmp_path):
         ],
     )
     evaluate_recipe.run(cfg)
-    variance = json.loads((out / "metrics.json").read_text())["variance"]
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["data"]["noise"] == "motion" and metrics["data"]["noise_levels"] == [0.0, 1.0]
+    variance = metrics["variance"]
     assert variance["status"] == "ok"
     assert variance["sigma_by_level"]["level"] == [0.0, pytest.approx(math.sqrt(3))]
     assert sum(variance["sigma_by_level"]["num_windows"]) == 16
@@ -300,6 +302,7 @@ def test_compare_recipe_on_the_pixel_noise_video(tmp_path):
     compare.run(cfg)
     saved = json.loads((tmp_path / "comparison.json").read_text())
     assert "sigma_by_level" not in saved["alam-untrained"]["variance"]
+    assert saved["dlam-untrained"]["data"]["noise_levels"] == [0.0, 0.05, 0.1, 0.2]  # defaults
     by_level = saved["dlam_mean_only-untrained"]["variance"]["sigma_by_level"]
     assert set(by_level["level"]) <= {0.0, 0.05, 0.1, 0.2} and len(by_level["level"]) >= 2
     assert by_level["sigma_mean"] == [1.0] * len(by_level["level"])
