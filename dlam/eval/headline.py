@@ -1,9 +1,11 @@
 """``docs/results/headline.json``: the machine-readable headline of the results store.
 
-Built from the same files as ``docs/RESULTS.md`` (the store ``docs/results/<name>/`` and the
-experiment configs): one ``pretrain`` block per pretrain experiment with results and one
-``transfer`` block per policy experiment with results, each naming the RESULTS.md section it comes
-from. Fractions are in [0, 1], PSNR gaps in dB, and a value that was not measured is ``null``.
+Built from the same files as ``docs/RESULTS.md`` and its pages (the store ``docs/results/<name>/``
+and the experiment configs): one ``pretrain`` block per pretrain experiment with results and one
+``transfer`` block per policy experiment with results, each naming the section it comes from
+(``section``, its title) and the page that holds it (``page``, relative to the store). Fractions
+are in [0, 1], PSNR gaps in dB, and a value that was not measured is ``null``. The headline
+section at the top of RESULTS.md is rendered from this data alone (:func:`render_headline`).
 
 How each value is read:
 
@@ -21,8 +23,19 @@ How each value is read:
   transitions per dimension, then described across the K·d dimensions; ``null`` for point and
   fixed-σ variants, whose report measures no σ); ``sigma_std_across_transitions`` is each
   dimension's spread of σ over the held-out transitions, averaged over the dimensions (``null``
-  for reports written before it was measured). ``rho`` is the model's ρ
-  (``metrics.json["model"]["rho"]``).
+  for reports written before it was measured), ``log_var_std_across_transitions`` the same spread
+  of the log-variance ℓ (``null`` likewise). ``rho`` is the model's ρ
+  (``metrics.json["model"]["rho"]``). ``collapsed_seeds``: in how many of the seeds the
+  evaluation flagged the variant's latent as collapsed. ``variance_moved`` and ``rho_moved``:
+  whether σ and ρ moved from their initial values 1 and 0 by the rule of
+  :func:`~dlam.eval.results_doc.variance_moved` and :func:`~dlam.eval.results_doc.rho_moved`
+  (on the seed means above; ``null``: not measured).
+- ``claims``: the paper's claims that the section checks, ``null`` where it checks none (no
+  comparison, or every latent collapsed); each ``{"claim", "verdict", "seeds_better", "seeds"}``,
+  the verdict one of ``holds``, ``partly``, ``fails``, ``not testable here`` (a claim about
+  DLAM's learned variance or ρ where that did not move) and ``n/a``, and ``seeds_better`` the
+  seeds in which the claim holds (a span claim: at every span; a band claim: DLAM better) of
+  ``seeds`` (``null`` where nothing was compared).
 - transfer: ``protocol``, ``episodes_per_task`` (LIBERO: trials per task) and ``policy_steps``
   (the training facts' steps) are the common value of every evaluation, or the list of the
   distinct values where they differ; ``tasks`` the first policy's tasks; ``demos_per_task`` the
@@ -44,12 +57,27 @@ from __future__ import annotations
 
 import json
 import math
-import statistics
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from dlam.eval.results_doc import Benchmark, Metrics, load_benchmark, load_policy_store
+from dlam.eval.results_doc import (
+    VARIANT_FIELDS,
+    VERDICTS,
+    Benchmark,
+    Page,
+    claims,
+    informative_variants,
+    is_finite,
+    load_benchmark,
+    load_pages,
+    load_policy_store,
+    page_of,
+    rho_moved,
+    seed_mean,
+    variance_moved,
+)
+from dlam.eval.tables import markdown_table
 from dlam.experiments import Experiment, load_experiments
 from dlam.training.checkpoint import CHECKPOINTS_DIR
 
@@ -61,6 +89,7 @@ __all__ = [
     "departures",
     "headline_json",
     "pretrain_block",
+    "render_headline",
     "render_matched",
     "transfer_block",
 ]
@@ -69,49 +98,6 @@ __all__ = [
 HEADLINE_FILE = "headline.json"
 #: The model's configuration groups whose overrides are departures from the paper's presets.
 _MODEL_GROUPS = ("model.", "model_size.")
-
-
-def _at(*path: str) -> Callable[[Metrics], Any]:
-    """A getter of the nested entry ``path`` of a metrics dict (``None`` where any key is
-    missing)."""
-
-    def get(metrics: Metrics) -> Any:
-        value: Any = metrics
-        for key in path:
-            if not isinstance(value, Mapping) or key not in value:
-                return None
-            value = value[key]
-        return value
-
-    return get
-
-
-#: Each headline field of a variant and where ``metrics.json`` holds it (``None``: not measured).
-VARIANT_FIELDS: dict[str, Callable[[Metrics], Any]] = {
-    "gap_zero_db": _at("informativeness", "gap_zero_db_mean"),
-    "gap_other_db": _at("informativeness", "gap_shuffled_db_mean"),
-    "r_comp_3k5k": _at("bands", "3k-5k", "r_comp"),
-    "r_comp_operator_3k5k": _at("bands", "3k-5k", "r_comp_operator"),
-    "r_rev_1k2k": _at("bands", "1k-2k", "r_rev"),
-    "direct_psnr_3k5k": _at("bands", "3k-5k", "direct_psnr"),
-    "cumulative_psnr_3k5k": _at("bands", "3k-5k", "cumulative_psnr"),
-    "copy_psnr_3k5k": _at("bands", "3k-5k", "copy_source_psnr"),
-    "sigma_mean": _at("variance", "sigma", "mean"),
-    "sigma_std_across_transitions": _at("variance", "sigma", "std_across_transitions"),
-    "sigma_std_across_dims": _at("variance", "sigma", "std_across_dims"),
-    "rho": _at("model", "rho"),
-}
-
-
-def _finite(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _seed_mean(values: Sequence[Any]) -> float | None:
-    """The mean of ``values`` (one per seed), ``None`` unless every one is a finite number."""
-    if not values or not all(_finite(v) for v in values):
-        return None
-    return statistics.fmean(float(v) for v in values)
 
 
 def _common(values: Sequence[Any]) -> Any:
@@ -145,21 +131,39 @@ def _provenance(info: Mapping[str, Any], title: str) -> dict[str, Any]:
     return {"section": title, "commit": info.get("commit"), "dirty": info.get("dirty")}
 
 
-def pretrain_block(bench: Benchmark, experiment: Experiment) -> dict[str, Any]:
-    """The headline of one pretrain experiment: section, provenance, seeds, departures and, per
-    variant present in every seed, the seed means of :data:`VARIANT_FIELDS`."""
-    variants = {
-        v: {
-            name: _seed_mean([get(s.metrics[v]) for s in bench.seeds])
-            for name, get in VARIANT_FIELDS.items()
+def pretrain_block(
+    bench: Benchmark, experiment: Experiment, pages: Sequence[Page] = ()
+) -> dict[str, Any]:
+    """The headline of one pretrain experiment: section, page, provenance, seeds, departures,
+    per variant present in every seed the seed means of :data:`VARIANT_FIELDS`, its collapse
+    count and whether σ and ρ moved, and the claims its page checks."""
+    variants = {}
+    for v in bench.variants:
+        fields = bench.field_means(v)
+        variants[v] = {
+            **fields,
+            "collapsed_seeds": bench.collapsed_count(v),
+            "variance_moved": variance_moved(fields),
+            "rho_moved": rho_moved(fields),
         }
-        for v in bench.variants
-    }
+    checked = None
+    if experiment.comparison and informative_variants(bench):
+        checked = [
+            {
+                "claim": c.claim,
+                "verdict": c.verdict,
+                "seeds_better": c.seeds_better,
+                "seeds": c.seeds,
+            }
+            for c in claims(bench)
+        ]
     return {
         **_provenance(bench.run_info, experiment.title),
+        "page": f"{page_of(experiment.name, pages)}.md",
         "seeds": [s.seed for s in bench.seeds],
         "departures": departures(experiment),
         "variants": variants,
+        "claims": checked,
     }
 
 
@@ -176,7 +180,7 @@ def _label_gap(record: Mapping[str, Any] | None) -> float | None:
     views = (record or {}).get("informativeness")
     if not isinstance(views, Mapping) or not views:
         return None
-    return _seed_mean([v.get("gap_zero_db") for v in views.values()])
+    return seed_mean([v.get("gap_zero_db") for v in views.values()])
 
 
 def _run_of(experiment: Experiment, experiments: Sequence[Experiment]) -> Any:
@@ -231,6 +235,7 @@ def transfer_block(
     seeds: Mapping[int, Mapping[str, Any]],
     experiment: Experiment,
     experiments: Sequence[Experiment],
+    pages: Sequence[Page] = (),
 ) -> dict[str, Any]:
     """The headline of one policy experiment from its store (``run_info.json`` and
     ``{seed: {"results": {policy: results.json}, "runs": {policy: facts}}}``)."""
@@ -243,6 +248,7 @@ def transfer_block(
     facts = [f for s in order for f in seeds[s].get("runs", {}).values()]
     out: dict[str, Any] = {
         **_provenance(info, experiment.title),
+        "page": f"{page_of(experiment.name, pages)}.md",
         "protocol": _common([r.get("protocol") for r in evaluations]),
         "tasks": list(next(iter(first.values()))["tasks"]),
         "episodes_per_task": _common(
@@ -256,14 +262,14 @@ def transfer_block(
     }
     for p in policies:
         results = [seeds[s]["results"].get(p) for s in order]
-        per_seed = [r["task_mean"] if r and _finite(r["task_mean"]) else None for r in results]
+        per_seed = [r["task_mean"] if r and is_finite(r["task_mean"]) else None for r in results]
         encoders = [_encoder_run(r.get("encoder")) if r else None for r in results]
         out["policies"][p] = {
             "encoder": encoders[0] if len(set(encoders)) == 1 else encoders,
-            "encoder_gap_db_at_label_gap": _seed_mean(
+            "encoder_gap_db_at_label_gap": seed_mean(
                 [_label_gap(r.get("encoder")) if r else None for r in results]
             ),
-            "success": _seed_mean(per_seed),
+            "success": seed_mean(per_seed),
             "success_per_seed": per_seed,
             "episodes": sum(t["episodes"] for r in results if r for t in r["tasks"].values()),
         }
@@ -275,7 +281,9 @@ def _started(block_info: Mapping[str, Any]) -> str:
 
 
 def build_headline(
-    store: str | Path, experiments: Sequence[Experiment] | None = None
+    store: str | Path,
+    experiments: Sequence[Experiment] | None = None,
+    pages: Sequence[Page] | None = None,
 ) -> dict[str, Any]:
     """The headline dict of the results store, in the layout of ``docs/results/headline.json``
     (see the module docstring).
@@ -284,10 +292,13 @@ def build_headline(
         store: the results store (``docs/results``).
         experiments: defaults to :func:`~dlam.experiments.load_experiments`; experiments without
             results in the store are left out.
+        pages: the shared pages; defaults to :func:`~dlam.eval.results_doc.load_pages`.
     """
     store = Path(store)
     if experiments is None:
         experiments = load_experiments()
+    if pages is None:
+        pages = load_pages()
     pretrain: dict[str, Any] = {}
     transfer: dict[str, Any] = {}
     infos: list[Mapping[str, Any]] = []
@@ -297,11 +308,11 @@ def build_headline(
             continue
         if experiment.kind == "pretrain":
             bench = load_benchmark(folder)
-            pretrain[experiment.name] = pretrain_block(bench, experiment)
+            pretrain[experiment.name] = pretrain_block(bench, experiment, pages)
             infos.append(bench.run_info)
         elif experiment.kind == "policy":
             info, seeds = load_policy_store(folder)
-            transfer[experiment.name] = transfer_block(info, seeds, experiment, experiments)
+            transfer[experiment.name] = transfer_block(info, seeds, experiment, experiments, pages)
             infos.append(info)
     latest = max(infos, key=_started, default={})
     return {"commit": latest.get("commit"), "pretrain": pretrain, "transfer": transfer}
@@ -335,3 +346,152 @@ def headline_json(headline: Mapping[str, Any]) -> str:
     """The text of ``headline.json``: indented JSON (lists of scalars on one line), non-finite
     numbers as ``null``, a final newline."""
     return _dumps(_nulls(headline), 0) + "\n"
+
+
+# --- the headline section of RESULTS.md ---------------------------------------------------------
+def _of(k: int, n: int) -> str:
+    return f"{k} of {n} seed{'s' if n != 1 else ''}"
+
+
+def _latent_cell(block: Mapping[str, Any]) -> str:
+    """Which variants' latents are used and which collapsed, each with in how many seeds."""
+    n = len(block["seeds"])
+    by_count: dict[int, list[str]] = {}
+    for name, fields in block["variants"].items():
+        by_count.setdefault(int(fields["collapsed_seeds"]), []).append(name)
+    parts = []
+    for count in sorted(by_count):
+        names = ", ".join(by_count[count])
+        if count == 0:
+            parts.append(f"used in {_of(n, n)}: {names}")
+        else:
+            parts.append(f"collapsed in {_of(count, n)}: {names}")
+    return "; ".join(parts)
+
+
+def _moved_cell(block: Mapping[str, Any]) -> str:
+    dlam = block["variants"].get("dlam")
+    if dlam is None:
+        return "no dlam"
+
+    def word(value: bool | None) -> str:
+        return "n/a" if value is None else ("yes" if value else "no")
+
+    return f"{word(dlam['variance_moved'])} / {word(dlam['rho_moved'])}"
+
+
+def _claims_cell(block: Mapping[str, Any]) -> str:
+    """How many of the page's claims hold, partly hold, fail or are not testable, each with in
+    how many seeds it holds (a span claim: at every span; a band claim: better)."""
+    checked = block.get("claims")
+    if not checked:
+        return "not checked on this page"
+    parts = []
+    for verdict in VERDICTS:
+        these = [c for c in checked if c["verdict"] == verdict]
+        if not these:
+            continue
+        if verdict in ("not testable here", "n/a"):
+            parts.append(f"{verdict}: {len(these)}")
+            continue
+        seeds: dict[tuple[int, int], int] = {}
+        for c in these:
+            key = (int(c["seeds_better"]), int(c["seeds"]))
+            seeds[key] = seeds.get(key, 0) + 1
+        counts = sorted(seeds.items(), key=lambda item: (-item[0][0], item[0][1]))
+        if len(counts) == 1:
+            detail = f"in {_of(*counts[0][0])}"
+        else:
+            detail = ", ".join(f"{count} in {_of(k, n)}" for (k, n), count in counts)
+        parts.append(f"{verdict}: {len(these)} ({detail})")
+    return "; ".join(parts)
+
+
+def _percent(value: float | None) -> str:
+    return "n/a" if value is None else f"{100 * value:.1f} %"
+
+
+def _policies_cell(block: Mapping[str, Any]) -> str:
+    """Each policy's task-mean success (seed mean), with the seeds and their values."""
+    seeds = block["seeds"]
+    listed = ", ".join(str(s) for s in seeds)
+    cells = []
+    for name, policy in block["policies"].items():
+        per_seed = ", ".join(_percent(v) for v in policy["success_per_seed"])
+        which = f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}: {per_seed}"
+        cells.append(f"{name} {_percent(policy['success'])} ({which})")
+    return "; ".join(cells)
+
+
+def render_headline(headline: Mapping[str, Any], *, link: Callable[[str], str]) -> str:
+    """The headline section of ``docs/RESULTS.md``, from the headline dict alone (the data of
+    ``headline.json``): one row per pretraining benchmark with a page of its own (the latent used
+    or collapsed, whether DLAM's σ and ρ moved, the count of the paper's claims by verdict), a
+    line on the pages that gather the others, and one row per transfer experiment.
+
+    Args:
+        headline: as :func:`build_headline` returns it (or ``headline.json`` read back).
+
+    Keyword Args:
+        link: the link to a page of the store from the document (``"synthetic.md"`` →
+            ``"results/synthetic.md"``).
+
+    Returns:
+        the section's markdown, or ``""`` when the headline holds no experiment.
+    """
+    pretrain, transfer = headline["pretrain"], headline["transfer"]
+    if not pretrain and not transfer:
+        return ""
+    parts = [
+        "## Headline",
+        "Rendered from [`headline.json`]("
+        + link(HEADLINE_FILE)
+        + "), which the pages' tables are computed from as well. Latent: collapsed where "
+        "decoding with z = 0 does as well as with the true z. σ / ρ moved: whether the full "
+        "DLAM's learned variance and ρ left their initial values (the rule is on each page; a "
+        "claim about one that did not move is not testable here). Claims: the paper's claims "
+        "checked on the page, by verdict, with in how many seeds each holds.",
+    ]
+    own = {k: b for k, b in pretrain.items() if b["page"] == f"{k}.md"}
+    if own:
+        rows = [
+            [
+                f"[{name}]({link(block['page'])})",
+                _latent_cell(block),
+                _moved_cell(block),
+                _claims_cell(block),
+            ]
+            for name, block in own.items()
+        ]
+        header = ["pretraining", "latent", "σ / ρ moved", "the paper's claims"]
+        parts.append(markdown_table(header, rows))
+    gathered: dict[str, int] = {}
+    for name, block in pretrain.items():
+        if name not in own:
+            gathered[block["page"]] = gathered.get(block["page"], 0) + 1
+    for page, count in gathered.items():
+        label = page.removesuffix(".md")
+        plural = "s" if count != 1 else ""
+        parts.append(f"{count} more pretraining experiment{plural}: [{label}]({link(page)}).")
+    if transfer:
+        rows = []
+        for name, block in transfer.items():
+            matched = block.get("render_matched")
+            rows.append(
+                [
+                    f"[{name}]({link(block['page'])})",
+                    "not recorded" if matched is None else ("yes" if matched else "no"),
+                    str(block.get("demos_per_task") or "n/a"),
+                    str(block.get("episodes_per_task") or "n/a"),
+                    _policies_cell(block),
+                ]
+            )
+        header = [
+            "transfer",
+            "cameras matched",
+            "demos / task",
+            "episodes / task",
+            "task-mean success",
+        ]
+        parts.append(markdown_table(header, rows))
+    return "\n\n".join(parts)

@@ -6,6 +6,15 @@ overrides), one ``seed<s>.json`` per seed — ``{"metrics": {variant: metrics.js
 "runs": {variant: {"wall_s", "steps", "batch_size", "loc_abs_mean"}}}`` — and the PNG figures of
 the first seed. Everything this module prints is computed from those files: across seeds a cell
 is ``mean ± sample std`` (``n`` seeds), and the claim checks compare seed-paired differences.
+
+Claims that concern DLAM's learned variance or its ρ (full DLAM against ``dlam_mean_only`` and
+against ``dlam_rho0``) read "not testable here" when DLAM's σ or ρ did not move from its initial
+value (σ = 1, ρ = 0): the rule is :func:`variance_moved` and :func:`rho_moved`, in words
+:data:`NOT_MOVED_RULE`.
+
+The pages of the document are data too: every experiment has a page of its own,
+``docs/results/<name>.md``, except those that ``dlam/configs/experiment/_pages.yaml`` gathers on
+a shared page (:func:`load_pages`).
 """
 
 from __future__ import annotations
@@ -14,25 +23,38 @@ import json
 import math
 import statistics
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
+
+from omegaconf import OmegaConf
 
 from dlam.eval.libero_protocol import SUITE_LABELS
 from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
 from dlam.eval.stats import band_mean
 from dlam.eval.tables import fmt, markdown_table
+from dlam.experiments import experiment_folder
 
 __all__ = [
     "ABLATION_VARIANTS",
+    "NOT_MOVED_RULE",
+    "VARIANT_FIELDS",
     "Benchmark",
+    "Claim",
+    "Page",
     "SeedRun",
     "claim_checks",
+    "claims",
     "load_benchmark",
+    "load_pages",
     "load_policy_store",
+    "moved",
+    "page_of",
     "policy_tables",
     "render_benchmark",
+    "rho_moved",
     "seed_cell",
+    "variance_moved",
 ]
 
 Metrics = dict[str, Any]
@@ -40,6 +62,102 @@ Metrics = dict[str, Any]
 #: The paper's Table 3 rows, in its order.
 ABLATION_VARIANTS = ("dlam_no_relations", "dlam_mean_only", "dlam_rho0", "dlam")
 _BAND_RECON = "3k-5k"
+#: What an unmeasured value reads in the tables.
+NOT_MEASURED = "n/a (not measured)"
+
+
+def _at(*path: str) -> Callable[[Metrics], Any]:
+    """A getter of the nested entry ``path`` of a metrics dict (``None`` where any key is
+    missing)."""
+
+    def get(metrics: Metrics) -> Any:
+        value: Any = metrics
+        for key in path:
+            if not isinstance(value, Mapping) or key not in value:
+                return None
+            value = value[key]
+        return value
+
+    return get
+
+
+#: Each headline field of a variant and where ``metrics.json`` holds it (``None``: not measured);
+#: the tables read the same getters.
+VARIANT_FIELDS: dict[str, Callable[[Metrics], Any]] = {
+    "gap_zero_db": _at("informativeness", "gap_zero_db_mean"),
+    "gap_other_db": _at("informativeness", "gap_shuffled_db_mean"),
+    "r_comp_3k5k": _at("bands", "3k-5k", "r_comp"),
+    "r_comp_operator_3k5k": _at("bands", "3k-5k", "r_comp_operator"),
+    "r_rev_1k2k": _at("bands", "1k-2k", "r_rev"),
+    "direct_psnr_3k5k": _at("bands", "3k-5k", "direct_psnr"),
+    "cumulative_psnr_3k5k": _at("bands", "3k-5k", "cumulative_psnr"),
+    "copy_psnr_3k5k": _at("bands", "3k-5k", "copy_source_psnr"),
+    "sigma_mean": _at("variance", "sigma", "mean"),
+    "sigma_std_across_transitions": _at("variance", "sigma", "std_across_transitions"),
+    "log_var_std_across_transitions": _at("variance", "log_var_std_across_transitions"),
+    "sigma_std_across_dims": _at("variance", "sigma", "std_across_dims"),
+    "rho": _at("model", "rho"),
+}
+
+
+def is_finite(value: Any) -> bool:
+    """Whether ``value`` is a finite number (not a bool)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def seed_mean(values: Sequence[Any]) -> float | None:
+    """The mean of ``values`` (one per seed), ``None`` unless every one is a finite number."""
+    if not values or not all(is_finite(v) for v in values):
+        return None
+    return statistics.fmean(float(v) for v in values)
+
+
+# --- did σ and ρ move from their initial values? --------------------------------------------------
+#: σ starts at 1 (ℓ = 0): it has not moved while its mean is within this of 1 ...
+SIGMA_MEAN_TOLERANCE = 0.05
+#: ... and its spread is below this: the spread of ℓ = log σ² over the held-out transitions
+#: (per dimension, averaged) where the report measured it ...
+LOG_VAR_SPREAD_TOLERANCE = 0.1
+#: ... else the spread of the per-dimension mean σ across the K·d dimensions.
+SIGMA_DIMS_SPREAD_TOLERANCE = 0.05
+#: ρ starts at 0: it has not moved while its magnitude is below this.
+RHO_TOLERANCE = 0.05
+#: The rule of :func:`variance_moved` and :func:`rho_moved`, in words (the pages print it).
+NOT_MOVED_RULE = (
+    f"σ counts as not moved from its initial value 1 when |mean σ − 1| < {SIGMA_MEAN_TOLERANCE:g} "
+    f"and its spread is small: the spread of the log-variance over the held-out transitions "
+    f"below {LOG_VAR_SPREAD_TOLERANCE:g} where it was measured, else the spread of σ across the "
+    f"K·d dimensions below {SIGMA_DIMS_SPREAD_TOLERANCE:g}; ρ counts as not moved from 0 when "
+    f"|ρ| < {RHO_TOLERANCE:g} (both on the seed means)"
+)
+
+
+def variance_moved(fields: Mapping[str, Any]) -> bool | None:
+    """Whether σ moved from its initial value 1, by :data:`NOT_MOVED_RULE`.
+
+    Args:
+        fields: a variant's values by :data:`VARIANT_FIELDS` name (``sigma_mean``,
+            ``log_var_std_across_transitions``, ``sigma_std_across_dims``; ``None``: not
+            measured).
+
+    Returns:
+        ``None`` when σ or both spreads were not measured (a point or fixed-σ variant).
+    """
+    sigma = fields.get("sigma_mean")
+    spread = fields.get("log_var_std_across_transitions")
+    tolerance = LOG_VAR_SPREAD_TOLERANCE
+    if not is_finite(spread):
+        spread, tolerance = fields.get("sigma_std_across_dims"), SIGMA_DIMS_SPREAD_TOLERANCE
+    if not is_finite(sigma) or not is_finite(spread):
+        return None
+    return not (abs(sigma - 1.0) < SIGMA_MEAN_TOLERANCE and spread < tolerance)
+
+
+def rho_moved(fields: Mapping[str, Any]) -> bool | None:
+    """Whether ρ moved from its initial value 0 (``|ρ| ≥`` :data:`RHO_TOLERANCE`); ``None``
+    when not measured."""
+    rho = fields.get("rho")
+    return abs(rho) >= RHO_TOLERANCE if is_finite(rho) else None
 
 
 @dataclass
@@ -70,6 +188,14 @@ class Benchmark:
     def collapsed_count(self, variant: str) -> int:
         """In how many seeds the evaluation flagged ``variant``'s latent as collapsed."""
         return sum(bool(s.metrics[variant]["informativeness"]["collapsed"]) for s in self.seeds)
+
+    def field_means(self, variant: str) -> dict[str, float | None]:
+        """``variant``'s seed means of :data:`VARIANT_FIELDS` (``None``: not measured in some
+        seed)."""
+        return {
+            name: seed_mean([get(s.metrics[variant]) for s in self.seeds])
+            for name, get in VARIANT_FIELDS.items()
+        }
 
     def values(self, variant: str, get: Callable[[Metrics], Any]) -> list[float]:
         """``get(metrics)`` of ``variant`` in every seed, finite numbers only."""
@@ -132,6 +258,58 @@ def load_policy_store(folder: str | Path) -> tuple[dict[str, Any], dict[int, dic
     return info, seeds
 
 
+# --- pages --------------------------------------------------------------------------------------
+_PAGES_FILE = "_pages.yaml"
+
+
+@dataclass(frozen=True)
+class Page:
+    """A page of the results that gathers several experiments' sections (``_pages.yaml``).
+
+    Attributes:
+        name: the page's file is ``<store>/<name>.md``.
+        title: its heading.
+        intro: the prose under the heading, verbatim.
+        experiments: the experiments whose sections it holds (in document order on the page).
+    """
+
+    name: str
+    title: str
+    intro: str
+    experiments: tuple[str, ...]
+
+
+def load_pages(folder: str | Path | None = None) -> tuple[Page, ...]:
+    """The shared pages of ``folder``'s ``_pages.yaml`` (default: this package's experiment
+    folder); every experiment it does not list has a page of its own.
+
+    Raises:
+        ValueError: a page without exactly the keys ``title``, ``intro`` and ``experiments``, or
+            an experiment listed twice.
+    """
+    root = experiment_folder() if folder is None else Path(folder)
+    path = root / _PAGES_FILE
+    if not path.is_file():
+        return ()
+    values = OmegaConf.to_container(OmegaConf.create(path.read_text(encoding="utf-8")))
+    pages, seen = [], []
+    for name, page in (values or {}).items():
+        if not isinstance(page, dict) or set(page) != {"title", "intro", "experiments"}:
+            raise ValueError(f"{path}: page {name!r} needs exactly title, intro and experiments")
+        seen += page["experiments"]
+        pages.append(Page(str(name), page["title"], page["intro"], tuple(page["experiments"])))
+    repeated = sorted({n for n in seen if seen.count(n) > 1})
+    if repeated:
+        raise ValueError(f"{path}: experiments on more than one page: {repeated}")
+    return tuple(pages)
+
+
+def page_of(name: str, pages: Sequence[Page]) -> str:
+    """The page (its name, the file ``<name>.md`` of the store) that holds experiment
+    ``name``'s section."""
+    return next((p.name for p in pages if name in p.experiments), name)
+
+
 # --- cells ----------------------------------------------------------------------------------------
 def seed_cell(values: Sequence[float], digits: int = 3, *, signed: bool = False) -> str:
     """``mean ± std`` over seeds (the sample std), the bare value for one seed, ``n/a`` for none."""
@@ -186,7 +364,7 @@ def _train_norms(bench: Benchmark, variant: str) -> str:
 
 # --- tables ---------------------------------------------------------------------------------------
 def informativeness_table(bench: Benchmark) -> str:
-    """The issue-7 diagnostics of every variant, across seeds."""
+    """The informativeness diagnostics of every variant, across seeds."""
     n = len(bench.seeds)
     header = [
         "variant",
@@ -242,16 +420,69 @@ def gap_by_span_table(bench: Benchmark) -> str:
     return markdown_table(["variant"] + [f"{s}k" for s in spans], rows)
 
 
+def _field_cell(bench: Benchmark, variant: str, name: str, digits: int, **kw: Any) -> str:
+    """``variant``'s :data:`VARIANT_FIELDS` value ``name`` across seeds, or
+    :data:`NOT_MEASURED`."""
+    values = bench.values(variant, VARIANT_FIELDS[name])
+    return seed_cell(values, digits, **kw) if values else NOT_MEASURED
+
+
 def relations_table(bench: Benchmark) -> str:
-    """R_comp and R_rev per span band (length-aware probe), across seeds."""
+    """R_comp and R_rev per span band (length-aware probe), next to R_comp through the model's
+    own composition operator (3k–5k), σ and ρ, across seeds."""
     bands = list(bench.seeds[0].metrics[bench.variants[0]]["bands"])
-    header = ["variant"] + [f"R_comp {b}" for b in bands] + [f"R_rev {b}" for b in bands]
+    header = (
+        ["variant"]
+        + [f"R_comp {b}" for b in bands]
+        + [f"R_rev {b}" for b in bands]
+        + ["R_comp 3k-5k, own operator", "mean σ", "ρ"]
+    )
     rows = [
         [v]
         + [seed_cell(bench.values(v, _band(b, "r_comp")), 3) for b in bands]
         + [seed_cell(bench.values(v, _band(b, "r_rev")), 3) for b in bands]
+        + [
+            _field_cell(bench, v, "r_comp_operator_3k5k", 3),
+            _field_cell(bench, v, "sigma_mean", 3),
+            _field_cell(bench, v, "rho", 4, signed=True),
+        ]
         for v in bench.variants
     ]
+    return markdown_table(header, rows)
+
+
+def _moved_cell(value: bool | None) -> str:
+    return NOT_MEASURED if value is None else ("yes" if value else "no")
+
+
+def variance_table(bench: Benchmark) -> str:
+    """σ (its mean and spreads) and ρ of every variant across seeds, and whether each moved from
+    its initial value (:data:`NOT_MOVED_RULE`, on the seed means)."""
+    header = [
+        "variant",
+        "mean σ",
+        "spread of ℓ over transitions",
+        "spread of σ over transitions",
+        "spread of σ across dims",
+        "ρ",
+        "σ moved",
+        "ρ moved",
+    ]
+    rows = []
+    for v in bench.variants:
+        fields = bench.field_means(v)
+        rows.append(
+            [
+                v,
+                _field_cell(bench, v, "sigma_mean", 3),
+                _field_cell(bench, v, "log_var_std_across_transitions", 3),
+                _field_cell(bench, v, "sigma_std_across_transitions", 3),
+                _field_cell(bench, v, "sigma_std_across_dims", 3),
+                _field_cell(bench, v, "rho", 4, signed=True),
+                _moved_cell(variance_moved(fields)),
+                _moved_cell(rho_moved(fields)),
+            ]
+        )
     return markdown_table(header, rows)
 
 
@@ -321,21 +552,56 @@ def cost_table(bench: Benchmark) -> str:
 
 
 # --- the paper's claims ---------------------------------------------------------------------------
+#: The verdicts of a claim, in the order the headline counts them.
+VERDICTS = ("holds", "partly", "fails", "not testable here", "n/a")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One of the paper's claims checked on a benchmark.
+
+    Attributes:
+        claim: the claim, in words.
+        verdict: one of :data:`VERDICTS`.
+        detail: what the verdict rests on (spans, the seed-paired difference, ...).
+        seeds_better: in how many seeds the claim holds (at every span, or better on the band);
+            ``None`` where nothing was compared.
+        seeds: of how many seeds.
+        concerns: ``"variance"`` or ``"rho"`` for a claim about DLAM's learned variance or ρ.
+        within_spread: a claim that holds in every seed by less than the seeds' spread.
+    """
+
+    claim: str
+    verdict: str
+    detail: str
+    seeds_better: int | None = None
+    seeds: int | None = None
+    concerns: str | None = None
+    within_spread: bool = False
+
+    @property
+    def text(self) -> str:
+        """The verdict cell of the claims table."""
+        verdict = self.verdict + (", within the seed spread" if self.within_spread else "")
+        return f"{verdict}: {self.detail}" if self.detail else verdict
+
+
 def _per_span(get: Callable[[Metrics], list[Any]]) -> Callable[[Metrics], list[float]]:
     return lambda m: [x if isinstance(x, int | float) else math.nan for x in get(m)]
 
 
 def _span_claim(
     bench: Benchmark,
-    a: str,
-    b: str,
+    claim: str,
+    pair: tuple[str, str],
     curve: Callable[[Metrics], list[float]],
     lower: bool,
     *,
     skip: int = 0,
-) -> str:
-    """Whether ``a`` beats ``b`` at every span (after the first ``skip``), per seed and on the
-    seed mean."""
+) -> Claim:
+    """Whether ``a`` beats ``b`` (``pair``) at every span (after the first ``skip``), per seed and
+    on the seed mean."""
+    a, b = pair
 
     def wins(ca: list[float], cb: list[float]) -> list[bool]:
         pairs = list(zip(ca, cb, strict=True))[skip:]
@@ -347,78 +613,110 @@ def _span_claim(
     mean_b = [statistics.fmean(c) for c in zip(*(cb for _, cb in curves), strict=True)]
     on_mean = wins(mean_a, mean_b)
     verdict = "holds" if all(on_mean) else ("fails" if not any(on_mean) else "partly")
-    return (
-        f"{verdict}: at {sum(on_mean)}/{len(on_mean)} spans on the seed mean; at every span in "
+    detail = (
+        f"at {sum(on_mean)}/{len(on_mean)} spans on the seed mean; at every span in "
         f"{sum(per_seed)}/{len(per_seed)} seeds"
     )
+    return Claim(claim, verdict, detail, sum(per_seed), len(per_seed))
 
 
 def _band_claim(
-    bench: Benchmark, a: str, b: str, get: Callable[[Metrics], Any], lower: bool, digits: int
-) -> str:
-    """Seed-paired difference ``a − b`` over a band and in how many seeds ``a`` is better."""
+    bench: Benchmark,
+    claim: str,
+    pair: tuple[str, str],
+    get: Callable[[Metrics], Any],
+    lower: bool,
+    digits: int,
+) -> Claim:
+    """Seed-paired difference ``a − b`` (``pair``) over a band and in how many seeds ``a`` is
+    better."""
+    a, b = pair
     pairs = [(get(s.metrics[a]), get(s.metrics[b])) for s in bench.seeds]
     diffs = [x - y for x, y in pairs if isinstance(x, int | float) and isinstance(y, int | float)]
     if not diffs:
-        return "n/a"
+        return Claim(claim, "n/a", "")
     better = sum((d < 0) if lower else (d > 0) for d in diffs)
     mean = statistics.fmean(diffs)
     spread = statistics.stdev(diffs) if len(diffs) > 1 else 0.0
     verdict = "holds" if better == len(diffs) else ("fails" if better == 0 else "partly")
-    if verdict == "holds" and len(diffs) > 1 and abs(mean) <= spread:
-        verdict = "holds, within the seed spread"
+    within = verdict == "holds" and len(diffs) > 1 and abs(mean) <= spread
     delta = seed_cell(diffs, digits, signed=True)
-    return f"{verdict}: Δ = {delta}; better in {better}/{len(diffs)} seeds"
+    detail = f"Δ = {delta}; better in {better}/{len(diffs)} seeds"
+    return Claim(claim, verdict, detail, better, len(diffs), within_spread=within)
 
 
-def claim_checks(bench: Benchmark) -> list[tuple[str, str]]:
-    """The paper's representation claims, each with a verdict computed from the metrics.
+#: Which learned quantity an ablation row removes: the claims against it concern that quantity.
+_ABLATION_CONCERNS = {"dlam_mean_only": "variance", "dlam_rho0": "rho"}
+
+
+def moved(bench: Benchmark) -> dict[str, bool | None]:
+    """Whether the full DLAM's σ and ρ moved from their initial values (``{"variance": ...,
+    "rho": ...}``, :func:`variance_moved` and :func:`rho_moved` of its seed means; ``None``: no
+    dlam variant or not measured)."""
+    if "dlam" not in bench.variants:
+        return {"variance": None, "rho": None}
+    fields = bench.field_means("dlam")
+    return {"variance": variance_moved(fields), "rho": rho_moved(fields)}
+
+
+def _untestable(claim: Claim, moves: Mapping[str, bool | None]) -> Claim:
+    """``claim`` marked "not testable here" when it concerns a quantity that did not move."""
+    if claim.concerns is None or moves.get(claim.concerns) is not False:
+        return claim
+    what = "σ did not move from 1" if claim.concerns == "variance" else "ρ did not move from 0"
+    detail = f"{what}; measured {claim.text}"
+    return replace(claim, verdict="not testable here", detail=detail, within_spread=False)
+
+
+def claims(bench: Benchmark) -> list[Claim]:
+    """The paper's representation claims, each with a verdict computed from the metrics; claims
+    about DLAM's learned variance or ρ are "not testable here" when it did not move
+    (:data:`NOT_MOVED_RULE`).
 
     Returns:
-        ``(claim, verdict)`` pairs for the claims whose variants the benchmark holds.
+        one :class:`Claim` per claim whose variants the benchmark holds.
     """
     have = set(bench.variants)
-    out: list[tuple[str, str]] = []
+    out: list[Claim] = []
     rel = {k: _per_span(lambda m, k=k: m["relations"][k]["mean"]) for k in ("r_comp", "r_rev")}
     for other in ("alam", "lam"):
         if {"dlam", other} <= have:
             # one segment composes to itself: R_comp is 0 for every model at span 1k
             for key, label, skip in (("r_comp", "R_comp", 1), ("r_rev", "R_rev", 0)):
-                out.append(
-                    (
-                        f"DLAM's {label} is below {other.upper()}'s at every span"
-                        + (" from 2k" if skip else ""),
-                        _span_claim(bench, "dlam", other, rel[key], lower=True, skip=skip),
-                    )
+                claim = f"DLAM's {label} is below {other.upper()}'s at every span" + (
+                    " from 2k" if skip else ""
                 )
+                pair = ("dlam", other)
+                out.append(_span_claim(bench, claim, pair, rel[key], lower=True, skip=skip))
     if {"dlam", "alam"} <= have:
         for mode in ("direct", "cumulative"):
             curve = _per_span(lambda m, mode=mode: m["reconstruction"][mode]["psnr"]["mean"])
-            out.append(
-                (
-                    f"DLAM's {mode} PSNR is above ALAM's at every span",
-                    _span_claim(bench, "dlam", "alam", curve, lower=False),
-                )
-            )
+            claim = f"DLAM's {mode} PSNR is above ALAM's at every span"
+            out.append(_span_claim(bench, claim, ("dlam", "alam"), curve, lower=False))
     if "dlam" in have:
+        moves = moved(bench)
         for key, label, lower, digits in (
             ("cumulative_psnr", "cumulative PSNR", False, 3),
             ("r_comp", "R_comp", True, 4),
             ("r_rev", "R_rev", True, 4),
         ):
             for other in (v for v in ABLATION_VARIANTS[:-1] if v in have):
-                out.append(
-                    (
-                        f"Ablation (3k–5k): full DLAM beats {other} on {label}",
-                        _band_claim(bench, "dlam", other, _band(_BAND_RECON, key), lower, digits),
-                    )
-                )
+                claim = f"Ablation (3k–5k): full DLAM beats {other} on {label}"
+                get = _band(_BAND_RECON, key)
+                checked = _band_claim(bench, claim, ("dlam", other), get, lower, digits)
+                checked = replace(checked, concerns=_ABLATION_CONCERNS.get(other))
+                out.append(_untestable(checked, moves))
     return out
+
+
+def claim_checks(bench: Benchmark) -> list[tuple[str, str]]:
+    """:func:`claims` as ``(claim, verdict cell)`` pairs, the rows of the claims table."""
+    return [(c.claim, c.text) for c in claims(bench)]
 
 
 # --- the document ---------------------------------------------------------------------------------
 def acceptance(bench: Benchmark, *, min_gap_db: float = 3.0) -> list[tuple[str, str]]:
-    """Issue 7's acceptance: every variant's z-vs-z=0 gap ≥ ``min_gap_db`` (on the seed mean,
+    """The latent-use criteria: every variant's z-vs-z=0 gap ≥ ``min_gap_db`` (on the seed mean,
     naming the seeds below it); DLAM's R_rev < 1 in every seed."""
     out, gap = [], _info("gap_zero_db_mean")
     for v in bench.variants:
@@ -481,6 +779,13 @@ def render_benchmark(
     parts += [
         "True z − z = 0 by span (dB; in brackets the PSNR of decoding with z = 0):",
         gap_by_span_table(bench),
+        "### Learned variance and ρ (have they moved from their initial values?)",
+        variance_table(bench),
+        "σ is the per-dimension standard deviation exp(ℓ/2) of the held-out k-gap transitions "
+        "(ℓ the log-variance), ρ the shared correlation of the normalized composition operator. "
+        f"{NOT_MOVED_RULE}. Claims about the learned variance (full DLAM against dlam_mean_only) "
+        "or ρ (against dlam_rho0) read *not testable here* where the full DLAM's σ or ρ did not "
+        "move.",
     ]
     if comparison:
         parts += _comparison_parts(bench)
@@ -490,7 +795,7 @@ def render_benchmark(
 
 def _comparison_parts(bench: Benchmark) -> list[str]:
     parts = [
-        "### Acceptance (issue 7)",
+        "### Acceptance (the latent-use criteria)",
         markdown_table(["criterion", "status"], [list(a) for a in acceptance(bench)]),
     ]
     informative = informative_variants(bench)

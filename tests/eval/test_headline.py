@@ -42,6 +42,11 @@ def _metrics(v: dict[str, float], *, rho: float, distributional: bool, operator:
         },
         "bands": {"1k-2k": {"r_rev": v["rev"]}, "3k-5k": band_3k5k},
         "variance": variance,
+        # per span 1k-3k, for the claims: R_comp is 0 at 1k for every model
+        "relations": {
+            "r_comp": {"mean": [0.0, v["comp"], v["comp"]]},
+            "r_rev": {"mean": [v["rev"]] * 3},
+        },
     }
 
 
@@ -158,8 +163,12 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
         "copy_psnr_3k5k": 16.0,
         "sigma_mean": None,  # a point variant: the variance report measures no σ
         "sigma_std_across_transitions": None,  # never measured
+        "log_var_std_across_transitions": None,
         "sigma_std_across_dims": None,
         "rho": 0.0,
+        "collapsed_seeds": 0,
+        "variance_moved": None,  # no σ
+        "rho_moved": False,
     }
     dlam = {
         "gap_zero_db": 3.5,  # (3 + 4) / 2
@@ -172,8 +181,12 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
         "copy_psnr_3k5k": 16.0,
         "sigma_mean": 0.9,  # (1.0 + 0.8) / 2
         "sigma_std_across_transitions": None,
+        "log_var_std_across_transitions": None,
         "sigma_std_across_dims": 0.009,  # (0.01 + 0.008) / 2
         "rho": 0.015,  # (0.01 + 0.02) / 2
+        "collapsed_seeds": 0,
+        "variance_moved": True,  # |0.9 - 1| is not below 0.05
+        "rho_moved": False,  # |0.015| < 0.05
     }
     expected = {
         "commit": "bbb2222",  # the most recently started run's
@@ -182,9 +195,25 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
                 "section": "Pretraining section",
                 "commit": "aaa1111",
                 "dirty": False,
+                "page": "pre.md",
                 "seeds": [0, 1],
                 "departures": ["model_size.fusion=early", "model.rev_coef=0"],
                 "variants": {"lam": lam, "dlam": dlam},
+                # dlam's residuals equal lam's in seed 0 and exceed them in seed 1
+                "claims": [
+                    {
+                        "claim": "DLAM's R_comp is below LAM's at every span from 2k",
+                        "verdict": "fails",
+                        "seeds_better": 0,
+                        "seeds": 2,
+                    },
+                    {
+                        "claim": "DLAM's R_rev is below LAM's at every span",
+                        "verdict": "fails",
+                        "seeds_better": 0,
+                        "seeds": 2,
+                    },
+                ],
             }
         },
         "transfer": {
@@ -192,6 +221,7 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
                 "section": "Transfer section",
                 "commit": "bbb2222",
                 "dirty": True,
+                "page": "pol.md",
                 "protocol": "alam",
                 "tasks": ["reach", "push"],
                 "episodes_per_task": 4,

@@ -8,6 +8,8 @@ import statistics
 import pytest
 
 from dlam.eval.results_doc import (
+    ABLATION_VARIANTS,
+    NOT_MOVED_RULE,
     Benchmark,
     SeedRun,
     acceptance,
@@ -16,7 +18,7 @@ from dlam.eval.results_doc import (
     render_benchmark,
     seed_cell,
 )
-from dlam.recipes.results import gather_benchmark, render_document
+from dlam.recipes.results import gather_benchmark, render_pages
 
 SPANS = [1, 2, 3, 4]
 BANDS = {"1k-2k": [1, 2], "3k-5k": [3, 4]}
@@ -203,7 +205,8 @@ def test_gather_and_render_round_trip(tmp_path) -> None:
     bench = load_benchmark(store / "synthetic")
     assert bench.seeds[0].runs["lam"]["wall_s"] == 200.0
     assert bench.extra_wall_s == {"evaluation": 30.0}
-    doc = render_document(store, tmp_path / "docs" / "RESULTS.md")
+    files = render_pages(store, tmp_path / "docs" / "RESULTS.md")
+    doc = files[store / "synthetic.md"]
     assert "| lam | 0/1 |" in doc
     assert "0.500 → 0.250" in doc  # first and last logged mean abs(μ)
     assert "| lam | 100 | 8 | 3.3 | 4.0 |" in doc  # 200 s; 100 · 8 / 200 triplets/s
@@ -264,16 +267,27 @@ def test_policy_tables_tiers_and_intervals() -> None:
 
 
 def test_committed_results_doc_matches_its_metrics_files(monkeypatch) -> None:
-    """docs/RESULTS.md is exactly what `python -m dlam.recipes.results --no-gather` renders from
-    the committed docs/results store: no number in it was typed or left stale."""
+    """docs/RESULTS.md, every page of docs/results and headline.json are exactly what
+    `python -m dlam.recipes.results --no-gather` renders from the committed docs/results store:
+    no number in them was typed or left stale, no page is missing, and no generated page that
+    the render no longer produces lingers."""
     from pathlib import Path
+
+    from dlam.recipes.results import PAGE_MARK, render_pages, stale_pages
 
     root = Path(__file__).resolve().parents[2]
     if not (root / "docs" / "RESULTS.md").is_file():
         pytest.skip("no docs/RESULTS.md in this checkout")
     monkeypatch.chdir(root)
-    doc = Path("docs/RESULTS.md")
-    assert render_document(Path("docs/results"), doc) == doc.read_text()
+    store, doc = Path("docs/results"), Path("docs/RESULTS.md")
+    files = render_pages(store, doc)
+    assert doc in files and store / "headline.json" in files
+    for path, text in files.items():
+        assert path.is_file(), f"{path} is missing: rerun python -m dlam.recipes.results"
+        assert path.read_text() == text, f"{path} is stale: rerun python -m dlam.recipes.results"
+    assert stale_pages(store, files) == []
+    marked = {p for p in store.glob("*.md") if p.read_text().startswith(PAGE_MARK)}
+    assert marked == {p for p in files if p.suffix == ".md" and p != doc}
 
 
 def test_policy_cost_rates() -> None:
@@ -384,7 +398,8 @@ def test_bench_printouts_render_one_subsection_per_cpu_kind(tmp_path) -> None:
         (source / kind).mkdir(parents=True, exist_ok=True)
         (source / kind / f"{name}.txt").write_text(text + "\n")
     assert gather_bench(source, store / "bench") == 2
-    section = render_document(store, tmp_path / "RESULTS.md").split("## Throughput")[1]
+    page = render_pages(store, tmp_path / "RESULTS.md")[store / "bench.md"]
+    section = page.split("## Throughput")[1]
     headings = ("Intel Xeon with AMX", "AMD EPYC with AVX2 only")
     amx, avx2 = (section.index(f"### {heading}\n") for heading in headings)
     assert amx < section.index("mfu=0.225") < avx2 < section.index("mfu=0.700")
@@ -406,10 +421,222 @@ def test_printouts_section_shows_each_file_under_the_title(tmp_path) -> None:
         description="Prose.",
         run=RunSpec(output="runs/experts"),
     )
-    text = render_document(store, tmp_path / "RESULTS.md", (experts,))
+    text = render_pages(store, tmp_path / "RESULTS.md", (experts,))[store / "experts.md"]
     section = text[text.index("## Scripted experts") :]
     assert section == (
         "## Scripted experts\n\nProse.\n\n"
         "`python -m x --a`\n\n```text\nline a1\nline a2\n```\n\n"
         "`python -m x --b`\n\n```text\nline b\n```\n"
     )
+
+
+# --- σ and ρ: moved from their initial values? ---------------------------------------------------
+def test_variance_moved_reads_the_log_variance_spread_where_measured_else_the_dims_spread() -> None:
+    from dlam.eval.results_doc import variance_moved
+
+    still = {"sigma_mean": 1.01, "sigma_std_across_dims": 0.02}
+    assert variance_moved(still) is False
+    assert variance_moved({**still, "sigma_mean": 0.94}) is True  # |0.94 - 1| ≥ 0.05
+    assert variance_moved({**still, "sigma_std_across_dims": 0.06}) is True  # spread ≥ 0.05
+    # the spread of ℓ over transitions, where measured, decides instead of the dims spread
+    assert variance_moved({**still, "log_var_std_across_transitions": 0.05}) is False
+    assert variance_moved({**still, "log_var_std_across_transitions": 0.2}) is True
+    dims = {"sigma_mean": 1.0, "sigma_std_across_dims": 0.2, "log_var_std_across_transitions": 0.05}
+    assert variance_moved(dims) is False
+    # not measured: a point variant, or no spread at all
+    assert variance_moved({"sigma_mean": None, "sigma_std_across_dims": None}) is None
+    assert variance_moved({"sigma_mean": 1.0}) is None
+
+
+def test_rho_moved_is_its_magnitude_against_the_tolerance() -> None:
+    from dlam.eval.results_doc import rho_moved
+
+    assert rho_moved({"rho": 0.0}) is False
+    assert rho_moved({"rho": -0.049}) is False
+    assert rho_moved({"rho": -0.05}) is True
+    assert rho_moved({"rho": 0.3}) is True
+    assert rho_moved({"rho": None}) is None
+    assert rho_moved({}) is None
+
+
+def _ablation_benchmark(*, sigma: float, rho: float) -> Benchmark:
+    """Two seeds of the four ablation rows; full DLAM's cumulative PSNR 21 / 23 dB against 20 dB,
+    its σ (mean ``sigma``, dims spread 0.01) and ρ as given."""
+    seeds = []
+    for seed, full_psnr in ((0, 21.0), (1, 23.0)):
+        metrics = {
+            v: fake_metrics(
+                r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[20.0] * 4, gap=4.0, collapsed=False
+            )
+            for v in ABLATION_VARIANTS
+        }
+        metrics["dlam"] = fake_metrics(
+            r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[full_psnr] * 4, gap=4.0, collapsed=False
+        )
+        metrics["dlam"]["variance"] = {"sigma": {"mean": sigma, "std_across_dims": 0.01}}
+        metrics["dlam"]["model"] = {"rho": rho}
+        seeds.append(SeedRun(seed, metrics))
+    return Benchmark("abl", {}, seeds)
+
+
+def test_claims_about_unmoved_variance_or_rho_are_not_testable_here() -> None:
+    from dlam.eval.results_doc import claims, moved
+
+    psnr = "Ablation (3k–5k): full DLAM beats {} on cumulative PSNR"
+    still = _ablation_benchmark(sigma=1.0, rho=0.001)
+    assert moved(still) == {"variance": False, "rho": False}
+    by_claim = {c.claim: c for c in claims(still)}
+    for other in ("dlam_mean_only", "dlam_rho0"):
+        claim = by_claim[psnr.format(other)]
+        assert claim.verdict == "not testable here"
+        assert claim.text.endswith("measured holds: Δ = +2.000 ± 1.414; better in 2/2 seeds")
+        assert (claim.seeds_better, claim.seeds) == (2, 2)
+    assert by_claim[psnr.format("dlam_mean_only")].text.startswith(
+        "not testable here: σ did not move from 1"
+    )
+    # relations against no relations concern neither σ nor ρ
+    assert by_claim[psnr.format("dlam_no_relations")].verdict == "holds"
+    # ρ moved (σ not): only the mean-only claims stay untestable
+    rho = {c.claim: c for c in claims(_ablation_benchmark(sigma=1.0, rho=0.2))}
+    assert rho[psnr.format("dlam_rho0")].verdict == "holds"
+    assert rho[psnr.format("dlam_mean_only")].verdict == "not testable here"
+    sigma = {c.claim: c for c in claims(_ablation_benchmark(sigma=0.7, rho=0.001))}
+    assert sigma[psnr.format("dlam_mean_only")].verdict == "holds"
+    # the rendered page names the rule and marks the rows
+    page = render_benchmark(still, title="t", description="d")
+    assert NOT_MOVED_RULE in page
+    assert f"| {psnr.format('dlam_rho0')} | not testable here: ρ did not move from 0;" in page
+
+
+def test_tables_show_sigma_rho_and_the_own_operator_residual() -> None:
+    bench = _ablation_benchmark(sigma=1.0, rho=0.001)
+    for s in bench.seeds:
+        s.metrics["dlam"]["bands"]["3k-5k"]["r_comp_operator"] = 0.25
+    page = render_benchmark(bench, title="t", description="d")
+    assert "| R_comp 3k-5k, own operator | mean σ | ρ |" in page
+    # dlam's row of the relations table ends with the operator residual, σ and ρ
+    assert "| 0.250 ± 0.000 | 1.000 ± 0.000 | +0.0010 ± 0.0000 |" in page
+    # unmeasured: the other variants have no variance report, ρ or operator residual
+    assert "| dlam_rho0 | n/a (not measured) | n/a (not measured) |" in page
+    assert (
+        "| dlam | 1.000 ± 0.000 | n/a (not measured) | n/a (not measured) | 0.010 ± 0.000 |" in page
+    )
+
+
+# --- the document and its pages -------------------------------------------------------------------
+def _store_with_two_benchmarks(root) -> tuple:
+    """A store with benchmarks ``a`` (two seeds) and ``b``, and their experiments."""
+    from dlam.experiments import Experiment
+
+    store = root / "docs" / "results"
+    for name, bench in (("a", two_seed_benchmark()), ("b", two_seed_benchmark(collapsed=True))):
+        folder = store / name
+        folder.mkdir(parents=True)
+        (folder / "run_info.json").write_text(json.dumps({"commit": "abc", "started": name}))
+        for seed in bench.seeds:
+            payload = {"metrics": seed.metrics, "runs": {}}
+            (folder / f"seed{seed.seed}.json").write_text(json.dumps(payload))
+        (folder / "psnr_vs_span.png").write_bytes(b"png")
+    experiments = tuple(
+        Experiment(
+            name=n,
+            kind="pretrain",
+            title=f"Title {n}",
+            description=f"About {n}.",
+            comparison=True,
+            made_by="x",
+        )
+        for n in ("a", "b")
+    )
+    return store, experiments
+
+
+def test_pages_one_per_experiment_and_a_shared_page(tmp_path) -> None:
+    from dlam.eval.results_doc import Page
+    from dlam.experiments import Document
+    from dlam.recipes.results import PAGE_MARK, render_pages
+
+    store, experiments = _store_with_two_benchmarks(tmp_path)
+    doc = tmp_path / "docs" / "RESULTS.md"
+    document = Document(title="R", intro="Intro.", order=("a", "b"))
+    shared = (Page("appendix", "Appendix", "The probes.", ("b",)),)
+    files = render_pages(store, doc, experiments, document, shared)
+    assert list(files) == [doc, store / "a.md", store / "appendix.md", store / "headline.json"]
+    own, appendix = files[store / "a.md"], files[store / "appendix.md"]
+    assert own.startswith(f"{PAGE_MARK}\n[← R](../RESULTS.md)\n\n## Title a\n\nAbout a.\n")
+    assert "![psnr_vs_span](a/psnr_vs_span.png)" in own  # figures relative to the page
+    assert appendix.startswith(f"{PAGE_MARK}\n[← R](../RESULTS.md)\n\n# Appendix\n\nThe probes.")
+    assert "## Title b" in appendix
+    index = files[doc]
+    assert "## Title a" not in index
+    assert "- [Title a](results/a.md)\n- [Appendix](results/appendix.md)\n  - Title b" in index
+    # the headline: a row for a (its own page), a line for the appendix, no row for b
+    assert "| [a](results/a.md) | used in 2 of 2 seeds: alam, dlam |" in index
+    assert "1 more pretraining experiment: [appendix](results/appendix.md)." in index
+    assert index.index("## Headline") < index.index("## Contents")
+    headline = json.loads(files[store / "headline.json"])
+    assert headline["pretrain"]["b"]["page"] == "appendix.md"
+    assert headline["pretrain"]["b"]["claims"] is None  # every latent collapsed: none checked
+
+
+def test_main_writes_the_pages_and_removes_a_stale_one(tmp_path, monkeypatch) -> None:
+    from dlam.recipes import results
+
+    store, experiments = _store_with_two_benchmarks(tmp_path)
+    (store / "gone.md").write_text(results.PAGE_MARK + "\nan old page\n")
+    (store / "notes.md").write_text("## Notes\n\nHand-written.\n")
+    monkeypatch.setattr(results, "load_experiments", lambda: experiments)
+    monkeypatch.chdir(tmp_path)
+    results.main(["--no-gather"])
+    assert not (store / "gone.md").exists()
+    assert (store / "notes.md").read_text() == "## Notes\n\nHand-written.\n"  # not generated
+    assert {p.name for p in store.glob("*.md")} == {"a.md", "b.md", "notes.md"}
+    assert (tmp_path / "docs" / "RESULTS.md").read_text().rstrip().endswith("Hand-written.")
+
+
+def test_headline_section_counts_claims_by_verdict_with_their_seeds() -> None:
+    from dlam.eval.headline import render_headline
+
+    def claim(verdict: str, better: int) -> dict:
+        return {"claim": "c", "verdict": verdict, "seeds_better": better, "seeds": 3}
+
+    variant = {"collapsed_seeds": 0, "variance_moved": False, "rho_moved": False}
+    headline = {
+        "pretrain": {
+            "x": {
+                "page": "x.md",
+                "seeds": [0, 1, 2],
+                "variants": {"lam": variant, "dlam": {**variant, "collapsed_seeds": 2}},
+                "claims": [
+                    claim("holds", 3),
+                    claim("holds", 3),
+                    claim("holds", 2),
+                    claim("fails", 0),
+                    claim("not testable here", 3),
+                ],
+            },
+            "y": {"page": "appendix.md", "seeds": [0], "variants": {}, "claims": None},
+        },
+        "transfer": {
+            "t": {
+                "page": "t.md",
+                "seeds": [0, 1],
+                "render_matched": True,
+                "demos_per_task": 20,
+                "episodes_per_task": 20,
+                "policies": {"action_only": {"success": 0.585, "success_per_seed": [0.59, 0.58]}},
+            }
+        },
+    }
+    text = render_headline(headline, link=lambda page: f"results/{page}")
+    latent = "used in 3 of 3 seeds: lam; collapsed in 2 of 3 seeds: dlam"
+    verdicts = (
+        "holds: 3 (2 in 3 of 3 seeds, 1 in 2 of 3 seeds); fails: 1 (in 0 of 3 seeds); "
+        "not testable here: 1"
+    )
+    assert f"| [x](results/x.md) | {latent} | no / no | {verdicts} |" in text
+    assert "1 more pretraining experiment: [appendix](results/appendix.md)." in text
+    policy = "action_only 58.5 % (seeds 0, 1: 59.0 %, 58.0 %)"
+    assert f"| [t](results/t.md) | yes | 20 | 20 | {policy} |" in text
+    assert len(text.splitlines()) <= 40
+    assert render_headline({"pretrain": {}, "transfer": {}}, link=str) == ""

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from dlam.experiments import EXPERIMENT_KINDS, Experiment, RunSpec, load_document, load_experiments
-from dlam.recipes.results import render_document
+from dlam.recipes.results import render_document, render_pages
 
 REPO = Path(__file__).resolve().parents[2]
 STORE = REPO / "docs" / "results"
@@ -50,8 +50,10 @@ def _runner_commands(experiment: Experiment) -> list[str]:
 class TestPackagedExperiments:
     def test_every_file_loads_once_in_order(self) -> None:
         folder = files("dlam.configs") / "experiment"
+        # _document.yaml (the frame) and _pages.yaml (the results' shared pages) are no
+        # experiments
         names = sorted(
-            p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name != "_document.yaml"
+            p.name.removesuffix(".yaml") for p in folder.iterdir() if not p.name.startswith("_")
         )
         assert sorted(e.name for e in EXPERIMENTS) == names
         assert len({e.name for e in EXPERIMENTS}) == len(EXPERIMENTS)
@@ -82,7 +84,8 @@ class TestPackagedExperiments:
         self, experiment: Experiment, monkeypatch
     ) -> None:
         monkeypatch.chdir(REPO)
-        text = render_document(Path("docs/results"), Path("docs/RESULTS.md"), (experiment,))
+        files = render_pages(Path("docs/results"), Path("docs/RESULTS.md"), (experiment,))
+        text = "".join(files.values())
         assert f"## {experiment.title}\n\n{experiment.description}\n" in text
 
     def test_every_pretrain_store_folder_has_an_experiment(self) -> None:

@@ -4,8 +4,8 @@ title: "LIBERO-Object scripted-expert video"
 description: >-
   All 10 LIBERO-Object tasks, the pick-and-place expert's rollouts from fixed init states (three
   per task, all successful), agent-view camera, 64 px, frame gap k = 10, the paper's presets;
-  held-out windows come from held-out episodes. Two variants (lam, dlam) for the budget of one
-  session. Made by `dlam-experiment libero`.
+  held-out windows come from held-out episodes. Two variants (lam, dlam) for the compute budget
+  at hand. Made by `dlam-experiment libero`.
 comparison: true
 vars:
   output: "runs/results/libero"

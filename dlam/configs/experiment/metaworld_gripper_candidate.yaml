@@ -4,7 +4,7 @@ title: >-
   The six variants under the candidate protocol at a fifth of the paper's relation weights, three
   training seeds
 description: >-
-  The candidate protocol of issue 7 as one table: all six variants, the noisy-expert wrist-camera
+  The candidate protocol as one table: all six variants, the noisy-expert wrist-camera
   video, early fusion, `model.scale_invariant_relations=true`,
   `model_size.decoder_latent_norm=true`, relation weights 0.01 (inert for lam and
   dlam_no_relations, which have no relation terms), 3000 steps, training seeds 0, 1 and 2, every

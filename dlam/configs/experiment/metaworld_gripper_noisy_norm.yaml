@@ -4,7 +4,7 @@ title: >-
   The six variants on the noisy-expert wrist-camera video, the decoder reading the means at unit
   scale
 description: >-
-  The candidate protocol of issue 7, every variant with the same settings: the noisy-expert
+  The candidate protocol, every variant with the same settings: the noisy-expert
   wrist-camera video, early fusion, `model.scale_invariant_relations=true` and
   `model_size.decoder_latent_norm=true` (both departures; the first changes only variants with
   relation terms), 1500 steps, seed 0. The dlam row is the noisy-expert probes' dlam_latent_norm

@@ -15,7 +15,7 @@ description: >-
   3000-step, masked and learning-rate runs were made first by `scripts/protocol_probe.sh` with the
   same overrides and moved in. The masked run was paused while the chunk-latency benchmark ran, so
   it has no cost row; the others ran next to one other job, except the linked 1500-step dlam run,
-  which shared the two cores with several.
+  which shared the CPU with several.
 comparison: false
 vars:
   output: "runs/results/metaworld_gripper_probes"

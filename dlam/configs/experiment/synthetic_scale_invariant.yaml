@@ -5,7 +5,7 @@ description: >-
   `model.scale_invariant_relations=true` (a departure from the paper, off in the presets): the
   composition and reversal losses measure their mean error relative to the size of the means, so
   that shrinking the latent towards 0 no longer satisfies them. The variants with relation terms
-  that the issue-7 acceptance names (alam, dlam), seed 0, otherwise the synthetic benchmark's
+  that the latent-use criteria name (alam, dlam), seed 0, otherwise the synthetic benchmark's
   exact protocol and budget; compare with seed 0 of the synthetic tables. Made by `dlam-experiment
   synthetic_scale_invariant`.
 comparison: true
