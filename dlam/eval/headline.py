@@ -446,7 +446,7 @@ def render_headline(headline: Mapping[str, Any], *, link: Callable[[str], str]) 
         "## Headline",
         "Rendered from [`headline.json`]("
         + link(HEADLINE_FILE)
-        + "), which the pages' tables are computed from as well. Latent: collapsed where "
+        + "), computed from the same metrics files as the pages' tables. Latent: collapsed where "
         "decoding with z = 0 does as well as with the true z. σ / ρ moved: whether the full "
         "DLAM's learned variance and ρ left their initial values (the rule is on each page; a "
         "claim about one that did not move is not testable here). Claims: the paper's claims "
