@@ -21,7 +21,9 @@ gap: 10                  # k, frames per segment (paper: 10)
 num_windows: 256
 seed: 0                  # window sampling, shuffled-z references and the probe split
 synthetic_data:          # used when synthetic
-  video: sprites         # sprites | translation (a panning camera)
+  video: sprites         # sprites | translation (a panning camera) | jittered_translation |
+                         # pixel_noise_translation (a known per-episode uncertainty level)
+  noise_levels: null     # the last two: levels dealt over the episodes (null: the video's defaults)
   num_episodes: 32
   sprite_size: 12
   num_distractors: 0
