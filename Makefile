@@ -1,5 +1,5 @@
 # The two set-up commands of the README: `make demo` and `make test`.
-# Both build a local .venv (torch from the local CPU wheel) and the system packages MuJoCo needs.
+# Both build a local .venv (torch 2.13 first) and the system packages MuJoCo needs.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -25,7 +25,8 @@ system-deps:
 $(VENV)/.installed: pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	# torch first, pinned to the local CPU wheel, so that nothing pulls a CUDA build.
+	# torch first, pinned to 2.13.0, so that no other dependency picks the build; a torch 2.13 already in
+	# the venv (a CUDA build, say) satisfies the pin and is kept.
 	$(PY) -m pip install -q torch==2.13.0
 	$(PY) -m pip install -q -e ".[dev]"
 	@touch $@

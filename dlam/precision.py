@@ -8,7 +8,7 @@ Every recipe and benchmark takes one setting, ``precision: auto | bf16 | fp32``:
   emulated and was measured about 90x slower than fp32 (1 vs 88 GFLOP/s per core); with AMX it is
   6-8x faster than fp32.
 - ``bf16`` forces autocast; on a device without native bf16 it still runs, after a warning that
-  gives the measured slowdown of this machine.
+  gives the slowdown measured on the CPU it runs on.
 - ``fp32`` disables autocast.
 
 Losses and the distributional arithmetic stay fp32 under autocast either way (see

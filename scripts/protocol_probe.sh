@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# One issue-7 protocol probe: pretrain a variant with overrides on a collected dataset, evaluate it
-# on held-out windows, print the informativeness line (z vs z = 0 gap, ‖μ‖, collapse, R_rev, PSNR).
+# One protocol probe (departures from the paper that may make the latent used): pretrain a
+# variant with overrides on a collected dataset, evaluate it on held-out windows, print the
+# informativeness line (z vs z = 0 gap, ‖μ‖, collapse, R_rev, PSNR).
 #
 #   DATA=runs/demo/data scripts/protocol_probe.sh NAME VARIANT STEPS [hydra overrides...]
 #   DATA=runs/demo/data scripts/protocol_probe.sh nr_early dlam_no_relations 1500 \

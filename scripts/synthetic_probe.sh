@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# One issue-7 probe on the synthetic panning video (no simulator, no dataset): pretrain a variant
-# for 600 steps (B = 16, lr 1e-3, k = 4, 64 px) with hydra overrides, evaluate it on held-out panning
-# video of another seed, print the informativeness line (z vs z = 0 and vs another window's z, ‖μ‖,
-# collapse, R_rev, R_comp, direct vs copy-source PSNR, displacement-probe R²). ~6 min on one thread.
+# One probe of the departures from the paper on the synthetic panning video (no simulator, no
+# dataset): pretrain a variant for 600 steps (B = 16, lr 1e-3, k = 4, 64 px) with hydra overrides,
+# evaluate it on held-out panning video of another seed, print the informativeness line (z vs z = 0
+# and vs another window's z, ‖μ‖, collapse, R_rev, R_comp, direct vs copy-source PSNR,
+# displacement-probe R²). ~6 min on one thread.
 #
 #   scripts/synthetic_probe.sh nr_early dlam_no_relations model_size.fusion=early
 #   scripts/synthetic_probe.sh dlam_late dlam

@@ -1,7 +1,7 @@
 """Timing helpers shared by the ``dlam.bench`` subcommands (CPU, shared machines).
 
-The machines this project runs on are shared, so every benchmark times the things it compares in
-alternation, repeats them, and reports medians.
+Benchmarks often share the machine with other jobs, so every benchmark times the things it
+compares in alternation, repeats them, and reports medians.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 # Evaluate several checkpoints on the SAME windows and write comparison tables.
-#   python -m dlam.recipes.compare checkpoints=[runs/alam/checkpoint.pt,runs/dlam/checkpoint.pt] \
+#   python -m dlam.recipes.compare checkpoints=[runs/pretrain/alam-seed0,runs/pretrain/dlam-seed0] \
 #       names=[ALAM,DLAM] data_path=data/mt50 output_dir=eval/compare
 # Window, network and measurement settings are those of evaluate.yaml.
 defaults:

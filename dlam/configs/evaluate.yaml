@@ -1,6 +1,6 @@
 # Evaluate one pretrained transition model on held-out windows (paper §4.2 + informativeness).
-#   python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt data_path=data/mt50 output_dir=eval/dlam
-#   python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt synthetic=true output_dir=eval/dlam_sprites
+#   python -m dlam.recipes.evaluate checkpoint=runs/pretrain/dlam-seed0 data_path=data/mt50 output_dir=eval/dlam
+#   python -m dlam.recipes.evaluate checkpoint=runs/pretrain/dlam-seed0 synthetic=true output_dir=eval/dlam_sprites
 #   python -m dlam.recipes.evaluate checkpoint=untrained:dlam synthetic=true \
 #       untrained.model.image_size=32 num_windows=16      # smoke run, random weights
 defaults:

@@ -19,7 +19,7 @@ termination and truncation, and changes what differs in dlam:
 - optional privileged simulator state for scripted experts (``privileged=True``): the pose of
   every object, fixture and region of the scene and which objects the gripper holds;
 - no rendering at all with ``cameras=()`` (physics and control only: ~20 ms a step of the raw
-  env on this machine kind, against ~120 ms with two 128 px cameras).
+  env on one server CPU core, against ~120 ms there with two 128 px cameras).
 
 Protocol presets (:data:`LIBERO_PRESETS`, read from ``configs/env/libero*.yaml``) fix step
 limits per suite, render and output sizes, the wait and the seed.

@@ -1,4 +1,4 @@
-"""Is the latent informative? (issue 7): z ablations, norms, active dimensions, references, verdict.
+"""Is the latent informative? z ablations, norms, active dimensions, references, verdict.
 
 A decoder that copies its source scores high PSNR on mostly static robot video while the latent
 carries nothing, and an exactly-zero latent satisfies composition and reversal

@@ -4,7 +4,7 @@ A protocol pairs an env preset of :data:`dlam.envs.LIBERO_PRESETS` (step limit p
 dummy-action wait, render sizes, seed) with the evaluation-side settings: trials per task (one
 per fixed init state, in order) and re-planning. ``trials`` picks how many of those trials run:
 ``"full"`` (the protocol's count: 50 for openpi / UniVLA, 10 for LeRobot), ``"reduced"``
-(:data:`REDUCED_TRIALS` per task, sized for a 2-core machine) or an explicit count. Trial ``i``
+(:data:`REDUCED_TRIALS` per task, a few hours on a 2-core CPU) or an explicit count. Trial ``i``
 of every task starts from init state ``i``, so a reduced run is the first trials of the full one.
 
 The headline number (the paper's Table 2: Spatial / Object / Goal / Long and their average) is

@@ -1,9 +1,9 @@
 """Pre-norm Transformer blocks shared by the encoder, the decoder and the policy.
 
 Attention comes in two implementations with identical maths: ``"math"`` (matmul, softmax, matmul)
-and ``"sdpa"`` (:func:`torch.nn.functional.scaled_dot_product_attention`). On this project's CPU
-(AMX, bf16) the fused kernel's backward was measured slower than the plain one, so ``"math"`` is the
-default; ``python -m dlam.bench attention`` measures both on the machine at hand.
+and ``"sdpa"`` (:func:`torch.nn.functional.scaled_dot_product_attention`). On an Intel Xeon
+with AMX, in bf16, the fused kernel's backward was measured slower than the plain one, so ``"math"``
+is the default; ``python -m dlam.bench attention`` measures both on the hardware at hand.
 """
 
 from __future__ import annotations

@@ -129,7 +129,8 @@ def scale_invariant_discrepancy(
 
     Rescaling both means by a common factor leaves the mean term unchanged, so, unlike
     :func:`posterior_discrepancy`, it cannot be satisfied by shrinking the latent towards 0 (the
-    failure of issue 7); 0 when ``μ = μ'``, 4 when ``μ' = −μ``. A departure from the paper.
+    collapse seen at CPU scale: a latent near 0 meets both relations while the decoder copies the
+    source); 0 when ``μ = μ'``, 4 when ``μ' = −μ``. A departure from the paper.
 
     Args:
         loc, log_var, other_loc, other_log_var: two posteriors ``[B, K, d]`` (shapes are

@@ -2,7 +2,7 @@
 
 Examples::
 
-    python -m dlam.recipes.compare checkpoints=[runs/alam/ckpt.pt,runs/dlam/ckpt.pt] \
+    python -m dlam.recipes.compare checkpoints=[runs/pretrain/alam-seed0,runs/pretrain/dlam-seed0] \
         names=[ALAM,DLAM] data_path=data/mt50 output_dir=eval/compare
     python -m dlam.recipes.compare checkpoints=[untrained:alam,untrained:dlam] synthetic=true
 

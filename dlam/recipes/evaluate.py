@@ -2,9 +2,9 @@
 
 Examples::
 
-    python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt data_path=data/mt50 \
+    python -m dlam.recipes.evaluate checkpoint=runs/pretrain/dlam-seed0 data_path=data/mt50 \
         camera=corner2 output_dir=eval/dlam
-    python -m dlam.recipes.evaluate checkpoint=runs/dlam/checkpoint.pt synthetic=true
+    python -m dlam.recipes.evaluate checkpoint=runs/pretrain/dlam-seed0 synthetic=true
     python -m dlam.recipes.evaluate checkpoint=untrained:dlam synthetic=true \
         untrained.model.image_size=32 num_windows=16      # smoke run with random weights
 

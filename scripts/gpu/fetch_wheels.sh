@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Download (here, with PyPI reachable) the wheels the GPU machine lacks into .whl/ (git-ignored),
-# for CPython 3.12 / manylinux x86_64. Idempotent: pip skips files already in .whl/.
-# Versions pin what .venv holds. The device installs them with --no-deps (see run.sh).
+# Download, on a machine that reaches PyPI, the wheels an offline GPU machine with torch lacks into
+# .whl/ (git-ignored), for CPython 3.12 / manylinux x86_64. Idempotent: pip skips files already in
+# .whl/. Versions pin what .venv holds. run.sh installs them with --no-deps (see README.md).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 mkdir -p .whl

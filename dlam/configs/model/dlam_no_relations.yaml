@@ -8,7 +8,7 @@ free_nats_mode: total
 # reaches every variant:
 comp_coef: 0.05
 rev_coef: 0.05
-# Departures from the paper (issue 7), off by default:
+# Departures from the paper, off by default (for runs whose latent otherwise goes unused):
 relation_warmup_steps: 0     # ramp comp/rev weights from 0 over this many steps
 prior_warmup_steps: 0        # ramp the prior weight from 0 (KL annealing)
 rec_change_weight: 0.0       # extra weight on pixels that change between source and target

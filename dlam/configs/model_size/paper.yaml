@@ -13,9 +13,9 @@ latent_dim: 128
 stem: patch
 attn_impl: math
 fusion: late
-decoder_source_mask_ratio: 0.0   # departure (issue 7): masked source tokens in training
-decoder_latent_broadcast: false  # departure (issue 7): means added to every source token
-decoder_latent_norm: false       # departure (issue 7): decoder reads means / their RMS
+decoder_source_mask_ratio: 0.0   # departure from the paper: masked source tokens in training
+decoder_latent_broadcast: false  # departure from the paper: means added to every source token
+decoder_latent_norm: false       # departure from the paper: decoder reads means / their RMS
 log_var_min: -10.0
 log_var_max: 2.0
 quantize: false
