@@ -257,9 +257,10 @@ def _variance_section(m: dict[str, Any]) -> str:
         return "\n\n".join([head + v["note"] + ".", *_true_uncertainty_lines(v)])
     s = v["sigma"]
     gap = v["composition_log_var_gap"]
+    reversal = (v.get("reversal_log_var_gap") or {}).get("mean_abs") or [None] * len(gap["spans"])
     gap_rows = [
-        [str(h), fmt(a, 4), fmt(b, 4)]
-        for h, a, b in zip(gap["spans"], gap["model_rho"], gap["rho_0"], strict=True)
+        [str(h), fmt(a, 4), fmt(b, 4), fmt(r, 4)]
+        for h, a, b, r in zip(gap["spans"], gap["model_rho"], gap["rho_0"], reversal, strict=True)
     ]
     return "\n\n".join(
         [
@@ -270,8 +271,13 @@ def _variance_section(m: dict[str, Any]) -> str:
             f"- mean ℓ {fmt(v['log_var_mean'], 3)}; clip bounds {v['log_var_bounds']}; at lower "
             f"bound {_percent(v.get('fraction_at_lower_bound'))}, at upper bound "
             f"{_percent(v.get('fraction_at_upper_bound'))}",
-            "Mean |ℓ_direct − ℓ_composed| (normalized operator, left to right):",
-            markdown_table(["span (segments)", "model ρ", "ρ = 0"], gap_rows),
+            "Log-variance residuals: composition, mean |ℓ_direct − ℓ_composed| (normalized "
+            "operator, left to right, with the model's ρ and with ρ = 0); reversal, mean "
+            "|ℓ(a → a + hk) − ℓ(a + hk → a)|:",
+            markdown_table(
+                ["span (segments)", "composition, model ρ", "composition, ρ = 0", "reversal"],
+                gap_rows,
+            ),
             *_true_uncertainty_lines(v),
         ]
     )

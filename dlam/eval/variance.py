@@ -54,7 +54,9 @@ def variance_report(
         ``log_var_std_across_transitions`` (the same spread of ℓ), ``fraction_at_lower_bound``,
         ``fraction_at_upper_bound``,
         ``log_var_bounds``, and ``composition_log_var_gap`` (mean |ℓ_direct − ℓ_composed| per span,
-        with the model's ρ and with ρ = 0). With ``true_uncertainty`` (also when fixed, σ ≡ 1):
+        with the model's ρ and with ρ = 0), ``reversal_log_var_gap`` (``mean_abs``: mean
+        |ℓ(a → a + hk) − ℓ(a + hk → a)| per span; reversal keeps the variance). With
+        ``true_uncertainty`` (also when fixed, σ ≡ 1):
         ``true_uncertainty_spearman`` (Spearman's rank correlation, ties averaged, of each window's
         σ, the mean of exp(ℓ/2) over its k-gap transitions, tokens and dimensions, with its true
         uncertainty; NaN when undefined, e.g. for a constant σ), ``sigma_by_level`` (columns
@@ -108,6 +110,13 @@ def variance_report(
             composed = compose_sequence(chain_loc, chain_log_var, operator="normalized", rho=r)[1]
             gaps[name].append(float((composed - direct).abs().mean()))
     out["composition_log_var_gap"] = {"spans": list(spans), **gaps}
+    # reversal keeps the variance: ℓ(a → a + hk) against ℓ(a + hk → a)
+    out["reversal_log_var_gap"] = {
+        "spans": list(spans),
+        "mean_abs": [
+            float((latents.pair(0, h)[1] - latents.pair(h, 0)[1]).abs().mean()) for h in spans
+        ],
+    }
     if true_uncertainty is not None:
         window_sigma = (0.5 * log_var).exp().flatten(1).mean(1)  # [W]
         out.update(_truth_entries(window_sigma, true_uncertainty, displacement))

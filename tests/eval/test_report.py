@@ -254,3 +254,20 @@ def test_variance_report_spreads_across_transitions_and_dimensions() -> None:
     assert report["log_var_std_across_transitions"] == pytest.approx(
         math.sqrt(2.0) * math.log(3) / 2
     )
+
+
+def test_reversal_log_variance_residual_is_forward_against_backward() -> None:
+    """Reversal keeps the variance: the residual is mean |ℓ(a → a + k) − ℓ(a + k → a)|."""
+    from dlam.eval.latents import WindowLatents
+    from dlam.eval.variance import variance_report
+    from dlam.variants import get_variant
+
+    # 2 windows, one segment, K = 1, d = 2: forward and backward log-variances
+    forward = torch.tensor([[[1.0, 2.0]], [[0.0, -1.0]]])
+    backward = torch.tensor([[[0.5, 2.0]], [[1.0, -1.0]]])
+    log_var = torch.stack([forward, backward])  # [pairs, W, K, d]
+    latents = WindowLatents([(0, 1), (1, 0)], torch.zeros(2, 2, 1, 2), log_var)
+    report = variance_report(latents, variant=get_variant("dlam"), rho=0.0, bounds=None, spans=[1])
+    # |1 - 0.5|, 0, |0 - 1|, 0 -> mean 0.375
+    assert report["reversal_log_var_gap"] == {"spans": [1], "mean_abs": [pytest.approx(0.375)]}
+    assert report["composition_log_var_gap"]["model_rho"] == [0.0]  # one segment composes to itself
