@@ -95,6 +95,8 @@ VARIANT_FIELDS: dict[str, Callable[[Metrics], Any]] = {
     "sigma_mean": _at("variance", "sigma", "mean"),
     "sigma_std_across_transitions": _at("variance", "sigma", "std_across_transitions"),
     "log_var_std_across_transitions": _at("variance", "log_var_std_across_transitions"),
+    "sigma_uncertainty_spearman": _at("variance", "true_uncertainty_spearman"),
+    "sigma_displacement_spearman": _at("variance", "sigma_displacement_spearman"),
     "sigma_std_across_dims": _at("variance", "sigma", "std_across_dims"),
     "rho": _at("model", "rho"),
 }
@@ -468,6 +470,19 @@ def variance_table(bench: Benchmark) -> str:
         "σ moved",
         "ρ moved",
     ]
+    # windows with a known uncertainty level: σ's rank correlation with it and with the motion
+    known = [
+        name
+        for name in ("sigma_uncertainty_spearman", "sigma_displacement_spearman")
+        if any(bench.field_means(v).get(name) is not None for v in bench.variants)
+    ]
+    header += [
+        {
+            "sigma_uncertainty_spearman": "Spearman(σ, known level)",
+            "sigma_displacement_spearman": "Spearman(σ, displacement)",
+        }[name]
+        for name in known
+    ]
     rows = []
     for v in bench.variants:
         fields = bench.field_means(v)
@@ -482,6 +497,7 @@ def variance_table(bench: Benchmark) -> str:
                 _moved_cell(variance_moved(fields)),
                 _moved_cell(rho_moved(fields)),
             ]
+            + [_field_cell(bench, v, name, 3, signed=True) for name in known]
         )
     return markdown_table(header, rows)
 

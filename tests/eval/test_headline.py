@@ -164,6 +164,8 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
         "sigma_mean": None,  # a point variant: the variance report measures no σ
         "sigma_std_across_transitions": None,  # never measured
         "log_var_std_across_transitions": None,
+        "sigma_uncertainty_spearman": None,  # no known uncertainty level in these windows
+        "sigma_displacement_spearman": None,
         "sigma_std_across_dims": None,
         "rho": 0.0,
         "collapsed_seeds": 0,
@@ -182,6 +184,8 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
         "sigma_mean": 0.9,  # (1.0 + 0.8) / 2
         "sigma_std_across_transitions": None,
         "log_var_std_across_transitions": None,
+        "sigma_uncertainty_spearman": None,
+        "sigma_displacement_spearman": None,
         "sigma_std_across_dims": 0.009,  # (0.01 + 0.008) / 2
         "rho": 0.015,  # (0.01 + 0.02) / 2
         "collapsed_seeds": 0,

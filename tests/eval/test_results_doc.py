@@ -17,6 +17,7 @@ from dlam.eval.results_doc import (
     load_benchmark,
     render_benchmark,
     seed_cell,
+    variance_table,
 )
 from dlam.recipes.results import gather_benchmark, render_pages
 
@@ -640,3 +641,21 @@ def test_headline_section_counts_claims_by_verdict_with_their_seeds() -> None:
     assert f"| [t](results/t.md) | yes | 20 | 20 | {policy} |" in text
     assert len(text.splitlines()) <= 40
     assert render_headline({"pretrain": {}, "transfer": {}}, link=str) == ""
+
+
+def test_variance_table_ranks_sigma_against_a_known_level_only_where_measured() -> None:
+    bench = two_seed_benchmark()
+    assert "Spearman" not in variance_table(bench)
+    for seed, value in zip(bench.seeds, (0.25, 0.75), strict=True):
+        seed.metrics["dlam"]["variance"] = {
+            "sigma": {"mean": 1.0},
+            "true_uncertainty_spearman": value,
+            "sigma_displacement_spearman": -value,
+        }
+    table = variance_table(bench).splitlines()
+    assert table[0].endswith("| Spearman(σ, known level) | Spearman(σ, displacement) |")
+    dlam = next(row for row in table if row.startswith("| dlam |"))
+    # mean ± sample std over the two seeds: 0.5 ± 0.354
+    assert dlam.endswith("| +0.500 ± 0.354 | -0.500 ± 0.354 |")
+    alam = next(row for row in table if row.startswith("| alam |"))
+    assert alam.endswith("| n/a (not measured) | n/a (not measured) |")
