@@ -39,6 +39,11 @@ class ModelConfig:
         decoder_latent_norm: the decoder reads the means divided by their root mean square
             (:class:`dlam.modules.LatentScaleNorm`; a departure from the paper; off).
         log_var_min, log_var_max: the clip bounds ℓ_min, ℓ_max.
+        log_var_init: the untrained encoder's log-variance, the same for every input (the
+            log-variance half of the encoder's output layer gets this bias and a zero weight; a
+            departure from the paper, which does not set it; must lie strictly inside the clip
+            bounds). ``None`` (the default) keeps the layer's default initialisation, where ℓ
+            starts near 0.
         quantize: VQ the means (``lam`` only, the Genie/LAPA-style baseline).
         num_codes: VQ codebook size.
         vq_beta: VQ commitment weight.
@@ -62,6 +67,7 @@ class ModelConfig:
     decoder_latent_norm: bool = False
     log_var_min: float = -10.0
     log_var_max: float = 2.0
+    log_var_init: float | None = None
     quantize: bool = False
     num_codes: int = 64
     vq_beta: float = 0.25
@@ -109,8 +115,17 @@ def build_encoder(config: ModelConfig, variant: str | VariantSpec) -> Transition
     spec = get_variant(variant)
     if config.quantize and spec.name != "lam":
         raise ValueError(f"quantize=True is the VQ 'lam' baseline; variant is {spec.name!r}")
+    if config.log_var_init is not None and not (
+        config.log_var_min < config.log_var_init < config.log_var_max
+    ):
+        raise ValueError(
+            f"log_var_init={config.log_var_init} must lie strictly inside the clip bounds "
+            f"({config.log_var_min}, {config.log_var_max}), where the clip passes a gradient"
+        )
     relational = RelationalEncoder(
-        **_trunk_kwargs(config, config.encoder_depth), fusion=config.fusion
+        **_trunk_kwargs(config, config.encoder_depth),
+        fusion=config.fusion,
+        log_var_init=config.log_var_init,
     )
     head = GaussianHead(
         mode=spec.head, log_var_min=config.log_var_min, log_var_max=config.log_var_max

@@ -38,6 +38,11 @@ class RelationalEncoder(nn.Module):
         stem (str): tokenizer stem, ``"patch"`` or ``"conv"``. Defaults to ``"patch"``.
         attn_impl (str): ``"math"`` or ``"sdpa"``. Defaults to ``"math"``.
         fusion (str): ``"late"`` or ``"early"``. Defaults to ``"late"``.
+        log_var_init (float, optional): start the raw log-variance at this value for every input:
+            the log-variance half of the output layer gets this bias and a zero weight (the mean
+            half keeps its default initialisation, and no random numbers are drawn, so every other
+            parameter is as without it). ``None`` keeps the default initialisation of the whole
+            layer. Defaults to ``None``.
 
     Shape:
         - :meth:`forward`: source, target float ``[B, C, H, W]`` in [0, 1] → loc, raw_log_var
@@ -61,6 +66,7 @@ class RelationalEncoder(nn.Module):
         stem: StemKind = "patch",
         attn_impl: AttentionImpl = "math",
         fusion: str = "late",
+        log_var_init: float | None = None,
     ) -> None:
         super().__init__()
         if fusion not in _FUSIONS:
@@ -82,6 +88,10 @@ class RelationalEncoder(nn.Module):
             width, depth, num_heads, mlp_ratio=mlp_ratio, attn_impl=attn_impl
         )
         self.out = nn.Linear(width, 2 * latent_dim)
+        if log_var_init is not None:
+            with torch.no_grad():
+                self.out.weight[latent_dim:].zero_()
+                self.out.bias[latent_dim:].fill_(float(log_var_init))
 
     def _encode_tokens(self, *frame_tokens: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         batch = frame_tokens[0].shape[0]

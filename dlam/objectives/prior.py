@@ -19,7 +19,7 @@ from dlam.objectives.common import (
 
 __all__ = ["PriorLoss", "gaussian_kl"]
 
-_FREE_NATS_MODES = ("total", "per_token")
+_FREE_NATS_MODES = ("total", "per_token", "per_dim")
 
 
 def gaussian_kl(loc: torch.Tensor, log_var: torch.Tensor) -> torch.Tensor:
@@ -33,10 +33,22 @@ class PriorLoss(LossModule):
     summed over the K·d dimensions, then averaged over the pairs and the batch.
 
     Keyword Args:
-        free_nats (float): the floor. Defaults to 1.
-        free_nats_mode (str): ``"total"`` (the paper: one floor on the K·d sum) or ``"per_token"``
-            (a departure: each token slot's KL is floored at ``free_nats / K`` before summing, so
-            one busy slot cannot hide K − 1 collapsed ones). Defaults to ``"total"``.
+        free_nats (float): the floor, per example and pair in every mode (the floors of the parts
+            add up to it). Defaults to 1.
+        free_nats_mode (str): where the floor applies, per example and pair, before the average
+            over the pairs and the batch:
+
+            - ``"total"`` (the paper): one floor on the K·d sum,
+              ``max(Σ_kj KL_kj, free_nats)``;
+            - ``"per_token"`` (a departure): each token slot's KL is floored at ``free_nats / K``
+              before summing, ``Σ_k max(Σ_j KL_kj, free_nats / K)``, so one busy slot cannot
+              hide K − 1 collapsed ones;
+            - ``"per_dim"`` (a departure): each of the K·d dimensions' KL is floored at
+              ``free_nats / (K·d)`` before summing, ``Σ_kj max(KL_kj, free_nats / (K·d))``, so a
+              dimension's log-variance gets the KL's gradient as soon as that dimension's own KL
+              passes its share, whatever the other dimensions do.
+
+            A floored part passes no gradient. Defaults to ``"total"``.
         coef (float): λ_prior. Defaults to 1.
         reduction (str): ``"mean"`` (the default), ``"sum"`` or ``"none"`` over the examples
             (``loss_prior`` ``[B]``: each example's floored KL averaged over the three pairs).
@@ -96,13 +108,17 @@ class PriorLoss(LossModule):
                     f"pair {pair!r}: loc {tuple(loc.shape)} and log_var {tuple(log_var.shape)} "
                     "must both be [B, K, d]"
                 )
-            kl_per_token = gaussian_kl(loc, log_var).sum(-1)  # [B, K]
+            kl_per_dim = gaussian_kl(loc, log_var)  # [B, K, d]
+            kl_per_token = kl_per_dim.sum(-1)  # [B, K]
             raw.append(kl_per_token.sum(-1))
             if self.free_nats_mode == "total":
                 floored.append(kl_per_token.sum(-1).clamp_min(self.free_nats))
-            else:
+            elif self.free_nats_mode == "per_token":
                 floor = self.free_nats / kl_per_token.shape[-1]
                 floored.append(kl_per_token.clamp_min(floor).sum(-1))
+            else:
+                floor = self.free_nats / (kl_per_dim.shape[-2] * kl_per_dim.shape[-1])
+                floored.append(kl_per_dim.clamp_min(floor).sum((-2, -1)))
         if self.reduction == "mean":
             loss = torch.stack(floored).mean()
         else:

@@ -42,6 +42,28 @@ def param_groups(module: nn.Module, weight_decay: float, *, decay_1d: bool = Fal
     return groups
 
 
+#: The name of the composition's correlation parameter (``CompositionLoss.rho_raw``).
+_RHO_PARAMETER = "rho_raw"
+
+
+def _rho_group_apart(module: nn.Module, groups: list[dict], lr: float) -> list[dict]:
+    """``groups`` with the trainable ``rho_raw`` parameters moved into a last group at ``lr``."""
+    rho = [
+        p
+        for name, p in module.named_parameters()
+        if name.rsplit(".", 1)[-1] == _RHO_PARAMETER and p.requires_grad
+    ]
+    if not rho:
+        raise ValueError(
+            f"optim.rho_lr_scale is set but the model has no trainable {_RHO_PARAMETER!r} "
+            "(a variant without a learned correlation); leave it at 1"
+        )
+    ids = {id(p) for p in rho}
+    (decay,) = {g["weight_decay"] for g in groups if any(id(p) in ids for p in g["params"])}
+    kept = [{**g, "params": [p for p in g["params"] if id(p) not in ids]} for g in groups]
+    return [g for g in kept if g["params"]] + [{"params": rho, "weight_decay": decay, "lr": lr}]
+
+
 def make_optimizer(
     module: nn.Module,
     *,
@@ -50,6 +72,7 @@ def make_optimizer(
     betas: Sequence[float] = (0.9, 0.999),
     eps: float = 1e-8,
     decay_1d: bool = False,
+    rho_lr_scale: float = 1.0,
 ) -> torch.optim.AdamW:
     """AdamW over ``module``'s trainable parameters (paper: lr 1e-4, weight decay 1e-4).
 
@@ -62,13 +85,24 @@ def make_optimizer(
         betas: Adam β1, β2.
         eps: Adam ε.
         decay_1d: also decay biases, norms and scalars.
+        rho_lr_scale: the learning rate of the composition's correlation parameter ``rho_raw``
+            relative to ``lr`` (a departure from the paper, which trains every parameter at one
+            rate). Other than 1 it moves ``rho_raw`` out of its group into a last group of its own
+            with ``lr · rho_lr_scale`` and the weight decay it had; the schedule multiplies every
+            group's rate by the same factor, so the ratio holds throughout. At 1 the groups are
+            those of :func:`param_groups`.
     """
     if lr <= 0:
         raise ValueError(f"optim.lr must be positive, got {lr}")
     if len(betas) != 2:
         raise ValueError(f"optim.betas must hold two values, got {list(betas)}")
+    if rho_lr_scale <= 0:
+        raise ValueError(f"optim.rho_lr_scale must be positive, got {rho_lr_scale}")
+    groups = param_groups(module, weight_decay, decay_1d=decay_1d)
+    if rho_lr_scale != 1:
+        groups = _rho_group_apart(module, groups, lr * rho_lr_scale)
     return torch.optim.AdamW(
-        param_groups(module, weight_decay, decay_1d=decay_1d),
+        groups,
         lr=lr,
         betas=(float(betas[0]), float(betas[1])),
         eps=eps,
@@ -133,7 +167,7 @@ def make_scheduler(
     )
 
 
-_OPTIMIZER_OPTIONS = ("lr", "weight_decay", "betas", "eps", "decay_1d")
+_OPTIMIZER_OPTIONS = ("lr", "weight_decay", "betas", "eps", "decay_1d", "rho_lr_scale")
 _SCHEDULE_OPTIONS = ("warmup_steps", "schedule", "min_lr_ratio")
 
 
@@ -145,8 +179,8 @@ def make_optimization(
     Args:
         module: the model.
         cfg: keys of :func:`make_optimizer` (``lr``, ``weight_decay``, ``betas``, ``eps``,
-            ``decay_1d``) and of :func:`make_scheduler` (``warmup_steps``, ``schedule``,
-            ``min_lr_ratio``).
+            ``decay_1d``, ``rho_lr_scale``) and of :func:`make_scheduler` (``warmup_steps``,
+            ``schedule``, ``min_lr_ratio``).
 
     Keyword Args:
         total_steps: the run's optimizer updates.

@@ -85,6 +85,7 @@ _DEPARTURES = (
     "decoder_source_mask_ratio",
     "decoder_latent_broadcast",
     "decoder_latent_norm",
+    "log_var_init",
     "relation_warmup_steps",
     "prior_warmup_steps",
     "rec_change_weight",

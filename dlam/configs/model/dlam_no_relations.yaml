@@ -3,7 +3,7 @@ variant: dlam_no_relations
 rec_coef: 1.0
 prior_coef: 0.005
 free_nats: 1.0
-free_nats_mode: total
+free_nats_mode: total  # total (paper) | per_token | per_dim (departures: the floor split over K or K*d)
 # Inert (no relation terms), listed so that one override of the relation weights
 # reaches every variant:
 comp_coef: 0.05

@@ -3,7 +3,7 @@ variant: dlam_rho0
 rec_coef: 1.0
 prior_coef: 0.005
 free_nats: 1.0
-free_nats_mode: total
+free_nats_mode: total  # total (paper) | per_token | per_dim (departures: the floor split over K or K*d)
 comp_coef: 0.05
 rev_coef: 0.05
 lambda_log_var: 0.1

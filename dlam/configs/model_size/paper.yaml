@@ -18,6 +18,7 @@ decoder_latent_broadcast: false  # departure from the paper: means added to ever
 decoder_latent_norm: false       # departure from the paper: decoder reads means / their RMS
 log_var_min: -10.0
 log_var_max: 2.0
+log_var_init: null               # departure from the paper when set: the untrained encoder's log-variance
 quantize: false
 num_codes: 64
 vq_beta: 0.25

@@ -5,6 +5,9 @@ betas: [0.9, 0.999]
 eps: 1.0e-8
 # Also decay biases, norm gains and scalars such as the composition loss's rho_raw.
 decay_1d: false
+# Departure from the paper when not 1: the composition's rho_raw in a param group of its own at
+# lr * rho_lr_scale (the schedule scales it with the others; refused for variants without rho).
+rho_lr_scale: 1.0
 warmup_steps: 1000
 schedule: cosine  # cosine | constant
 min_lr_ratio: 0.0
