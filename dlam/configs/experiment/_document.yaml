@@ -18,6 +18,7 @@ order:
   - libero_policy
   - synthetic_scale_invariant
   - synthetic_uncertainty
+  - synthetic_uncertainty_study
   - metaworld_gripper_si
   - metaworld_gripper_probes
   - metaworld_gripper_probes2
