@@ -70,6 +70,7 @@ def demo_stages(
             "dlam.recipes.evaluate",
             f"preset={DEMO_PRESET}",
             f"checkpoint={pretrain}",
+            "name=dlam",
             f"precision={precision}",
             f"output_dir={out / 'evaluate'}",
         ],
