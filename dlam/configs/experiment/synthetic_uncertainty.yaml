@@ -12,9 +12,10 @@ description: >-
   windows come from a video of another seed; the variance block of each metrics.json reports the
   Spearman rank correlation of the per-window σ with the known level
   (`true_uncertainty_spearman`), σ by level (`sigma_by_level`) and σ's rank correlation with the
-  displacement length (`sigma_displacement_spearman`, a confound check). Otherwise the synthetic
+  displacement length (`sigma_displacement_spearman`, a confound check). The three variants that
+  learn a σ (the point variants and the fixed-σ one have none to rank); otherwise the synthetic
   benchmark's protocol and budget. Made by `dlam-experiment synthetic_uncertainty`.
-comparison: true
+comparison: false
 vars:
   output: "runs/results/synthetic_uncertainty"
 run:
@@ -28,9 +29,9 @@ run:
   pretrain: ["data=synthetic_uncertainty", "data.video=pixel_noise_translation",
     "data.noise_levels=[0.0,0.05,0.1,0.2]", "data.gap=4", "model_size.fusion=early",
     "trainer.steps=600", "trainer.batch_size=16", "optim.lr=1e-3", "optim.warmup_steps=40"]
-  variants: [lam, alam, dlam_no_relations, dlam_mean_only, dlam_rho0, dlam]
+  variants: [dlam_no_relations, dlam_rho0, dlam]
   run_overrides: ["trainer.checkpoint_every=200"]
-  seeds: [0, 1]
+  seeds: [0]
   compare: ["synthetic=true", "synthetic_data.video=pixel_noise_translation",
     "synthetic_data.noise_levels=[0.0,0.05,0.1,0.2]", "synthetic_data.num_episodes=64", "gap=4",
     "num_windows=128", "precision=auto"]

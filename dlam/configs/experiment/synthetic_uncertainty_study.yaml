@@ -16,7 +16,8 @@ description: >-
   (`optim.rho_lr_scale=10`, a departure: its own AdamW group, scaled by the same schedule).
   Otherwise the equations of the paper. The variance block of each metrics.json reports σ, ρ,
   σ's rank correlation with the known noise level (`true_uncertainty_spearman`) and with the
-  displacement (`sigma_displacement_spearman`). Made by
+  displacement (`sigma_displacement_spearman`). The default run is the benchmark's own dlam run
+  (linked after its saved config is checked). Made by
   `dlam-experiment synthetic_uncertainty_study`.
 comparison: false
 vars:
@@ -27,6 +28,7 @@ run:
     steps: "600"
     seeds: "{seeds}"
     runs: "{runs}"
+    reuse: "{links}"
     pretrain: "{pretrain}"
     evaluate: "{compare}"
   pretrain: ["data=synthetic_uncertainty", "data.video=pixel_noise_translation",
@@ -34,14 +36,16 @@ run:
     "trainer.steps=600", "trainer.batch_size=16", "optim.lr=1e-3", "optim.warmup_steps=40"]
   runs:
     default: {variant: dlam}
-    per_token: {variant: dlam, overrides: ["model.free_nats_mode=per_token"]}
     per_dim: {variant: dlam, overrides: ["model.free_nats_mode=per_dim"]}
     no_floor: {variant: dlam, overrides: ["model.free_nats=0"]}
     lambda_log_var_1: {variant: dlam, overrides: ["model.lambda_log_var=1.0"]}
     log_var_init_m2: {variant: dlam, overrides: ["model_size.log_var_init=-2"]}
     rho_lr_x10: {variant: dlam, overrides: ["optim.rho_lr_scale=10"]}
+    per_token: {variant: dlam, overrides: ["model.free_nats_mode=per_token"]}
   run_overrides: ["trainer.checkpoint_every=200"]
-  seeds: [0, 1]
+  seeds: [0]
+  links:
+    seed0/default: "runs/results/synthetic_uncertainty/seed0/dlam"
   compare: ["synthetic=true", "synthetic_data.video=pixel_noise_translation",
     "synthetic_data.noise_levels=[0.0,0.05,0.1,0.2]", "synthetic_data.num_episodes=64", "gap=4",
     "num_windows=128", "precision=auto"]
