@@ -37,6 +37,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
+from dlam.configs.presets import load_preset, preset_names
 from dlam.eval.headline import HEADLINE_FILE, build_headline, headline_json, render_headline
 from dlam.eval.results_doc import (
     Page,
@@ -248,7 +249,7 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
         sections[experiment.name] = render_benchmark(
             bench,
             title=experiment.title,
-            description=experiment.description,
+            description=experiment.description + _preset_note(experiment.name),
             comparison=experiment.comparison,
         )
         encoders[experiment.name] = {
@@ -256,6 +257,18 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
             for v, c in ((v, bench.collapsed_count(v)) for v in bench.variants)
         }
     return sections
+
+
+def _preset_note(experiment: str) -> str:
+    """A sentence naming the presets that hold this experiment's settings (``""`` when none)."""
+    presets = [load_preset(n) for n in preset_names()]
+    return "".join(
+        f" Its settings are the preset `{p.name}` (`preset={p.name}`; departures from the paper: "
+        + (", ".join(f"`{d}`" for d in p.departures) or "none")
+        + ")."
+        for p in presets
+        if p.experiment == experiment
+    )
 
 
 def render_pages(

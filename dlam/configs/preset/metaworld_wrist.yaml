@@ -11,12 +11,12 @@ description: >-
   frame gap does not follow from the source frame; the encoder fuses the frame pair early, the
   decoder reads the means at unit scale, the relation errors are taken relative to the size of
   the means with a fifth of the paper's relation weights. The setting in which every variant's
-  latent is used at 3000 steps on a CPU. The experiment `metaworld_gripper_noisy_norm_3000_rel001`
+  latent is used at 3000 steps on a CPU. The experiment `metaworld_gripper_candidate`
   ran these settings.
 departures: ["model_size.fusion=early", "model_size.decoder_latent_norm=true",
   "model.scale_invariant_relations=true", "model.comp_coef=0.01", "model.rev_coef=0.01",
   "data.action_noise_std=0.5 (data: noisy experts)"]
-experiment: metaworld_gripper_noisy_norm_3000_rel001
+experiment: metaworld_gripper_candidate
 recipes:
   collect: ["data=metaworld", "data.path=data/metaworld_wrist", "data.episodes_per_task=2",
     "data.max_episode_steps=150", "data.cameras=[gripperPOV]", "data.heldout_fraction=0.1",
