@@ -24,6 +24,7 @@ __all__ = [
     "Require",
     "RunInfo",
     "Step",
+    "labels_folder",
     "plan",
     "select",
 ]
@@ -70,11 +71,17 @@ class Link:
     """A run taken from an identical finished one (:func:`dlam.experiments.reuse.link_run`).
 
     Attributes:
-        name (str): the step's name (``seed<s>/<run>``).
-        run (str): the run.
+        name (str): the step's name (``seed<s>/<run>``, ``seed<s>/<policy>/train``).
+        run (str): the run or policy.
         directory (str): the link to make.
         source (str): the finished run it points to.
-        args (tuple of str): the pretraining overrides the run would be trained with.
+        args (tuple of str): the overrides the run would be made with.
+        part (str): ``pretrain``, ``train_policy`` or ``evaluate_policy``.
+        module (str): the recipe whose resolved config the finished run's must equal.
+        paths (tuple of str): keys compared as paths, through links (an evaluation's
+            ``checkpoint``).
+        existing (bool): ``directory`` is already ``source`` through an earlier link (an
+            evaluation inside a linked policy's folder): checked, not linked.
     """
 
     name: str
@@ -84,10 +91,14 @@ class Link:
     args: tuple[str, ...]
     part: str = "pretrain"
     module: str = f"{_RECIPES}.pretrain"
+    paths: tuple[str, ...] = ()
+    existing: bool = False
 
     def describe(self) -> str:
         """The link and the command whose config the finished run's must equal."""
         command = shlex.join(["python", "-m", self.module, *self.args])
+        if self.existing:
+            return f"reuse {self.directory} = {self.source} (its config must be that of: {command})"
         return f"link {self.directory} -> {self.source} (its config must be that of: {command})"
 
 
@@ -182,6 +193,8 @@ def _words(spec: RunSpec) -> dict[str, str]:
         "policy_train": " ".join(spec.policy_train),
         "policy_evaluate": " ".join(spec.policy_evaluate),
         "links": " ".join(f"{k}={v}" for k, v in spec.links.items()),
+        "encoder_seed": "" if spec.encoder_seed is None else str(spec.encoder_seed),
+        "policy_links": " ".join(f"{k}={v}" for k, v in spec.policy_links.items()),
     }
 
 
@@ -235,29 +248,43 @@ def _pretraining(spec: RunSpec) -> list[Step]:
     return steps
 
 
+def labels_folder(trained_root: str, policy: str, encoder_seed: int) -> str:
+    """Where the encoders of ``encoder_seed`` label ``policy``'s latents: ``labels/<policy>`` for
+    seed 0 (the layout of the single-seed records), ``labels/seed<e>/<policy>`` for another seed,
+    so that labels of different encoders never share a folder (a labelling is skipped when its
+    folder is done)."""
+    if encoder_seed == 0:
+        return f"{trained_root}/labels/{policy}"
+    return f"{trained_root}/labels/seed{encoder_seed}/{policy}"
+
+
 def _policies(spec: RunSpec) -> list[Step]:
-    """Per seed and policy: its encoder's labels (joint policies), training, evaluation."""
+    """Per seed and policy: its encoder's labels (joint policies, once per encoder), training and
+    evaluation, or a checked link to a finished policy run (``policy_links``)."""
     root = spec.policy_output or spec.output
     trained_root = spec.trained_root or root
     pretrained = spec.pretrained or spec.output
     steps: list[Step] = []
+    labelled: set[str] = set()
     for seed in spec.seeds:
         for policy in spec.policies:
             trained = f"{trained_root}/seed{seed}/{policy}"
             if policy == "action_only":
                 latent: tuple[str, ...] = ("policy=action_only",)
             else:
-                labels = f"{trained_root}/labels/{policy}"
+                encoder_seed = seed if spec.encoder_seed is None else spec.encoder_seed
+                labels = labels_folder(trained_root, policy, encoder_seed)
                 args = (
-                    f"checkpoint={pretrained}/seed{seed}/{policy}",
+                    f"checkpoint={pretrained}/seed{encoder_seed}/{policy}",
                     f"data_path={spec.policy_data}",
                     f"labels_path={labels}/latents",
                     "num_threads=1",
                     "progress=false",
                 )
-                steps.append(
-                    Command("label", f"labels/{policy}", policy, f"{_RECIPES}.label", args, labels)
-                )
+                name = labels.removeprefix(f"{trained_root}/")
+                if labels not in labelled:
+                    labelled.add(labels)
+                    steps.append(Command("label", name, policy, f"{_RECIPES}.label", args, labels))
                 latent = ("policy=dlam", f"policy.name={policy}", f"labels_path={labels}/latents")
             args = (
                 *latent,
@@ -271,7 +298,15 @@ def _policies(spec: RunSpec) -> list[Step]:
             )
             name = f"seed{seed}/{policy}"
             module = f"{_RECIPES}.train_policy"
-            steps.append(Command("train_policy", f"{name}/train", policy, module, args, trained))
+            source = spec.policy_links.get(name)
+            if source is None:
+                steps.append(
+                    Command("train_policy", f"{name}/train", policy, module, args, trained)
+                )
+            else:
+                steps.append(
+                    Link(f"{name}/train", policy, trained, source, args, "train_policy", module)
+                )
             evaluation = f"{root}/seed{seed}/{policy}/eval"
             args = (
                 f"checkpoint={trained}",
@@ -283,9 +318,25 @@ def _policies(spec: RunSpec) -> list[Step]:
                 f"output_dir={evaluation}",
             )
             module = f"{_RECIPES}.evaluate_policy"
-            steps.append(
-                Command("evaluate_policy", f"{name}/eval", policy, module, args, evaluation)
-            )
+            if source is not None and evaluation == f"{trained}/eval":
+                # inside the linked folder: the finished run's evaluation, checked
+                steps.append(
+                    Link(
+                        f"{name}/eval",
+                        policy,
+                        evaluation,
+                        f"{source}/eval",
+                        args,
+                        "evaluate_policy",
+                        module,
+                        paths=("checkpoint",),
+                        existing=True,
+                    )
+                )
+            else:
+                steps.append(
+                    Command("evaluate_policy", f"{name}/eval", policy, module, args, evaluation)
+                )
     return steps
 
 

@@ -110,8 +110,20 @@ def execute(
                 Path(copy).parent.mkdir(parents=True, exist_ok=True)
                 shutil.copyfile(step.path, copy)
         elif isinstance(step, Link):
-            if link_run(step.directory, step.source, step.args, python=python, env=env):
+            linked = link_run(
+                step.directory,
+                step.source,
+                step.args,
+                python=python,
+                env=env,
+                module=step.module,
+                paths=step.paths,
+                existing=step.existing,
+            )
+            if linked:
                 log(f"[dlam-experiment] {step.name}: linked to {step.source}")
+            elif step.existing:
+                log(f"[dlam-experiment] {step.name}: {step.source} reused, its config checked")
         elif isinstance(step, Printout):
             _printout(step, python, env, log)
         else:

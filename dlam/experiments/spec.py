@@ -19,8 +19,12 @@ The steps, in the order they run:
    checked to equal that command's (:mod:`dlam.experiments.reuse`); then, with ``compare``,
    ``python -m dlam.recipes.compare checkpoints=[...] names=[...] <compare> <compare_options>
    output_dir=<output>/seed<seed>/compare``;
-4. per seed, per policy of ``policies``: ``label`` (an encoder's latent means, once per encoder),
-   ``train_policy`` and ``evaluate_policy``;
+4. per seed, per policy of ``policies``: ``label`` (an encoder's latent means, once per encoder:
+   into ``<trained_root>/labels/<policy>`` for the encoders of seed 0, else
+   ``<trained_root>/labels/seed<e>/<policy>``), ``train_policy`` and ``evaluate_policy``, or, when
+   ``policy_links`` holds ``seed<seed>/<policy>``, a link to that finished policy run once its
+   saved training config is checked to equal that command's (and, where the evaluation lies in
+   the policy's folder, its saved evaluation config too, the checkpoint compared through links);
 5. ``bench``: one ``python -m dlam.bench`` printout per entry; ``printouts``: one printout of
    any module per entry.
 
@@ -45,6 +49,10 @@ key                    meaning
                        one is ``true`` for the first seed and ``false`` for the others
 ``policies``           ``action_only`` or the runs whose frozen encoders label a joint policy
 ``pretrained``         the folder of those encoders' runs (default ``output``)
+``encoder_seed``       the seed of the encoders that label every policy seed (one labelling per
+                       policy); absent: each policy seed's own encoder seed
+``policy_links``       ``{"seed<s>/<policy>": folder}``: policies taken from an identical
+                       finished policy run (its folder, the training's ``output_dir``)
 ``policy_data``        the dataset the encoders label (needed with a joint policy)
 ``policy_output``      the folder of the policy evaluations (default ``output``)
 ``trained_root``       the folder of the trained policies (default ``policy_output``); one whose
@@ -82,6 +90,8 @@ RUN_INFO_WORDS = (
     "policy_train",
     "policy_evaluate",
     "links",
+    "encoder_seed",
+    "policy_links",
 )
 
 _PLACEHOLDER = re.compile(r"\{(\w+)\}")
@@ -159,6 +169,8 @@ class RunSpec:
     compare_options: tuple[str, ...] = ()
     policies: tuple[str, ...] = ()
     pretrained: str | None = None
+    encoder_seed: int | None = None
+    policy_links: Mapping[str, str] = field(default_factory=dict)
     policy_data: str | None = None
     policy_output: str | None = None
     trained_root: str | None = None
@@ -187,7 +199,8 @@ class RunSpec:
 
         Raises:
             ValueError: an unknown or mistyped key, both ``variants`` and ``runs``, a link or
-                policy naming no run, a joint policy without ``policy_data``, or an unknown
+                policy naming no run, a policy link naming no policy, a joint policy without
+                ``policy_data``, or an unknown
                 ``{word}`` of ``run_info``; the message names ``origin`` and the key.
         """
         if not isinstance(values, Mapping):
@@ -214,7 +227,7 @@ class RunSpec:
         ):
             if key in values:
                 kwargs[key] = _strings(values[key], key, origin)
-        for key in ("env", "links", "bench", "printouts"):
+        for key in ("env", "links", "policy_links", "bench", "printouts"):
             if key in values:
                 kwargs[key] = _mapping(values[key], key, origin)
         if values.get("run_info") is not None:
@@ -230,10 +243,11 @@ class RunSpec:
                 if not isinstance(values[key], str):
                     raise ValueError(f"{origin}: run.{key} must be a folder, got {values[key]!r}")
                 kwargs[key] = values[key]
-        if "workers" in values:
-            if not isinstance(values["workers"], int) or isinstance(values["workers"], bool):
-                raise ValueError(f"{origin}: run.workers must be an int, got {values['workers']!r}")
-            kwargs["workers"] = values["workers"]
+        for key in ("workers", "encoder_seed"):
+            if values.get(key) is not None:
+                if not isinstance(values[key], int) or isinstance(values[key], bool):
+                    raise ValueError(f"{origin}: run.{key} must be an int, got {values[key]!r}")
+                kwargs[key] = values[key]
         if "seeds" in values:
             seeds = values["seeds"]
             if not isinstance(seeds, list) or not all(
@@ -270,3 +284,13 @@ class RunSpec:
             )
         if any(p != "action_only" for p in self.policies) and self.policy_data is None:
             raise ValueError(f"{origin}: run.policies has a joint policy but no policy_data")
+        stray = sorted(
+            key
+            for key in self.policy_links
+            if not re.fullmatch(r"seed\d+/.+", key) or key.partition("/")[2] not in self.policies
+        )
+        if stray:
+            raise ValueError(
+                f"{origin}: run.policy_links names {stray}; a key is seed<s>/<policy> of a policy "
+                f"of run.policies ({list(self.policies)})"
+            )

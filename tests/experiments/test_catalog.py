@@ -218,3 +218,51 @@ def test_main_gathers_each_experiment_and_renders_the_committed_doc(
     assert "[dlam-results] synthetic: 0 seed(s) from runs/results/synthetic" in printed
     assert f"[dlam-results] {policy.name}: 0 seed(s) of policies from {policy.source}" in printed
     assert (tmp_path / "docs" / "RESULTS.md").read_text() == (REPO / "docs/RESULTS.md").read_text()
+
+
+class TestTransferComparison:
+    """The MT10 comparison is valid only if what differs from the action-only baseline is the
+    policy: same data, training and evaluation; encoders pretrained as the candidate protocol."""
+
+    BY_NAME = {e.name: e for e in EXPERIMENTS}
+
+    def test_policies_train_and_evaluate_as_the_action_only_baseline(self) -> None:
+        base = self.BY_NAME["metaworld_mt10_policy"].run
+        transfer = self.BY_NAME["metaworld_mt10_transfer"].run
+        assert transfer.policy_train == base.policy_train
+        assert transfer.policy_evaluate == base.policy_evaluate
+        assert transfer.workers == base.workers
+        # the baseline's collected data, read in place (never collected again)
+        data = next(o for o in base.collect if o.startswith("data.path=")).partition("=")[2]
+        assert transfer.policy_data == data and transfer.collect is None
+        assert transfer.policies == ("action_only", "lam", "alam", "dlam")
+        assert transfer.seeds == (0, 1, 2)
+        # the baseline's finished seeds stand in for this one's, checked at run time
+        assert dict(transfer.policy_links) == {
+            f"seed{s}/action_only": f"{base.output}/seed{s}/action_only" for s in base.seeds
+        }
+
+    def test_encoders_are_the_candidate_protocol_on_both_policy_views(self) -> None:
+        from dlam.configs.presets import load_preset
+
+        encoders = self.BY_NAME["metaworld_mt10_encoders"]
+        transfer = self.BY_NAME["metaworld_mt10_transfer"]
+        assert transfer.encoder_benchmark == encoders.name
+        assert transfer.run.pretrained == encoders.run.output
+        assert transfer.run.encoder_seed in encoders.run.seeds
+        assert set(encoders.run.variants) == set(transfer.run.policies) - {"action_only"}
+        recipes = load_preset("metaworld_wrist").recipes
+
+        def without(overrides, *keys):
+            return [o for o in overrides if o.partition("=")[0] not in keys]
+
+        assert without(encoders.run.pretrain, "data.path") == without(
+            recipes["pretrain"], "data.path"
+        )
+        assert not any(o.startswith("sampler.cameras=") for o in encoders.run.pretrain)
+        collect = encoders.run.collect
+        assert without(collect, "data.path", "data.cameras", "data.env_preset") == without(
+            recipes["collect"], "data.path", "data.cameras", "data.env_preset", "data"
+        )
+        assert "data.env_preset=alam" in collect
+        assert "data.cameras=[corner2,gripperPOV]" in collect

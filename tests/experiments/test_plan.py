@@ -430,3 +430,181 @@ def test_cli_unknown_experiment_lists_the_experiments(capsys) -> None:
     assert "unknown experiment 'nope'; valid experiments: ['bench', 'experts', 'libero'," in (
         capsys.readouterr().err
     )
+
+
+MULTI_SEED_POLICY = """\
+name: pols
+kind: policy
+title: T
+description: D
+source: pols
+run:
+  output: runs/pols
+  seeds: [0, 1]
+  policies: [action_only, dlam]
+  pretrained: runs/small
+  policy_data: runs/small/data
+  policy_train: ["trainer.steps=7"]
+  policy_evaluate: ["suite=mt10"]
+"""
+
+
+def _label(trained_root: str, folder: str, encoder_seed: int) -> Command:
+    return Command(
+        "label",
+        folder,
+        "dlam",
+        "dlam.recipes.label",
+        (
+            f"checkpoint=runs/small/seed{encoder_seed}/dlam",
+            "data_path=runs/small/data",
+            f"labels_path={trained_root}/{folder}/latents",
+            "num_threads=1",
+            "progress=false",
+        ),
+        f"{trained_root}/{folder}",
+    )
+
+
+def _labels_of(steps, seed: int) -> str:
+    """The labels_path the training of ``seed``'s dlam policy reads."""
+    (train,) = [s for s in steps if s.name == f"seed{seed}/dlam/train"]
+    (labels,) = [a for a in train.args if a.startswith("labels_path=")]
+    return labels
+
+
+def test_several_policy_seeds_label_with_each_encoder_seed_into_its_own_folder(
+    tmp_path: Path,
+) -> None:
+    """Without encoder_seed every policy seed reads its own seed's encoder: seed 0's labels keep
+    the single-seed layout (labels/<policy>), another seed's go to labels/seed<e>/<policy>, so a
+    finished labelling of one encoder is never taken for another's."""
+    steps = plan(_experiment(tmp_path, MULTI_SEED_POLICY, "pols").run, cpu_kind="unused")
+    labels = [s for s in steps if s.part == "label"]
+    assert labels == [
+        _label("runs/pols", "labels/dlam", 0),
+        _label("runs/pols", "labels/seed1/dlam", 1),
+    ]
+    assert _labels_of(steps, 0) == "labels_path=runs/pols/labels/dlam/latents"
+    assert _labels_of(steps, 1) == "labels_path=runs/pols/labels/seed1/dlam/latents"
+    assert len({s.name for s in steps}) == len(steps)
+
+
+def test_encoder_seed_labels_once_per_variant_for_every_policy_seed(tmp_path: Path) -> None:
+    text = MULTI_SEED_POLICY.replace("  seeds: [0, 1]\n", "  seeds: [0, 1, 2]\n  encoder_seed: 1\n")
+    steps = plan(_experiment(tmp_path, text, "pols").run, cpu_kind="unused")
+    assert [s for s in steps if s.part == "label"] == [_label("runs/pols", "labels/seed1/dlam", 1)]
+    # the one labelling comes before the first policy that reads it
+    names = [s.name for s in steps]
+    assert names.index("labels/seed1/dlam") < names.index("seed0/dlam/train")
+    for seed in (0, 1, 2):
+        assert _labels_of(steps, seed) == "labels_path=runs/pols/labels/seed1/dlam/latents"
+    assert [s.name for s in steps if s.part == "train_policy"] == [
+        f"seed{s}/{p}/train" for s in (0, 1, 2) for p in ("action_only", "dlam")
+    ]
+
+
+def test_encoder_seed_must_be_an_int(tmp_path: Path) -> None:
+    text = MULTI_SEED_POLICY + "  encoder_seed: zero\n"
+    with pytest.raises(ValueError, match=r"pols\.yaml: run\.encoder_seed must be an int"):
+        _experiment(tmp_path, text, "pols")
+
+
+POLICY_LINKS = (
+    MULTI_SEED_POLICY
+    + """\
+  policy_links:
+    seed1/action_only: runs/base/seed1/action_only
+"""
+)
+
+
+def test_a_linked_policy_is_checked_for_training_and_for_its_evaluation(tmp_path: Path) -> None:
+    steps = plan(_experiment(tmp_path, POLICY_LINKS, "pols").run, cpu_kind="unused")
+    train, evaluation = [s for s in steps if s.name.startswith("seed1/action_only/")]
+    assert train == Link(
+        "seed1/action_only/train",
+        "action_only",
+        "runs/pols/seed1/action_only",
+        "runs/base/seed1/action_only",
+        (
+            "policy=action_only",
+            "trainer.steps=7",
+            "trainer.seed=1",
+            "trainer.num_threads=1",
+            "trainer.checkpoint_every=500",
+            "trainer.progress=false",
+            "output_dir=runs/pols/seed1/action_only",
+            "resume=true",
+        ),
+        "train_policy",
+        "dlam.recipes.train_policy",
+    )
+    # the evaluation lies in the linked folder: the finished run's, its config checked
+    assert evaluation == Link(
+        "seed1/action_only/eval",
+        "action_only",
+        "runs/pols/seed1/action_only/eval",
+        "runs/base/seed1/action_only/eval",
+        (
+            "checkpoint=runs/pols/seed1/action_only",
+            "suite=mt10",
+            "num_workers=2",
+            "num_threads=1",
+            "progress=false",
+            "num_videos=1",
+            "output_dir=runs/pols/seed1/action_only/eval",
+        ),
+        "evaluate_policy",
+        "dlam.recipes.evaluate_policy",
+        paths=("checkpoint",),
+        existing=True,
+    )
+    assert evaluation.describe().startswith(
+        "reuse runs/pols/seed1/action_only/eval = runs/base/seed1/action_only/eval (its config"
+    )
+    # seed 0 is trained and evaluated as before
+    assert [s.part for s in steps if s.name.startswith("seed0/action_only/")] == [
+        "train_policy",
+        "evaluate_policy",
+    ]
+    assert isinstance(steps[0], Command)
+
+
+def test_a_linked_policy_evaluated_elsewhere_is_evaluated_again(tmp_path: Path) -> None:
+    text = POLICY_LINKS.replace(
+        "  output: runs/pols\n", "  output: runs/pols\n  trained_root: runs/tr\n"
+    )
+    steps = plan(_experiment(tmp_path, text, "pols").run, cpu_kind="unused")
+    train, evaluation = [s for s in steps if s.name.startswith("seed1/action_only/")]
+    assert isinstance(train, Link) and isinstance(evaluation, Command)
+    assert train.directory == "runs/tr/seed1/action_only"
+    assert evaluation.args[0] == "checkpoint=runs/tr/seed1/action_only"
+    assert evaluation.directory == "runs/pols/seed1/action_only/eval"
+
+
+def test_a_policy_link_must_name_a_policy(tmp_path: Path) -> None:
+    text = MULTI_SEED_POLICY + "  policy_links: {seed0/lam: runs/elsewhere}\n"
+    with pytest.raises(ValueError, match=r"pols\.yaml.*policy_links names \['seed0/lam'\]"):
+        _experiment(tmp_path, text, "pols")
+
+
+def test_cli_dry_run_counts_of_the_transfer_experiments(capsys) -> None:
+    main(["metaworld_mt10_encoders", "--dry-run"])
+    lines = capsys.readouterr().out.splitlines()
+    # run_info, collect, three pretraining runs, the corner2 comparison, the gripperPOV printout
+    assert [line.split("]")[0][1:] for line in lines] == [
+        "run_info",
+        "collect",
+        "seed0/lam",
+        "seed0/alam",
+        "seed0/dlam",
+        "seed0/compare",
+        "compare_gripperPOV",
+    ]
+    main(["metaworld_mt10_transfer", "--dry-run"])
+    lines = capsys.readouterr().out.splitlines()
+    # run_info, one labelling per latent variant, 4 policies x 3 seeds trained and evaluated
+    assert len(lines) == 1 + 3 + 4 * 3 * 2
+    assert sum(" link " in f" {line.split('] ', 1)[1]}" for line in lines) == 2
+    assert sum(line.split("] ", 1)[1].startswith("reuse ") for line in lines) == 2

@@ -99,3 +99,43 @@ class TestLinkRun:
         with pytest.raises(ReuseRefused, match="is not a finished run"):
             link_run(tmp_path / "new", source, OVERRIDES, python=python)
         assert calls(log) == []
+
+
+class TestPolicyReuse:
+    """A finished policy run: its training config, then its evaluation inside the linked folder."""
+
+    def test_a_policy_is_linked_and_its_evaluation_checked_through_the_link(
+        self, tmp_path: Path, monkeypatch
+    ) -> None:
+        python, log = fake_python(tmp_path)
+        monkeypatch.setenv("FAKE_LOG", str(log))
+        source = _finished_run(
+            tmp_path / "old" / "seed0" / "action_only",
+            {"groups": {"policy": "action_only"}, "trainer": {"steps": "6"}},
+        )
+        target = tmp_path / "new" / "seed0" / "action_only"
+        train = ("policy=action_only", "trainer.steps=6", f"output_dir={target}")
+        assert link_run(target, source, train, python=python, module="dlam.recipes.train_policy")
+        # the evaluation's checkpoint names the new folder, the saved one the old: the same
+        # folder through the link (the fake recipe files an undotted key under groups)
+        _finished_run(source / "eval", {"groups": {"checkpoint": str(source)}, "a": {"b": "1"}})
+        evaluation = (f"checkpoint={target}", "a.b=1", f"output_dir={target / 'eval'}")
+        module = "dlam.recipes.evaluate_policy"
+        keys = {"module": module, "paths": ("groups.checkpoint",), "existing": True}
+        assert not link_run(target / "eval", source / "eval", evaluation, python=python, **keys)
+        modules = [c["argv"][1] for c in calls(log)]
+        assert modules == ["dlam.recipes.train_policy"] * 2 + [module] * 2
+        # another evaluation setting is refused, and so is a folder that is not the source's
+        with pytest.raises(ReuseRefused, match="a.b: wanted '2', the saved run has '1'"):
+            link_run(
+                target / "eval", source / "eval", (*evaluation[:1], "a.b=2"), python=python, **keys
+            )
+        with pytest.raises(ReuseRefused, match="is not .* through a link"):
+            link_run(tmp_path / "elsewhere", source / "eval", evaluation, python=python, **keys)
+
+    def test_without_paths_a_checkpoint_through_a_link_differs(self) -> None:
+        saved = {"checkpoint": "runs/old/seed0/action_only"}
+        assert differences({"checkpoint": "runs/new/seed0/action_only"}, saved, {}) == [
+            "checkpoint: wanted 'runs/new/seed0/action_only', the saved run has "
+            "'runs/old/seed0/action_only'"
+        ]

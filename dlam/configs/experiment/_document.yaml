@@ -29,9 +29,11 @@ order:
   - metaworld_gripper_noisy_norm_3000_rel001
   - metaworld_gripper_noisy_norm_3000_rel001_ablation
   - metaworld_gripper_candidate
+  - metaworld_mt10_encoders
   - policy
   - policy_mt50
   - libero_policy_eval
   - metaworld_mt10_policy
+  - metaworld_mt10_transfer
   - bench
   - experts
