@@ -50,7 +50,11 @@ How each value is read:
   policy learnt (one path, or one per seed, in seed order, where the seeds used different runs),
   and ``encoder_gap_db_at_label_gap`` the label-time gap over z = 0 of the encoder record
   (``labels.json["informativeness"]``, mean over views, then over seeds; ``null`` for labels
-  written before labelling measured it).
+  written before labelling measured it); with an ``action_only`` policy, every other policy's
+  ``vs_action_only``: ``tasks`` (both evaluated), ``mean_difference`` (the mean over those tasks
+  of its success minus action_only's, each pooled over seeds), ``t95`` (that mean's 95 %
+  t-interval over tasks, ``null`` bounds below two tasks) and the tasks ``better``, ``worse`` and
+  ``tied``.
 """
 
 from __future__ import annotations
@@ -61,6 +65,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
 from dlam.eval.results_doc import (
     VARIANT_FIELDS,
     VERDICTS,
@@ -77,6 +82,7 @@ from dlam.eval.results_doc import (
     seed_mean,
     variance_moved,
 )
+from dlam.eval.stats import mean_t95
 from dlam.eval.tables import markdown_table
 from dlam.experiments import Experiment, load_experiments
 from dlam.training.checkpoint import CHECKPOINTS_DIR
@@ -273,6 +279,28 @@ def transfer_block(
             "success_per_seed": per_seed,
             "episodes": sum(t["episodes"] for r in results if r for t in r["tasks"].values()),
         }
+    if "action_only" in policies:
+        pooled = {
+            p: pool_task_results(
+                [seeds[s]["results"][p]["tasks"] for s in order if p in seeds[s]["results"]]
+            )
+            for p in policies
+        }
+        base = {t: e["success_rate"] for t, e in pooled["action_only"].items()}
+        for p in policies:
+            if p == "action_only":
+                continue
+            rates = {t: e["success_rate"] for t, e in pooled[p].items() if t in base}
+            paired = paired_task_differences(rates, base)
+            _, low, high = mean_t95([rates[t] - base[t] for t in rates])
+            out["policies"][p]["vs_action_only"] = {
+                "tasks": paired["tasks"],
+                "mean_difference": paired["mean_difference"],
+                "t95": [low, high],
+                "better": paired["better"],
+                "worse": paired["worse"],
+                "tied": paired["tied"],
+            }
     return out
 
 

@@ -31,7 +31,7 @@ from omegaconf import OmegaConf
 
 from dlam.eval.libero_protocol import SUITE_LABELS
 from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
-from dlam.eval.stats import band_mean
+from dlam.eval.stats import band_mean, mean_t95
 from dlam.eval.tables import fmt, markdown_table
 from dlam.experiments import experiment_folder
 
@@ -901,8 +901,8 @@ def _seed_tables(
     seeds: dict[int, dict[str, Any]], policies: list[str]
 ) -> tuple[list[str], list[str]]:
     """With several seeds: each policy's task-mean success per seed and its mean ± sample std;
-    then per-task success pooled over seeds and each policy's paired per-task difference from
-    action_only (pooled rates)."""
+    then per-task success pooled over seeds and the paired per-task differences from action_only
+    (:func:`_paired_parts`)."""
     order = sorted(seeds)
     per_seed_rows = []
     pooled: dict[str, dict[str, dict[str, Any]]] = {}
@@ -923,31 +923,65 @@ def _seed_tables(
     ]
     task_rows = [[t, *(_task_cell(pooled[p].get(t)) for p in policies)] for t in tasks]
     parts = [markdown_table(["task"] + policies, task_rows)]
+    return by_seed, parts + _paired_parts(pooled, policies, order)
+
+
+def _paired_parts(
+    pooled: Mapping[str, Mapping[str, Mapping[str, Any]]],
+    policies: Sequence[str],
+    seeds: Sequence[int],
+) -> list[str]:
+    """With action_only and another policy: each other policy's per-task success minus
+    action_only's (pooled over ``seeds``), then per policy the mean of those differences over the
+    tasks both evaluated with its 95 % t-interval over tasks and how many tasks it is above,
+    below and level with action_only; nothing otherwise."""
     baseline = "action_only"
     others = [p for p in policies if p != baseline]
-    if baseline in pooled and others:
-        base_rates = {t: e["success_rate"] for t, e in pooled[baseline].items()}
-        rows = []
-        for p in others:
-            d = paired_task_differences(
-                {t: e["success_rate"] for t, e in pooled[p].items()}, base_rates
-            )
-            rows.append(
-                [
-                    p,
-                    str(d["tasks"]),
-                    fmt(100 * d["mean_difference"], 1, signed=True),
-                    str(d["better"]),
-                    str(d["worse"]),
-                    str(d["tied"]),
-                ]
-            )
-        parts += [
-            f"Paired per-task differences from {baseline} (success pooled over seeds, "
-            "percentage points):",
-            markdown_table(["policy", "tasks", "mean difference", "better", "worse", "tied"], rows),
-        ]
-    return by_seed, parts
+    if baseline not in pooled or not others:
+        return []
+    base = {t: e["success_rate"] for t, e in pooled[baseline].items()}
+    rates = {p: {t: e["success_rate"] for t, e in pooled[p].items()} for p in others}
+    listed = ", ".join(str(s) for s in seeds)
+    which = f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
+
+    def cell(p: str, task: str) -> str:
+        if task not in rates[p] or not (is_finite(rates[p][task]) and is_finite(base[task])):
+            return "n/a"
+        return fmt(100 * (rates[p][task] - base[task]), 1, signed=True)
+
+    task_rows = [[t, *(cell(p, t) for p in others)] for t in base]
+    rows = []
+    for p in others:
+        common = [t for t in base if t in rates[p]]
+        d = paired_task_differences({t: rates[p][t] for t in common}, base)
+        mean, low, high = mean_t95([100 * (rates[p][t] - base[t]) for t in common])
+        interval = (
+            f"[{fmt(low, 1, signed=True)}, {fmt(high, 1, signed=True)}]"
+            if is_finite(low)
+            else "n/a"
+        )
+        rows.append(
+            [
+                p,
+                str(d["tasks"]),
+                fmt(mean, 1, signed=True) if is_finite(mean) else "n/a",
+                interval,
+                str(d["better"]),
+                str(d["worse"]),
+                str(d["tied"]),
+            ]
+        )
+    return [
+        f"Per-task success minus {baseline}'s ({which}), percentage points:",
+        markdown_table(["task", *(f"{p} − {baseline}" for p in others)], task_rows),
+        f"Paired over tasks: the mean of the per-task differences from {baseline} with its 95 % "
+        "t-interval (tasks as the sample, n − 1 degrees of freedom), and the tasks above, below "
+        f"and level with {baseline}:",
+        markdown_table(
+            ["policy", "tasks", "mean difference", "95 % t-interval", "better", "worse", "tied"],
+            rows,
+        ),
+    ]
 
 
 def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]) -> str:
@@ -955,8 +989,10 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
     Table 2 layout (LIBERO: per suite and their average; suites not evaluated are ``n/a``) for
     every policy, then per-task success with the Wilson 95 % interval: of the one seed, or with
     several seeds, pooled over them after a table of each policy's task-mean success per seed
-    (and its mean ± sample std), followed by the paired per-task differences from action_only;
-    last the cost of the first seed's runs (named so with several seeds).
+    (and its mean ± sample std); then, with action_only and another policy, the paired per-task
+    differences from action_only (per task, and their mean over tasks with a 95 % t-interval and
+    the tasks better, worse and level); last the cost of the first seed's runs (named so with
+    several seeds).
 
     Args:
         seeds: ``{seed: {"results": {policy: results.json}, "runs": {policy: facts}}}``.
@@ -992,6 +1028,8 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
             for task in tasks
         ]
         per_task = [markdown_table(["task"] + policies, task_rows)]
+        pooled = {p: pool_task_results([first["results"][p]["tasks"]]) for p in policies}
+        per_task += _paired_parts(pooled, policies, sorted(seeds))
     cost = []
     for p in policies:
         facts = first["runs"].get(p, {})

@@ -250,6 +250,16 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
                         "success": 0.625,
                         "success_per_seed": [0.75, 0.5],
                         "episodes": 16,
+                        # pooled over seeds: reach 7/8 − 6/8, push 3/8 − 2/8, both +0.125 (no
+                        # spread, so the t-interval is the point)
+                        "vs_action_only": {
+                            "tasks": 2,
+                            "mean_difference": 0.125,
+                            "t95": [0.125, 0.125],
+                            "better": 2,
+                            "worse": 0,
+                            "tied": 0,
+                        },
                     },
                 },
             }

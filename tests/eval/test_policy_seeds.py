@@ -1,5 +1,5 @@
-"""Policy results across seeds: pooling per task, paired differences from action_only, and the
-tables RESULTS.md shows with several seeds."""
+"""Policy results across seeds: pooling per task, paired differences from action_only (with their
+t-interval over tasks), Wilson intervals, and the tables RESULTS.md shows."""
 
 from __future__ import annotations
 
@@ -10,8 +10,10 @@ from dlam.eval.policy_protocol import (
     paired_task_differences,
     pool_task_results,
     summarize_policy_results,
+    wilson_interval,
 )
 from dlam.eval.results_doc import policy_tables
+from dlam.eval.stats import mean_t95, t975
 
 #: The evaluation settings of every fake results.json.
 SETTINGS = dict(
@@ -92,8 +94,13 @@ def test_policy_tables_across_seeds() -> None:
     # door-open 4/8: centre 0.5, half-width z·sqrt(1/32 + z²/256) / (1 + z²/8) = 0.28479
     assert "| door-open | 50 [22, 78] (4/8) | 38 " in text
     # paired, pooled: reach 7/8 − 6/8 = +12.5, door-open 3/8 − 4/8 = −12.5, basketball
-    # 3/8 − 1/8 = +25 → mean +8.3 points, better on 2, worse on 1
-    assert "| dlam | 3 | +8.3 | 2 | 1 | 0 |" in text
+    # 3/8 − 1/8 = +25 → mean +8.3 points, better on 2, worse on 1; sample std of the three
+    # differences √((4.167² + 20.833² + 16.667²) / 2) = 19.094, standard error 19.094 / √3 = 11.024,
+    # t(0.975; 2) = 4.3027 → half-width 47.43 → [−39.1, +55.8]
+    assert "Per-task success minus action_only's (seeds 0, 1, pooled), percentage points:" in text
+    assert "| task | dlam − action_only |" in text
+    assert "| reach | +12.5 |\n| door-open | -12.5 |\n| basketball | +25.0 |" in text
+    assert "| dlam | 3 | +8.3 | [-39.1, +55.8] | 2 | 1 | 0 |" in text
     assert "Cost of the seed 0 runs:" in text
 
 
@@ -101,7 +108,52 @@ def test_policy_tables_one_seed_show_no_seed_tables() -> None:
     seeds = _seeds()
     text = policy_tables({0: seeds[0]}, collapsed={})
     assert "seed 0 |" not in text
-    assert "Paired" not in text
     assert "Cost of" not in text
     assert "Per task (seed 0)" in text
     assert "| reach | 100 [51, 100] (4/4) | 75 [30, 95] (3/4) |" in text
+    # the paired comparison of the one seed: reach 3/4 − 4/4 = −25, door-open 3/4 − 2/4 = +25,
+    # basketball 1/4 − 0/4 = +25 → mean +8.3; sample std √((33.33² + 16.67² + 16.67²) / 2) =
+    # 28.868, standard error 16.667, half-width 4.3027 · 16.667 = 71.71 → [−63.4, +80.0]
+    assert "Per-task success minus action_only's (seed 0), percentage points:" in text
+    assert "| reach | -25.0 |\n| door-open | +25.0 |\n| basketball | +25.0 |" in text
+    assert "| dlam | 3 | +8.3 | [-63.4, +80.0] | 2 | 1 | 0 |" in text
+
+
+def test_no_paired_tables_without_action_only_and_another_policy() -> None:
+    seeds = _seeds()
+    alone = {s: {"results": {"dlam": v["results"]["dlam"]}, "runs": {}} for s, v in seeds.items()}
+    assert "minus" not in policy_tables(alone, collapsed={})
+    only = {
+        s: {"results": {"action_only": v["results"]["action_only"]}, "runs": {}}
+        for s, v in seeds.items()
+    }
+    assert "Paired" not in policy_tables(only, collapsed={})
+
+
+def test_wilson_interval_of_eight_in_ten() -> None:
+    # z² = 3.8415: centre (0.8 + z²/20) / (1 + z²/10) = 0.71674, half-width
+    # z·sqrt(0.8·0.2/10 + z²/400) / (1 + z²/10) = 0.22658 → [0.490, 0.943]
+    low, high = wilson_interval(8, 10)
+    assert (round(low, 3), round(high, 3)) == (0.490, 0.943)
+
+
+def test_t975_table_and_its_expansion() -> None:
+    assert t975(1) == 12.7062 and t975(9) == 2.2622 and t975(30) == 2.0423
+    # beyond the table, within 1e-5 of the quantile: t(0.975; 40) = 2.021075, t(0.975; 120) =
+    # 1.979930; the normal quantile in the limit
+    assert math.isclose(t975(40), 2.021075, abs_tol=1e-5)
+    assert math.isclose(t975(120), 1.979930, abs_tol=1e-5)
+    assert math.isclose(t975(10**6), 1.959964, abs_tol=1e-5)
+    assert t975(31) < t975(30)
+
+
+def test_mean_t95_by_hand() -> None:
+    # ten per-task differences, nine 0 and one 20 (alam on docs/results/policy.md): mean 2,
+    # squared deviations 9·4 + 18² = 360, sample std √(360 / 9) = 6.3246, standard error
+    # 6.3246 / √10 = 2, t(0.975; 9) = 2.2622 → [−2.52, 6.52]
+    mean, low, high = mean_t95([0.0] * 8 + [20.0, 0.0])
+    assert mean == 2.0
+    assert math.isclose(low, 2 - 2.2622 * 2, abs_tol=1e-9)
+    assert math.isclose(high, 2 + 2.2622 * 2, abs_tol=1e-9)
+    assert math.isnan(mean_t95([1.0])[1]) and mean_t95([1.0])[0] == 1.0
+    assert all(math.isnan(v) for v in mean_t95([]))
