@@ -393,6 +393,8 @@ def test_every_committed_experiment_plans_commands_of_existing_modules(experimen
     steps = plan(load_experiment(name).run, cpu_kind="unused")
     modules = {s.module for s in steps if isinstance(s, Command | Link | Printout)}
     assert modules
+    # every step's name is its own (two labellings of one folder would skip the second)
+    assert len({s.name for s in steps}) == len(steps)
     assert all(importlib.util.find_spec(m) is not None for m in modules), modules
 
 

@@ -119,3 +119,50 @@ def test_bench_printout_starts_with_its_command(tmp_path: Path, monkeypatch) -> 
     command = "python -m dlam.bench pretrain-step --threads 1 --steps 2"
     assert text == f"{command}\na printout line\nlast=pretrain-step\n"
     assert printed == ["last=pretrain-step", "last=policy"]
+
+
+LINKED_POLICY = """\
+name: linked
+kind: policy
+title: T
+description: D
+source: linked
+run:
+  output: out
+  policies: [action_only]
+  policy_train: ["trainer.steps=7"]
+  policy_evaluate: ["suite=mt10"]
+  policy_links: {seed0/action_only: base/seed0/action_only}
+"""
+
+
+def test_a_linked_policy_is_linked_and_its_evaluation_reused_after_both_checks(
+    tmp_path: Path, monkeypatch
+) -> None:
+    """The training is linked once its saved config is the one this run would train with; the
+    evaluation inside it is the finished one, its saved config checked by the evaluation recipe
+    (the fake recipe files the undotted keys under groups, so the saved files need only the
+    dotted ones)."""
+    (tmp_path / "configs").mkdir()
+    (tmp_path / "configs" / "linked.yaml").write_text(LINKED_POLICY)
+    python, log = fake_python(tmp_path)
+    monkeypatch.setenv("FAKE_LOG", str(log))
+    monkeypatch.chdir(tmp_path)
+    trainer = {"steps": "7", "seed": "0", "num_threads": "1", "checkpoint_every": "500"}
+    saved = {"trainer": {**trainer, "progress": "false"}}
+    for folder, config in (("base/seed0/action_only", saved), ("base/seed0/action_only/eval", {})):
+        (Path(folder) / ".hydra").mkdir(parents=True)
+        (Path(folder) / ".hydra" / "config.yaml").write_text(json.dumps(config))
+        (Path(folder) / "done").touch()
+    spec = load_experiment("linked", tmp_path / "configs").run
+    lines: list[str] = []
+    execute(spec, plan(spec, cpu_kind="unused"), python=python, log=lines.append)
+    assert Path("out/seed0/action_only").is_symlink()
+    assert [c["argv"][1] for c in calls(log)] == ["dlam.recipes.train_policy"] * 2 + [
+        "dlam.recipes.evaluate_policy"
+    ] * 2
+    assert lines == [
+        "[dlam-experiment] seed0/action_only/train: linked to base/seed0/action_only",
+        "[dlam-experiment] seed0/action_only/eval: base/seed0/action_only/eval reused, its config "
+        "checked",
+    ]
