@@ -263,9 +263,8 @@ def _preset_note(experiment: str) -> str:
     """A sentence naming the presets that hold this experiment's settings (``""`` when none)."""
     presets = [load_preset(n) for n in preset_names()]
     return "".join(
-        f" Its settings are the preset `{p.name}` (`preset={p.name}`; departures from the paper: "
-        + (", ".join(f"`{d}`" for d in p.departures) or "none")
-        + ")."
+        f"\n\nThe preset `{p.name}` holds these settings (`preset={p.name}`; departures from the "
+        "paper: " + (", ".join(f"`{d}`" for d in p.departures) or "none") + ")."
         for p in presets
         if p.experiment == experiment
     )
