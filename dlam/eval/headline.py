@@ -398,14 +398,25 @@ def _latent_cell(block: Mapping[str, Any]) -> str:
 
 
 def _moved_cell(block: Mapping[str, Any]) -> str:
-    dlam = block["variants"].get("dlam")
-    if dlam is None:
-        return "no dlam"
+    """The full DLAM's "σ moved / ρ moved"; on a page without a ``dlam`` run (a study of dlam
+    settings), in how many of the runs that learn them each moved, and which."""
+    variants = block["variants"]
+    dlam = variants.get("dlam")
 
     def word(value: bool | None) -> str:
         return "n/a" if value is None else ("yes" if value else "no")
 
-    return f"{word(dlam['variance_moved'])} / {word(dlam['rho_moved'])}"
+    if dlam is not None:
+        return f"{word(dlam['variance_moved'])} / {word(dlam['rho_moved'])}"
+    parts = []
+    for symbol, key in (("σ", "variance_moved"), ("ρ", "rho_moved")):
+        measured = [name for name, v in variants.items() if v.get(key) is not None]
+        moved = [name for name in measured if variants[name][key]]
+        parts.append(
+            f"{symbol} in {len(moved)} of {len(measured)} runs"
+            + (f" ({', '.join(moved)})" if moved else "")
+        )
+    return "; ".join(parts)
 
 
 def _claims_cell(block: Mapping[str, Any]) -> str:
@@ -476,8 +487,9 @@ def render_headline(headline: Mapping[str, Any], *, link: Callable[[str], str]) 
         + link(HEADLINE_FILE)
         + "), computed from the same metrics files as the pages' tables. Latent: collapsed where "
         "decoding with z = 0 does as well as with the true z. σ / ρ moved: whether the full "
-        "DLAM's learned variance and ρ left their initial values (the rule is on each page; a "
-        "claim about one that did not move is not testable here). Claims: the paper's claims "
+        "DLAM's learned variance and ρ left their initial values (on a study of dlam settings: in "
+        "how many of its runs; the rule is on each page; a claim about one that did not move is "
+        "not testable here). Claims: the paper's claims "
         "checked on the page, by verdict, with in how many seeds each holds.",
     ]
     own = {k: b for k, b in pretrain.items() if b["page"] == f"{k}.md"}

@@ -360,3 +360,18 @@ def test_render_matched_reads_every_evaluation_s_render_record() -> None:
     assert render_matched([matched, moved]) is False
     assert render_matched([matched, {}]) is None  # an evaluation from before the check
     assert render_matched([moved, {}]) is False  # a recorded mismatch settles it
+
+
+def test_a_study_without_a_dlam_run_counts_the_runs_whose_sigma_or_rho_moved() -> None:
+    from dlam.eval.headline import _moved_cell
+
+    block = {
+        "variants": {
+            "default": {"variance_moved": False, "rho_moved": False},
+            "per_dim": {"variance_moved": True, "rho_moved": False},
+            "mean_only": {"variance_moved": None, "rho_moved": False},  # σ fixed: not counted
+        }
+    }
+    assert _moved_cell(block) == "σ in 1 of 2 runs (per_dim); ρ in 0 of 3 runs"
+    block["variants"]["dlam"] = {"variance_moved": None, "rho_moved": True}
+    assert _moved_cell(block) == "n/a / yes"

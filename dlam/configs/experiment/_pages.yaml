@@ -16,7 +16,6 @@ appendix:
     - protocol
     - metaworld_gripper
     - synthetic_scale_invariant
-    - synthetic_uncertainty_study
     - metaworld_gripper_si
     - metaworld_gripper_probes
     - metaworld_gripper_probes2
