@@ -14,7 +14,8 @@ description: >-
   (`true_uncertainty_spearman`), σ by level (`sigma_by_level`) and σ's rank correlation with the
   displacement length (`sigma_displacement_spearman`, a confound check). The three variants that
   learn a σ (the point variants and the fixed-σ one have none to rank); otherwise the synthetic
-  benchmark's protocol and budget. Made by `dlam-experiment synthetic_uncertainty`.
+  benchmark's protocol and budget. dlam_no_relations' wall time includes the minutes it was paused
+  (SIGSTOP) while the demo was timed. Made by `dlam-experiment synthetic_uncertainty`.
 comparison: false
 vars:
   output: "runs/results/synthetic_uncertainty"
