@@ -18,9 +18,17 @@ from dlam.data import (
 )
 from dlam.recipes import CONFIG_DIR
 
-#: The data groups a collection writes (``synthetic`` is generated on the fly by pretraining).
+
+def _generated(path: Path) -> bool:
+    """A synthetic group (``source: synthetic``, or built on the ``synthetic`` group): its video is
+    generated on the fly by pretraining, never collected."""
+    config = OmegaConf.load(path)
+    return config.get("source") == "synthetic" or "synthetic" in config.get("defaults", [])
+
+
+#: The data groups a collection writes.
 DATA_GROUPS = sorted(
-    p.stem for p in (Path(CONFIG_DIR) / "data").glob("*.yaml") if p.stem != "synthetic"
+    p.stem for p in (Path(CONFIG_DIR) / "data").glob("*.yaml") if not _generated(p)
 )
 
 
