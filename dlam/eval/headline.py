@@ -82,7 +82,6 @@ from dlam.eval.results_doc import (
     seed_mean,
     variance_moved,
 )
-from dlam.eval.stats import mean_t95
 from dlam.eval.tables import markdown_table
 from dlam.experiments import Experiment, load_experiments
 from dlam.training.checkpoint import CHECKPOINTS_DIR
@@ -292,11 +291,10 @@ def transfer_block(
                 continue
             rates = {t: e["success_rate"] for t, e in pooled[p].items() if t in base}
             paired = paired_task_differences(rates, base)
-            _, low, high = mean_t95([rates[t] - base[t] for t in rates])
             out["policies"][p]["vs_action_only"] = {
                 "tasks": paired["tasks"],
                 "mean_difference": paired["mean_difference"],
-                "t95": [low, high],
+                "t95": list(paired["t95"]),
                 "better": paired["better"],
                 "worse": paired["worse"],
                 "tied": paired["tied"],

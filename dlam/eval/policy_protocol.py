@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from dlam.envs.metaworld_tasks import METAWORLD_TIERS, MT10_TASKS, MT50_TASKS
+from dlam.eval.stats import mean_t95
 from dlam.registry import Registry
 
 __all__ = [
@@ -264,14 +265,18 @@ def paired_task_differences(
         baseline: task → success rate of the baseline (the action-only policy).
 
     Returns:
-        ``{"tasks": n, "mean_difference": float (NaN for no common task), "better": int,
-        "worse": int, "tied": int}``: the mean over the common tasks of the differences and how
-        many tasks the policy is above, below and level with the baseline.
+        ``{"tasks": n, "mean_difference": float (NaN for no common task), "t95": (low, high),
+        "better": int, "worse": int, "tied": int}``: the mean over the common tasks of the
+        differences, its 95 % t-interval over the tasks (:func:`~dlam.eval.stats.mean_t95`; NaN
+        bounds below two tasks) and how many tasks the policy is above, below and level with the
+        baseline.
     """
     diffs = [rates[t] - baseline[t] for t in rates if t in baseline]
+    _, low, high = mean_t95(diffs)
     return {
         "tasks": len(diffs),
         "mean_difference": sum(diffs) / len(diffs) if diffs else math.nan,
+        "t95": (low, high),
         "better": sum(d > 0 for d in diffs),
         "worse": sum(d < 0 for d in diffs),
         "tied": sum(d == 0 for d in diffs),

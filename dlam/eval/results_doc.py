@@ -31,7 +31,7 @@ from omegaconf import OmegaConf
 
 from dlam.eval.libero_protocol import SUITE_LABELS
 from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
-from dlam.eval.stats import band_mean, mean_t95
+from dlam.eval.stats import band_mean
 from dlam.eval.tables import fmt, markdown_table
 from dlam.experiments import experiment_folder
 
@@ -470,11 +470,12 @@ def variance_table(bench: Benchmark) -> str:
         "σ moved",
         "ρ moved",
     ]
+    means = {v: bench.field_means(v) for v in bench.variants}
     # windows with a known uncertainty level: σ's rank correlation with it and with the motion
     known = [
         name
         for name in ("sigma_uncertainty_spearman", "sigma_displacement_spearman")
-        if any(bench.field_means(v).get(name) is not None for v in bench.variants)
+        if any(fields.get(name) is not None for fields in means.values())
     ]
     header += [
         {
@@ -484,8 +485,7 @@ def variance_table(bench: Benchmark) -> str:
         for name in known
     ]
     rows = []
-    for v in bench.variants:
-        fields = bench.field_means(v)
+    for v, fields in means.items():
         rows.append(
             [
                 v,
@@ -954,9 +954,9 @@ def _paired_parts(
     for p in others:
         common = [t for t in base if t in rates[p]]
         d = paired_task_differences({t: rates[p][t] for t in common}, base)
-        mean, low, high = mean_t95([100 * (rates[p][t] - base[t]) for t in common])
+        mean, (low, high) = d["mean_difference"], d["t95"]
         interval = (
-            f"[{fmt(low, 1, signed=True)}, {fmt(high, 1, signed=True)}]"
+            f"[{fmt(100 * low, 1, signed=True)}, {fmt(100 * high, 1, signed=True)}]"
             if is_finite(low)
             else "n/a"
         )
@@ -964,7 +964,7 @@ def _paired_parts(
             [
                 p,
                 str(d["tasks"]),
-                fmt(mean, 1, signed=True) if is_finite(mean) else "n/a",
+                fmt(100 * mean, 1, signed=True) if is_finite(mean) else "n/a",
                 interval,
                 str(d["better"]),
                 str(d["worse"]),

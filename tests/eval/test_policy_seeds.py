@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from dlam.eval.policy_protocol import (
     TaskResult,
     paired_task_differences,
@@ -75,7 +77,10 @@ def test_paired_task_differences() -> None:
     d = paired_task_differences(
         {"a": 0.5, "b": 0.25, "c": 1.0, "x": 1.0}, {"a": 0.25, "b": 0.5, "c": 1.0}
     )
-    # common tasks a, b, c: +0.25, −0.25, 0 → mean 0
+    # common tasks a, b, c: +0.25, −0.25, 0 → mean 0, sample std 0.25, t(0.975; 2) = 4.3027
+    half = 4.3027 * 0.25 / math.sqrt(3)
+    t95 = d.pop("t95")
+    assert t95 == (pytest.approx(-half), pytest.approx(half))
     assert d == {"tasks": 3, "mean_difference": 0.0, "better": 1, "worse": 1, "tied": 1}
     assert math.isnan(paired_task_differences({"a": 1.0}, {})["mean_difference"])
 
