@@ -24,12 +24,14 @@ TRUE_UNCERTAINTY_KEY = "true_uncertainty"
 
 __all__ = [
     "DEFAULT_NOISE_LEVELS",
+    "SYNTHETIC_VIDEOS",
     "TRUE_UNCERTAINTY_KEY",
     "UNCERTAIN_VIDEOS",
     "SpriteVideo",
     "make_sprite_video",
     "make_translation_video",
     "make_uncertain_translation_video",
+    "make_video",
     "sample_sprite_triplets",
 ]
 
@@ -39,6 +41,9 @@ UNCERTAIN_VIDEOS = {"jittered_translation": "motion", "pixel_noise_translation":
 
 #: Default levels: motion jitter in px/frame, pixel noise as a standard deviation in [0, 1] units.
 DEFAULT_NOISE_LEVELS = {"motion": (0.0, 0.5, 1.0, 2.0), "pixels": (0.0, 0.05, 0.1, 0.2)}
+
+#: Every video kind :func:`make_video` renders.
+SYNTHETIC_VIDEOS = ("sprites", "translation", *UNCERTAIN_VIDEOS)
 
 
 @dataclass
@@ -290,6 +295,48 @@ def make_uncertain_translation_video(
         frames = (frames + scale * torch.randn(frames.shape, generator=gen)).clamp(0, 1)
     frames = (frames * 255).round().to(torch.uint8)
     return SpriteVideo(frames, positions, noise_level=level, noise_kind=noise)
+
+
+def make_video(
+    kind: str,
+    num_episodes: int,
+    length: int,
+    *,
+    image_size: int = 64,
+    max_speed: float = 2.0,
+    seed: int = 0,
+    sprite_size: int = 12,
+    num_distractors: int = 0,
+    textured_background: bool = True,
+    noise_levels: Sequence[float] | None = None,
+) -> SpriteVideo:
+    """The synthetic video of kind ``kind`` (one of :data:`SYNTHETIC_VIDEOS`): ``"sprites"``
+    (:func:`make_sprite_video`; the sprite options apply to it only), ``"translation"``
+    (:func:`make_translation_video`), or a kind of :data:`UNCERTAIN_VIDEOS`
+    (:func:`make_uncertain_translation_video` with that noise and ``noise_levels``).
+
+    Raises:
+        ValueError: an unknown kind.
+    """
+    common = {"image_size": image_size, "max_speed": max_speed, "seed": seed}
+    if kind == "sprites":
+        return make_sprite_video(
+            num_episodes,
+            length,
+            sprite_size=sprite_size,
+            num_distractors=num_distractors,
+            textured_background=textured_background,
+            **common,
+        )
+    if kind == "translation":
+        return make_translation_video(num_episodes, length, **common)
+    if kind in UNCERTAIN_VIDEOS:
+        noise = UNCERTAIN_VIDEOS[kind]
+        levels = None if noise_levels is None else [float(v) for v in noise_levels]
+        return make_uncertain_translation_video(
+            num_episodes, length, noise=noise, noise_levels=levels, **common
+        )
+    raise ValueError(f"video={kind!r}; expected one of {list(SYNTHETIC_VIDEOS)}")
 
 
 def sample_sprite_triplets(

@@ -11,13 +11,7 @@ from collections.abc import Sequence
 import torch
 from tensordict import TensorDict
 
-from dlam.data.synthetic import (
-    TRUE_UNCERTAINTY_KEY,
-    UNCERTAIN_VIDEOS,
-    make_sprite_video,
-    make_translation_video,
-    make_uncertain_translation_video,
-)
+from dlam.data.synthetic import TRUE_UNCERTAINTY_KEY, make_video
 from dlam.keys import EPISODE_KEY, INDEX_KEY, PIXELS_KEY
 
 __all__ = ["sprite_eval_windows"]
@@ -67,30 +61,16 @@ def sprite_eval_windows(
     length = episode_length if episode_length is not None else span + 1 + gap
     if length < span + 1:
         raise ValueError(f"episodes of {length} frames are too short for {num_segments} x {gap}")
-    if video == "sprites":
-        frames = make_sprite_video(
-            num_episodes,
-            length,
-            image_size=image_size,
-            sprite_size=sprite_size,
-            num_distractors=num_distractors,
-            seed=seed,
-        )
-    elif video == "translation":
-        frames = make_translation_video(num_episodes, length, image_size=image_size, seed=seed)
-    elif video in UNCERTAIN_VIDEOS:
-        frames = make_uncertain_translation_video(
-            num_episodes,
-            length,
-            noise=UNCERTAIN_VIDEOS[video],
-            noise_levels=noise_levels,
-            image_size=image_size,
-            seed=seed,
-        )
-    else:
-        raise ValueError(
-            f"video={video!r}; expected 'sprites', 'translation' or one of {list(UNCERTAIN_VIDEOS)}"
-        )
+    frames = make_video(
+        video,
+        num_episodes,
+        length,
+        image_size=image_size,
+        seed=seed,
+        sprite_size=sprite_size,
+        num_distractors=num_distractors,
+        noise_levels=noise_levels,
+    )
     gen = torch.Generator().manual_seed(seed)
     episode = torch.randint(num_episodes, (num_windows,), generator=gen)
     index = torch.randint(length - span, (num_windows,), generator=gen)

@@ -268,51 +268,24 @@ class PolicyBatchStream:
         self.sampler.load_state_dict(state)
 
 
-_SYNTHETIC_VIDEOS = ("sprites", "translation", "jittered_translation", "pixel_noise_translation")
-
-
 def _synthetic_batch_fn(
     cfg: Mapping[str, Any], image_size: int, sampler: Mapping[str, Any]
 ) -> BatchFn:
-    from dlam.data.synthetic import (
-        UNCERTAIN_VIDEOS,
-        make_sprite_video,
-        make_translation_video,
-        make_uncertain_translation_video,
-        sample_sprite_triplets,
-    )
+    from dlam.data.synthetic import make_video, sample_sprite_triplets
 
     del sampler  # the synthetic source carries its own gap
-    kind = cfg.get("video", "sprites")
-    common = {
-        "image_size": image_size,
-        "max_speed": float(cfg.get("max_speed", 2.0)),
-        "seed": int(cfg.get("seed", 0)),
-    }
-    if kind == "sprites":
-        video = make_sprite_video(
-            int(cfg["num_episodes"]),
-            int(cfg["episode_length"]),
-            sprite_size=int(cfg.get("sprite_size") or max(2, image_size // 5)),
-            num_distractors=int(cfg.get("num_distractors", 0)),
-            textured_background=bool(cfg.get("textured_background", True)),
-            **common,
-        )
-    elif kind == "translation":
-        video = make_translation_video(
-            int(cfg["num_episodes"]), int(cfg["episode_length"]), **common
-        )
-    elif kind in UNCERTAIN_VIDEOS:
-        levels = cfg.get("noise_levels")
-        video = make_uncertain_translation_video(
-            int(cfg["num_episodes"]),
-            int(cfg["episode_length"]),
-            noise=UNCERTAIN_VIDEOS[kind],
-            noise_levels=None if levels is None else [float(v) for v in levels],
-            **common,
-        )
-    else:
-        raise ValueError(f"data.video={kind!r}; expected one of {_SYNTHETIC_VIDEOS}")
+    video = make_video(
+        cfg.get("video", "sprites"),
+        int(cfg["num_episodes"]),
+        int(cfg["episode_length"]),
+        image_size=image_size,
+        max_speed=float(cfg.get("max_speed", 2.0)),
+        seed=int(cfg.get("seed", 0)),
+        sprite_size=int(cfg.get("sprite_size") or max(2, image_size // 5)),
+        num_distractors=int(cfg.get("num_distractors", 0)),
+        textured_background=bool(cfg.get("textured_background", True)),
+        noise_levels=cfg.get("noise_levels"),
+    )
     gap = int(cfg["gap"])
 
     def batch_fn(batch_size: int, generator: torch.Generator) -> TensorDict:
