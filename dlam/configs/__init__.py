@@ -14,7 +14,15 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-__all__ = ["load_yaml"]
+__all__ = ["config_names", "load_yaml"]
+
+
+def config_names(group: str) -> list[str]:
+    """The config names (file names without ``.yaml``) of the group folder ``group``, sorted;
+    empty when there is no such folder."""
+    folder = files(__name__) / group
+    entries = folder.iterdir() if folder.is_dir() else ()
+    return sorted(p.name.removesuffix(".yaml") for p in entries if p.name.endswith(".yaml"))
 
 
 def load_yaml(group: str, name: str, *, drop: Iterable[str] = ()) -> dict[str, Any]:
@@ -46,12 +54,11 @@ def load_yaml(group: str, name: str, *, drop: Iterable[str] = ()) -> dict[str, A
         >>> load_yaml("env", "metaworld_alam", drop=("_target_", "task"))["camera_positions"]
         {'corner2': [0.75, 0.075, 0.7]}
     """
-    folder = files(__name__) / group
-    path = folder / f"{name}.yaml"
+    path = files(__name__) / group / f"{name}.yaml"
     if not path.is_file():
-        entries = folder.iterdir() if folder.is_dir() else ()
-        names = sorted(p.name.removesuffix(".yaml") for p in entries if p.name.endswith(".yaml"))
-        raise FileNotFoundError(f"no config {group}/{name}.yaml; {group}/ holds {names}")
+        raise FileNotFoundError(
+            f"no config {group}/{name}.yaml; {group}/ holds {config_names(group)}"
+        )
     config = OmegaConf.create(path.read_text(encoding="utf-8"))
     values = OmegaConf.to_container(config, resolve=True)
     if not isinstance(values, dict):

@@ -30,15 +30,15 @@ import functools
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from importlib.resources import files
 from typing import Any, TypeVar
 
-from dlam.configs import load_yaml
+from dlam.configs import config_names, load_yaml
 
 __all__ = [
     "PRESET_GROUP",
     "Preset",
     "PresetError",
+    "departures_markdown",
     "expand_preset",
     "load_preset",
     "preset_names",
@@ -100,12 +100,15 @@ def _quoted(text: str) -> str:
     return f"'{text}'"
 
 
+def departures_markdown(departures: Sequence[str] | None) -> str:
+    """A preset's departures as inline code, comma-separated (``"none"`` for none): how the
+    reports, the model card and the results pages list them."""
+    return ", ".join(f"`{d}`" for d in departures or ()) or "none"
+
+
 def preset_names() -> list[str]:
     """The presets shipped with the package, sorted."""
-    folder = files("dlam.configs") / PRESET_GROUP
-    return sorted(
-        p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml")
-    )
+    return config_names(PRESET_GROUP)
 
 
 def load_preset(name: str) -> Preset:

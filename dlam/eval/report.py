@@ -8,6 +8,7 @@ from typing import Any
 
 from tensordict import TensorDictBase
 
+from dlam.configs.presets import departures_markdown
 from dlam.eval.action_probe import PROBE_TARGET_KEYS
 from dlam.eval.plots import (
     plot_latent_pca,
@@ -297,7 +298,7 @@ def _summary_lines(m: dict[str, Any]) -> str:
     ]
     preset = model.get("preset") or {}
     if preset.get("name"):
-        departures = ", ".join(f"`{d}`" for d in preset.get("departures") or ()) or "none"
+        departures = departures_markdown(preset.get("departures"))
         lines.append(
             f"- trained under `preset={preset['name']}`; departures from the paper: {departures}"
         )

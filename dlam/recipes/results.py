@@ -37,7 +37,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from dlam.configs.presets import load_preset, preset_names
+from dlam.configs.presets import departures_markdown, load_preset, preset_names
 from dlam.eval.headline import HEADLINE_FILE, build_headline, headline_json, render_headline
 from dlam.eval.results_doc import (
     Page,
@@ -225,6 +225,7 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
     links relative to the store, where the pages are)."""
     sections: dict[str, str] = {}
     encoders: dict[str, dict[str, str]] = {}
+    preset_notes = _preset_notes()
     for experiment in experiments:
         folder = store / experiment.name
         if experiment.kind == "bench":
@@ -249,7 +250,7 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
         sections[experiment.name] = render_benchmark(
             bench,
             title=experiment.title,
-            description=experiment.description + _preset_note(experiment.name),
+            description=experiment.description + preset_notes.get(experiment.name, ""),
             comparison=experiment.comparison,
         )
         encoders[experiment.name] = {
@@ -259,15 +260,17 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
     return sections
 
 
-def _preset_note(experiment: str) -> str:
-    """A sentence naming the presets that hold this experiment's settings (``""`` when none)."""
-    presets = [load_preset(n) for n in preset_names()]
-    return "".join(
-        f"\n\nThe preset `{p.name}` holds these settings (`preset={p.name}`; departures from the "
-        "paper: " + (", ".join(f"`{d}`" for d in p.departures) or "none") + ")."
-        for p in presets
-        if p.experiment == experiment
-    )
+def _preset_notes() -> dict[str, str]:
+    """``{experiment: paragraph}``: for each experiment whose settings a preset holds, the
+    paragraph that names the preset (appended to the experiment's description)."""
+    notes: dict[str, str] = {}
+    for preset in (load_preset(n) for n in preset_names()):
+        if preset.experiment:
+            notes[preset.experiment] = notes.get(preset.experiment, "") + (
+                f"\n\nThe preset `{preset.name}` holds these settings (`preset={preset.name}`; "
+                f"departures from the paper: {departures_markdown(preset.departures)})."
+            )
+    return notes
 
 
 def render_pages(

@@ -42,6 +42,7 @@ from safetensors import SafetensorError, safe_open
 from safetensors.torch import load_model, save_model
 from torch import nn
 
+from dlam.configs.presets import departures_markdown
 from dlam.modules import ModelConfig
 from dlam.modules.flow_actor import FlowActorConfig, FlowMatchingActor
 from dlam.objectives import DLAMLoss
@@ -265,8 +266,7 @@ def _card(config: Mapping[str, Any]) -> str:
         if preset.get("name"):
             lines.append(
                 f"- preset: `{preset['name']}` (departures it lists: "
-                + (", ".join(f"`{d}`" for d in preset.get("departures") or ()) or "none")
-                + ")"
+                f"{departures_markdown(preset.get('departures'))})"
             )
         lines.append(
             "- other settings off their defaults: "
