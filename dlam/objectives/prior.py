@@ -112,7 +112,7 @@ class PriorLoss(LossModule):
             kl_per_token = kl_per_dim.sum(-1)  # [B, K]
             raw.append(kl_per_token.sum(-1))
             if self.free_nats_mode == "total":
-                floored.append(kl_per_token.sum(-1).clamp_min(self.free_nats))
+                floored.append(raw[-1].clamp_min(self.free_nats))
             elif self.free_nats_mode == "per_token":
                 floor = self.free_nats / kl_per_token.shape[-1]
                 floored.append(kl_per_token.clamp_min(floor).sum(-1))
