@@ -32,7 +32,7 @@ run:
     "trainer.steps=600", "trainer.batch_size=16", "optim.lr=1e-3", "optim.warmup_steps=40"]
   variants: [dlam_no_relations, dlam_rho0, dlam]
   run_overrides: ["trainer.checkpoint_every=200"]
-  seeds: [0]
+  seeds: [0, 1]
   compare: ["synthetic=true", "synthetic_data.video=pixel_noise_translation",
     "synthetic_data.noise_levels=[0.0,0.05,0.1,0.2]", "synthetic_data.num_episodes=64", "gap=4",
     "num_windows=128", "precision=auto"]
