@@ -152,6 +152,7 @@ def collapse_verdict(
     active_fraction: float,
     direct_gain_db: float,
     thresholds: CollapseThresholds,
+    active_measure: str | None = None,
 ) -> dict[str, Any]:
     """The collapse flag with its reasons in words.
 
@@ -162,6 +163,8 @@ def collapse_verdict(
         active_fraction: the primary active fraction.
         direct_gain_db: direct PSNR minus copy-source PSNR, dB, mean over spans.
         thresholds: the limits.
+        active_measure: the rule ``active_fraction`` counts (e.g. "mean KL to N(0, 1) > 0.01
+            nats"), named in the warning when no dimension passes it.
 
     Returns:
         ``collapsed`` (bool), ``reasons`` (why it collapsed), ``warnings`` (failures that are not
@@ -181,7 +184,11 @@ def collapse_verdict(
     if not active_fraction > 0:
         # The activity thresholds are absolute (variance or KL per dimension), so a small but
         # informative latent can pass none of them: the decode gaps decide collapse, this warns.
-        warnings.append("no latent dimension passes the absolute activity threshold")
+        measure = f" ({active_measure})" if active_measure else ""
+        warnings.append(
+            f"no latent dimension passes the absolute activity threshold{measure}; a small but "
+            "informative latent can pass none, the decode gaps above decide collapse"
+        )
     if not shuffled_gap_db >= thresholds.min_shuffled_gap_db:
         warnings.append(
             f"z taken from another window decodes within {shuffled_gap_db:.2f} dB of the true z: "
@@ -259,6 +266,7 @@ def informativeness_report(
         active_fraction=active["active_fraction"],
         direct_gain_db=_span_mean(direct_gain),
         thresholds=thresholds,
+        active_measure=active["active_measure"],
     )
     return {
         "spans": list(sweep.spans),

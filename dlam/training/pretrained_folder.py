@@ -80,7 +80,7 @@ WEIGHTS_FILE = "model.safetensors"
 CARD_FILE = "README.md"
 _FILES = (CONFIG_FILE, WEIGHTS_FILE, CARD_FILE)
 #: Options reported as departures from the paper wherever they are used (README, "Departures
-#: from the paper"): ``model_size`` fields and :class:`DLAMLoss` options.
+#: from the paper"): ``model_size`` fields, :class:`DLAMLoss` options and ``optim.rho_lr_scale``.
 _DEPARTURES = (
     "fusion",
     "decoder_source_mask_ratio",
@@ -92,6 +92,7 @@ _DEPARTURES = (
     "rec_change_weight",
     "free_nats_mode",
     "scale_invariant_relations",
+    "rho_lr_scale",
 )
 
 
@@ -204,6 +205,10 @@ def _card(config: Mapping[str, Any]) -> str:
             "reconstructs the target from the source and the means."
         )
         changed = _changed_settings(model, config.get("loss_options", {}))
+        optim = run.get("optim")
+        rho_lr_scale = optim.get("rho_lr_scale", 1) if isinstance(optim, Mapping) else 1
+        if rho_lr_scale != 1:
+            changed["optim.rho_lr_scale"] = rho_lr_scale
         load = "from dlam.training import Pretrained\n\npre = Pretrained.from_pretrained(PATH)"
         use = "loc, log_var = pre.encoder(source, target)"
     else:

@@ -120,9 +120,12 @@ def test_small_informative_latent_is_not_called_collapsed():
         active_fraction=0.0,  # no dimension's variance reaches the absolute 0.01
         direct_gain_db=3.6,
         thresholds=CollapseThresholds(),
+        active_measure="variance of the point embedding across transitions > 0.01",
     )
     assert not verdict["collapsed"]
-    assert any("activity threshold" in w for w in verdict["warnings"])
+    (warning,) = [w for w in verdict["warnings"] if "activity threshold" in w]
+    assert "(variance of the point embedding across transitions > 0.01)" in warning
+    assert "the decode gaps above decide collapse" in warning
     collapsed = collapse_verdict(
         zero_gap_db=0.0,
         shuffled_gap_db=0.0,

@@ -36,6 +36,7 @@ LOSS_OPTIONS = {"free_nats": 0.25, "rho_max": 0.5}
 RUN_CONFIG = {
     "data": {"path": "data/mw-tiny"},
     "trainer": {"steps": 40},
+    "optim": {"lr": 1e-3, "rho_lr_scale": 10.0},
     "preset": {"name": "metaworld_wrist", "departures": ["model_size.decoder_latent_norm=true"]},
 }
 
@@ -161,7 +162,10 @@ class TestEncoderFolder:
         assert card.startswith("---\nlibrary_name: dlam\n")
         assert "- variant: `dlam`" in card and "- steps: 12 (of 40 planned)" in card
         assert "- data: `data/mw-tiny`" in card
-        assert "departures from the paper: `model_size.decoder_latent_norm=True`" in card
+        assert (
+            "departures from the paper: `model_size.decoder_latent_norm=True`, "
+            "`optim.rho_lr_scale=10.0`"
+        ) in card
         assert "`model.free_nats=0.25`" in card and "Pretrained.from_pretrained" in card
         assert (
             "- preset: `metaworld_wrist` (departures it lists: "

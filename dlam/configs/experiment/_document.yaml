@@ -30,6 +30,7 @@ order:
   - metaworld_gripper_noisy_norm_3000_rel001
   - metaworld_gripper_noisy_norm_3000_rel001_ablation
   - metaworld_gripper_candidate
+  - metaworld_uncertainty_study
   - metaworld_mt10_encoders
   - policy
   - policy_mt50
