@@ -43,8 +43,6 @@ run:
     log_var_init_m2: {variant: dlam, overrides: ["model_size.log_var_init=-2"]}
     rho_lr_x10: {variant: dlam, overrides: ["optim.rho_lr_scale=10"]}
     per_token: {variant: dlam, overrides: ["model.free_nats_mode=per_token"]}
-    free_nats_0p25: {variant: dlam, overrides: ["model.free_nats=0.25"]}
-    free_nats_4: {variant: dlam, overrides: ["model.free_nats=4.0"]}
   run_overrides: ["trainer.checkpoint_every=200"]
   seeds: [0, 1]
   links:
