@@ -7,6 +7,7 @@ Examples::
     dlam-experiment synthetic --seeds 0         # another seed list than the file's
     dlam-experiment metaworld_gripper_noisy_norm_3000_rel001 --only alam   # one run's jobs
     dlam-experiment metaworld_gripper_probes --only dlam_6000 dlam_3000    # a subset, no compare
+    dlam-experiment synthetic_uncertainty_study --jobs 2   # two pretraining runs side by side
 
 Run it from the checkout's root (the experiments' folders are relative to it); then
 ``python -m dlam.recipes.results`` regenerates ``docs/RESULTS.md``.
@@ -44,9 +45,18 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--seeds", nargs="+", type=int, help="the training seeds (run.seeds)")
     parser.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="pretraining or policy-training runs side by side, one thread each (default 1; "
+        "each run's output goes to output.log in its folder)",
+    )
+    parser.add_argument(
         "--python", default=sys.executable, help="the interpreter of the recipes (default: this)"
     )
     args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs must be at least 1, got {args.jobs}")
     overrides = {} if args.seeds is None else {"run.seeds": list(args.seeds)}
     try:
         name = load_experiment(args.name).made_by or args.name
@@ -62,7 +72,7 @@ def main(argv: list[str] | None = None) -> None:
         for step in steps:
             print(f"[{step.name}] {step.describe()}")
         return
-    execute(experiment.run, steps, python=args.python)
+    execute(experiment.run, steps, python=args.python, jobs=args.jobs)
 
 
 if __name__ == "__main__":

@@ -5,6 +5,12 @@ folder is created, the recipe runs (``python -m dlam.recipes.<recipe> overrides.
 success ``wall_s`` (whole seconds) and ``done`` are written. Pretraining and policy training pass
 ``resume=true``, so a killed run continues from its last checkpoint when started again. A failing
 command stops the experiment.
+
+With ``jobs`` > 1, consecutive commands of a recipe in :data:`SIDE_BY_SIDE` (independent runs:
+each writes its own folder and reads only what the steps before the group made) run up to
+``jobs`` at a time, each with one thread and its output in ``<folder>/output.log``; any other
+step waits for the group to end. A failing run of a group lets the runs already started finish
+(their work is kept), starts no more, and then stops the experiment.
 """
 
 from __future__ import annotations
@@ -17,16 +23,21 @@ import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from dlam.experiments.plan import Command, Link, Printout, Require, RunInfo, Step
 from dlam.experiments.reuse import link_run
 from dlam.experiments.run_info import write_run_info
 from dlam.experiments.spec import RunSpec
 
-__all__ = ["ONE_THREAD", "StepFailed", "child_environment", "execute"]
+__all__ = ["ONE_THREAD", "SIDE_BY_SIDE", "StepFailed", "child_environment", "execute"]
 
 #: Set for every command, whatever the caller's environment holds.
 ONE_THREAD = {"OMP_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
+#: The recipes whose consecutive commands may run side by side (``execute(..., jobs=N)``).
+SIDE_BY_SIDE = frozenset({"dlam.recipes.pretrain", "dlam.recipes.train_policy"})
+#: Where a command run side by side writes its stdout and stderr, inside its folder.
+OUTPUT_LOG = "output.log"
 
 
 class StepFailed(RuntimeError):
@@ -43,20 +54,93 @@ def child_environment(spec: RunSpec, base: Mapping[str, str] | None = None) -> d
     return env
 
 
-def _run_timed(step: Command, python: str, env: Mapping[str, str], log: Callable) -> None:
-    directory = Path(step.directory)
-    if (directory / "done").exists():
+def _finished(step: Command, log: Callable) -> bool:
+    if (Path(step.directory) / "done").exists():
         log(f"[dlam-experiment] {step.name}: done, skipped")
-        return
-    directory.mkdir(parents=True, exist_ok=True)
+        return True
+    return False
+
+
+def _command(step: Command, python: str, log: Callable, *, where: str = "") -> list[str]:
+    Path(step.directory).mkdir(parents=True, exist_ok=True)
     command = [python, "-m", step.module, *step.args]
-    log(f"[dlam-experiment] {step.name}: {shlex.join(command)}")
+    log(f"[dlam-experiment] {step.name}: {shlex.join(command)}{where}")
+    return command
+
+
+def _mark_done(step: Command, start: int) -> None:
+    directory = Path(step.directory)
+    (directory / "wall_s").write_text(f"{int(time.time()) - start}\n")
+    (directory / "done").touch()
+
+
+def _failure(step: Command, command: Sequence[str], returncode: int) -> str:
+    return f"{step.name}: {shlex.join(command)} exited with {returncode}"
+
+
+def _run_timed(step: Command, python: str, env: Mapping[str, str], log: Callable) -> None:
+    if _finished(step, log):
+        return
+    command = _command(step, python, log)
     start = int(time.time())
     returncode = subprocess.run(command, env=env, check=False).returncode
     if returncode != 0:
-        raise StepFailed(f"{step.name}: {shlex.join(command)} exited with {returncode}")
-    (directory / "wall_s").write_text(f"{int(time.time()) - start}\n")
-    (directory / "done").touch()
+        raise StepFailed(_failure(step, command, returncode))
+    _mark_done(step, start)
+
+
+def _run_side_by_side(
+    group: Sequence[Command], python: str, env: Mapping[str, str], log: Callable, jobs: int
+) -> None:
+    """Run ``group``'s unfinished commands, at most ``jobs`` at a time (see the module doc)."""
+    waiting = [step for step in group if not _finished(step, log)]
+    running: list[tuple[subprocess.Popen, Command, list[str], int, Any]] = []
+    failures: list[str] = []
+    try:
+        while running or (waiting and not failures):
+            while waiting and len(running) < jobs and not failures:
+                step = waiting.pop(0)
+                output = Path(step.directory) / OUTPUT_LOG
+                command = _command(step, python, log, where=f" (output: {output})")
+                out = open(output, "a")  # noqa: SIM115 - closed when the process ends
+                process = subprocess.Popen(command, env=env, stdout=out, stderr=subprocess.STDOUT)
+                running.append((process, step, command, int(time.time()), out))
+            time.sleep(0.2)
+            for entry in [entry for entry in running if entry[0].poll() is not None]:
+                process, step, command, start, out = entry
+                running.remove(entry)
+                out.close()
+                if process.returncode == 0:
+                    _mark_done(step, start)
+                    log(f"[dlam-experiment] {step.name}: finished")
+                else:
+                    failures.append(_failure(step, command, process.returncode))
+                    log(f"[dlam-experiment] {failures[-1]}; no further run of the group starts")
+    finally:
+        for process, *_, out in running:  # interrupted: the runs resume from their checkpoints
+            process.terminate()
+            process.wait()
+            out.close()
+    if failures:
+        raise StepFailed("; ".join(failures))
+
+
+def _groups(steps: Sequence[Step], jobs: int) -> list[list[Step]]:
+    """``steps`` in order, consecutive commands of one :data:`SIDE_BY_SIDE` recipe together."""
+    groups: list[list[Step]] = []
+    for step in steps:
+        previous = groups[-1][-1] if groups else None
+        if (
+            jobs > 1
+            and isinstance(step, Command)
+            and isinstance(previous, Command)
+            and step.module == previous.module
+            and step.module in SIDE_BY_SIDE
+        ):
+            groups[-1].append(step)
+        else:
+            groups.append([step])
+    return groups
 
 
 def _printout(step: Printout, python: str, env: Mapping[str, str], log: Callable) -> None:
@@ -80,6 +164,7 @@ def execute(
     python: str = sys.executable,
     base_env: Mapping[str, str] | None = None,
     log: Callable[[str], object] = print,
+    jobs: int = 1,
 ) -> None:
     """Run ``steps`` of ``spec`` (from :func:`dlam.experiments.plan`) in order.
 
@@ -91,13 +176,21 @@ def execute(
         python (str): the interpreter of the recipes (default: this one).
         base_env (mapping, optional): the environment to start from (default: this process's).
         log (callable): receives one line per step.
+        jobs (int): how many commands of a :data:`SIDE_BY_SIDE` recipe may run at once, each
+            with one thread (default 1: one step at a time, its output on this process's).
 
     Raises:
         StepFailed: a command failed or a required run is not finished.
         dlam.experiments.ReuseRefused: a link's finished run is unfinished or trained otherwise.
     """
+    if jobs < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
     env = child_environment(spec, base_env)
-    for step in steps:
+    for group in _groups(steps, jobs):
+        if len(group) > 1:
+            _run_side_by_side(group, python, env, log, jobs)
+            continue
+        (step,) = group
         if isinstance(step, Require):
             if not (Path(step.directory) / "done").exists():
                 raise StepFailed(

@@ -23,8 +23,10 @@ run:
 FAKE = '''#!{python}
 """Records argv (and the thread setting) to $FAKE_LOG; ``--cfg job`` prints the overrides as a
 config tree (value overrides nested by their dots, group choices under ``groups``); exits 3 when
-$FAKE_FAIL is one of the arguments."""
-import json, os, sys
+$FAKE_FAIL is one of the arguments. With $FAKE_MEET set, a pretraining call marks its start in
+that folder and waits (at most $FAKE_MEET_TIMEOUT s, then exits 4) until two calls have started:
+it succeeds only when run side by side with another."""
+import json, os, sys, time
 
 args = sys.argv[1:]
 with open(os.environ["FAKE_LOG"], "a") as log:
@@ -44,6 +46,16 @@ if args[-2:] == ["--cfg", "job"]:
     print(json.dumps(tree))
 elif os.environ.get("FAKE_FAIL") in args:
     sys.exit(3)
+elif os.environ.get("FAKE_MEET") and "dlam.recipes.pretrain" in args:
+    meet = os.environ["FAKE_MEET"]
+    open(os.path.join(meet, str(os.getpid())), "w").close()
+    deadline = time.monotonic() + float(os.environ.get("FAKE_MEET_TIMEOUT", "20"))
+    while len(os.listdir(meet)) < 2:
+        if time.monotonic() > deadline:
+            print("nobody came")
+            sys.exit(4)
+        time.sleep(0.05)
+    print("met")
 elif args[:2] == ["-m", "dlam.bench"]:
     print("a printout line")
     print("last=" + args[2])

@@ -84,6 +84,63 @@ def test_a_failing_command_stops_the_experiment_without_done(tiny, monkeypatch) 
     assert not Path("out/seed0/compare").exists()
 
 
+def test_jobs_run_a_seeds_pretraining_side_by_side_and_the_compare_after(
+    tiny, tmp_path: Path, monkeypatch
+) -> None:
+    spec, steps, python, log = tiny
+    (tmp_path / "meet").mkdir()
+    monkeypatch.setenv("FAKE_MEET", str(tmp_path / "meet"))
+    lines: list[str] = []
+    execute(spec, steps, python=python, log=lines.append, jobs=2)
+    modules = [c["argv"][1] for c in calls(log)]
+    # each pretraining run waited for the other one to start: they ran at the same time
+    assert modules == [
+        "dlam.recipes.collect",
+        *["dlam.recipes.pretrain"] * 2,
+        "dlam.recipes.compare",
+    ]
+    assert {c["threads"] for c in calls(log)} == {"1"}
+    for variant in ("lam", "dlam"):
+        run = Path("out/seed0") / variant
+        assert (run / "done").is_file() and int((run / "wall_s").read_text()) >= 0
+        assert (run / "output.log").read_text() == "met\n"
+    assert not (Path("out/collect") / "output.log").exists()  # alone: its output is ours
+    assert sum("finished" in line for line in lines) == 2
+
+
+def test_one_job_runs_the_pretraining_one_after_the_other(tiny, tmp_path, monkeypatch) -> None:
+    spec, steps, python, log = tiny
+    (tmp_path / "meet").mkdir()
+    monkeypatch.setenv("FAKE_MEET", str(tmp_path / "meet"))
+    monkeypatch.setenv("FAKE_MEET_TIMEOUT", "0.5")
+    with pytest.raises(StepFailed, match="seed0/lam: .* exited with 4"):
+        execute(spec, steps, python=python, log=lambda line: None, jobs=1)
+
+
+def test_a_failing_run_side_by_side_keeps_the_others_and_stops_after_them(
+    tiny, tmp_path: Path, monkeypatch
+) -> None:
+    text = EXPERIMENT.replace("variants: [lam, dlam]", "variants: [lam, dlam, alam]")
+    (tmp_path / "configs" / "tiny.yaml").write_text(text)
+    spec = load_experiment("tiny", tmp_path / "configs").run
+    _, _, python, log = tiny
+    monkeypatch.setenv("FAKE_FAIL", "model=lam")
+    with pytest.raises(StepFailed, match="seed0/lam: .* exited with 3"):
+        execute(spec, plan(spec, cpu_kind="unused"), python=python, log=lambda line: None, jobs=2)
+    started = [c["argv"][2] for c in calls(log) if c["argv"][1] == "dlam.recipes.pretrain"]
+    # lam and dlam started together; alam, queued behind them, never started after the failure
+    assert sorted(started) == ["model=dlam", "model=lam"]
+    assert not (Path("out/seed0/lam") / "done").exists()
+    assert (Path("out/seed0/dlam") / "done").is_file()  # started beside lam: it ran to its end
+    assert not Path("out/seed0/alam").exists() and not Path("out/seed0/compare").exists()
+
+
+def test_jobs_must_be_positive(tiny) -> None:
+    spec, steps, python, _ = tiny
+    with pytest.raises(ValueError, match="jobs must be at least 1"):
+        execute(spec, steps, python=python, log=lambda line: None, jobs=0)
+
+
 def test_environment_defaults_yield_to_the_callers(tiny) -> None:
     spec, *_ = tiny
     env = child_environment(spec, {"MUJOCO_GL": "egl", "OMP_NUM_THREADS": "8"})
