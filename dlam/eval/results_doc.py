@@ -169,6 +169,9 @@ class SeedRun:
     seed: int
     metrics: dict[str, Metrics]
     runs: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: how and where this seed was made (``dlam.recipes.results.PROVENANCE_FIELDS``); empty in a
+    #: store written before seeds carried it (the store's run_info made them all)
+    made: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -234,7 +237,9 @@ def load_benchmark(
     seeds = []
     for path in seed_files:
         data = json.loads(path.read_text())
-        seeds.append(SeedRun(int(path.stem[4:]), data["metrics"], data.get("runs", {})))
+        seeds.append(
+            SeedRun(int(path.stem[4:]), data["metrics"], data.get("runs", {}), data.get("made", {}))
+        )
     base = Path(figures_relative_to) if figures_relative_to is not None else folder
     figures = {
         p.stem: str(p.relative_to(base)) if p.is_relative_to(base) else str(p)
@@ -758,6 +763,16 @@ def informative_variants(bench: Benchmark) -> list[str]:
     return [v for v in bench.variants if 2 * bench.collapsed_count(v) < n]
 
 
+def _made_line(made: dict[str, Any]) -> str:
+    """Hardware, threads, torch, commit and start of a run_info or a seed's ``made``."""
+    return (
+        f"{made.get('hardware')}, {made.get('threads')} thread(s) per run, "
+        f"torch {made.get('torch')}; commit `{made.get('commit')}`"
+        + (" (with uncommitted changes)" if made.get("dirty") else "")
+        + f"; started {made.get('started')}"
+    )
+
+
 def render_benchmark(
     bench: Benchmark, *, title: str, description: str, comparison: bool = True
 ) -> str:
@@ -767,13 +782,12 @@ def render_benchmark(
     info = bench.run_info
     seeds = ", ".join(str(s.seed) for s in bench.seeds)
     settings = info.get("settings", {})
-    provenance = [
-        f"- seeds: {seeds}; variants: {', '.join(bench.variants)}",
-        f"- hardware: {info.get('hardware')}, {info.get('threads')} thread(s) per run, "
-        f"torch {info.get('torch')}; commit `{info.get('commit')}`"
-        + (" (with uncommitted changes)" if info.get("dirty") else "")
-        + f"; started {info.get('started')}",
-    ]
+    provenance = [f"- seeds: {seeds}; variants: {', '.join(bench.variants)}"]
+    made = {s.seed: s.made or info for s in bench.seeds}
+    if len({_made_line(m) for m in made.values()}) == 1:
+        provenance.append(f"- hardware: {_made_line(info)}")
+    else:  # seeds made in different sessions
+        provenance += [f"- seed {seed}: {_made_line(m)}" for seed, m in made.items()]
     provenance += [
         f"- {key}: `{value}`" for key, value in settings.items() if key not in ("variants", "seeds")
     ]

@@ -9,8 +9,11 @@ Two steps, both run by default::
 (``runs/results/<bench>/``: ``run_info.json``, ``seed<s>/<variant>/`` pretraining runs,
 ``seed<s>/compare/comparison.json``; policies: ``seed<s>/<policy>/eval/results.json``) and writes
 the compact store that is committed (``docs/results/<bench>/``: ``run_info.json``,
-``seed<s>.json``, the first seed's figures). *Render* builds, from the store alone (so
-everything can be regenerated without rerunning anything), the machine-readable headline
+``seed<s>.json`` with each seed's provenance, the first seed's figures); seeds of the store
+that the folder lacks (made in an earlier session, whose run folders are gone) are kept when they
+were made with the same settings and precision, and refused otherwise. *Render* builds, from
+the store alone (so everything can be regenerated without rerunning anything), the
+machine-readable headline
 (``docs/results/headline.json``, :mod:`dlam.eval.headline`), the document (its introduction, the
 headline rendered from that JSON, the contents and the notes) and its pages: one per experiment,
 ``docs/results/<name>.md``, except the experiments that a shared page of
@@ -53,6 +56,8 @@ from dlam.training.checkpoint import CHECKPOINTS_DIR
 
 __all__ = [
     "PAGE_MARK",
+    "PROVENANCE_FIELDS",
+    "StoreMismatch",
     "gather_bench",
     "gather_benchmark",
     "gather_policies",
@@ -91,22 +96,104 @@ def _run_facts(run_dir: Path) -> dict[str, Any]:
     return facts
 
 
-def gather_benchmark(source: Path, store: Path) -> int:
-    """Copy one experiment folder's results into the store; returns the number of seeds found."""
-    info = json.loads((source / "run_info.json").read_text())
-    extra = {p.parent.name: float(p.read_text()) for p in source.glob("*/wall_s")}
-    evaluation = [float(p.read_text()) for p in source.glob("seed*/compare/wall_s")]
-    if evaluation:
-        extra["evaluation"] = sum(evaluation)
-    if extra:
-        info["extra_wall_s"] = extra
-    seeds = sorted(source.glob("seed*/compare/comparison.json"), key=lambda p: p.parts[-3])
-    if not seeds:
-        return 0
+#: The run_info fields that say how and where one seed was made (kept in its ``seed<s>.json``).
+PROVENANCE_FIELDS = ("commit", "dirty", "started", "hardware", "threads", "torch", "precision")
+#: Settings that may differ between the sessions whose seeds one store holds: the seed list
+#: itself, and which runs were linked rather than trained (a link is checked against the run's
+#: saved config before it is used).
+_SESSION_SETTINGS = ("seeds", "reuse")
+
+
+class StoreMismatch(ValueError):
+    """Seeds kept in the store were made otherwise than the seeds being gathered."""
+
+
+def _provenance(info: dict[str, Any], evaluation_wall_s: float | None) -> dict[str, Any]:
+    made = {key: info.get(key) for key in PROVENANCE_FIELDS}
+    return {**made, "evaluation_wall_s": evaluation_wall_s}
+
+
+def _compared_settings(info: dict[str, Any]) -> dict[str, Any]:
+    settings = info.get("settings", {})
+    return {k: v for k, v in settings.items() if k not in _SESSION_SETTINGS}
+
+
+def _kept_seeds(store: Path, info: dict[str, Any], gathered: set[str]) -> dict[str, dict]:
+    """The seeds of ``store`` that this gather does not remake (their run folders may be gone:
+    a later session made the other seeds), each with its provenance.
+
+    Raises:
+        StoreMismatch: their settings (other than the seed list and the links) or their precision
+            differ from those of the seeds gathered now.
+    """
+    if not (store / "run_info.json").is_file():
+        return {}
+    old_info = json.loads((store / "run_info.json").read_text())
+    old_files = sorted(store.glob("seed*.json"))
+    kept = {p.stem: json.loads(p.read_text()) for p in old_files if p.stem not in gathered}
+    if not kept:
+        return {}
+    names = ", ".join(sorted(kept))
+    if _compared_settings(old_info) != _compared_settings(info):
+        old, new = _compared_settings(old_info), _compared_settings(info)
+        differ = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
+        raise StoreMismatch(
+            f"{store}: {names} were made with other settings ({', '.join(differ)}) than the "
+            "seeds gathered now; rerun them under the current settings or delete their files "
+            "from the store"
+        )
+    # a store written before seeds carried their provenance: its run_info made them all
+    evaluation = old_info.get("extra_wall_s", {}).get("evaluation")
+    legacy = _provenance(old_info, evaluation if len(old_files) == 1 else None)
+    for payload in kept.values():
+        payload.setdefault("made", legacy)
+    precisions = {
+        name: (payload["made"].get("precision") or {}).get("precision")
+        for name, payload in kept.items()
+    }
+    now = (info.get("precision") or {}).get("precision")
+    if any(p != now for p in precisions.values()):
+        raise StoreMismatch(
+            f"{store}: {names} ran in {precisions} but the seeds gathered now in {now}; seeds "
+            "of one table must share the precision (rerun them, or set precision explicitly)"
+        )
+    return kept
+
+
+def _seed_order(payloads: dict[str, Any]) -> list[str]:
+    return sorted(payloads, key=lambda name: int(name[4:]))
+
+
+def _store_info(info: dict[str, Any], order: list[str]) -> dict[str, Any]:
+    """The latest gather's run_info with the seed list of the whole store."""
+    seeds = " ".join(name[4:] for name in order)
+    return {**info, "settings": {**info.get("settings", {}), "seeds": seeds}}
+
+
+def _write_store(store: Path, info: dict[str, Any], payloads: dict[str, Any]) -> None:
     if store.exists():
         shutil.rmtree(store)
     store.mkdir(parents=True)
     (store / "run_info.json").write_text(json.dumps(info, indent=2) + "\n")
+    for name in _seed_order(payloads):
+        (store / f"{name}.json").write_text(json.dumps(payloads[name], indent=1) + "\n")
+
+
+def gather_benchmark(source: Path, store: Path) -> int:
+    """Copy one experiment folder's results into the store; returns the number of seeds found.
+
+    Seeds that the store holds and ``source`` does not are kept (a session remakes only some
+    seeds; the run folders of the others may be gone), after a check that they were made with
+    the same settings and precision (:class:`StoreMismatch` otherwise). Each ``seed<s>.json``
+    carries its provenance (``made``: commit, hardware, precision, start, evaluation time); the
+    store's ``run_info.json`` is that of the latest gather with the seed list of the whole store.
+    The figures are those of the lowest seed.
+    """
+    info = json.loads((source / "run_info.json").read_text())
+    seeds = sorted(source.glob("seed*/compare/comparison.json"), key=lambda p: p.parts[-3])
+    if not seeds:
+        return 0
+    payloads: dict[str, dict[str, Any]] = {}
     for comparison in seeds:
         seed_dir = comparison.parent.parent
         metrics = json.loads(comparison.read_text())
@@ -115,30 +202,54 @@ def gather_benchmark(source: Path, store: Path) -> int:
             name: _run_facts(Path(str(checkpoint)))
             for name, checkpoint in zip(overrides.names, overrides.checkpoints, strict=True)
         }
-        payload = {"metrics": metrics, "runs": runs}
-        (store / f"{seed_dir.name}.json").write_text(json.dumps(payload, indent=1) + "\n")
-    first = seeds[0].parent
-    for src, dst in _FIGURES.items():
-        if (first / src).is_file():
-            shutil.copyfile(first / src, store / dst)
+        wall = comparison.parent / "wall_s"
+        evaluation = float(wall.read_text()) if wall.is_file() else None
+        payloads[seed_dir.name] = {
+            "metrics": metrics,
+            "runs": runs,
+            "made": _provenance(info, evaluation),
+        }
+    kept = _kept_seeds(store, info, set(payloads))
+    old_info = json.loads((store / "run_info.json").read_text()) if kept else {}
+    old_figures = {p.name: p.read_bytes() for p in store.glob("*.png")} if kept else {}
+    every = {**kept, **payloads}
+    order = _seed_order(every)
+    extra = dict(old_info.get("extra_wall_s", {}))
+    extra.pop("evaluation", None)
+    extra.update({p.parent.name: float(p.read_text()) for p in source.glob("*/wall_s")})
+    evaluations = [every[name]["made"].get("evaluation_wall_s") for name in order]
+    if any(e is not None for e in evaluations):
+        extra["evaluation"] = sum(e for e in evaluations if e is not None)
+    info = _store_info(info, order)
+    if extra:
+        info["extra_wall_s"] = extra
+    _write_store(store, info, every)
+    if order[0] in kept:
+        for figure, data in old_figures.items():
+            (store / figure).write_bytes(data)
+    else:
+        first = seeds[0].parent
+        for src, dst in _FIGURES.items():
+            if (first / src).is_file():
+                shutil.copyfile(first / src, store / dst)
     return len(seeds)
 
 
 def gather_policies(source: Path, store: Path) -> int:
     """Copy the policy evaluations (``seed<s>/<policy>/eval/results.json``) into the store,
     with the training facts of the run whose checkpoint each evaluation names (which may live
-    under another folder: a re-evaluation of trained policies)."""
+    under another folder: a re-evaluation of trained policies). Seeds of the store that
+    ``source`` lacks are kept, as :func:`gather_benchmark` keeps them."""
     results = sorted(source.glob("seed*/*/eval/results.json"))
     if not results:
         return 0
-    if store.exists():
-        shutil.rmtree(store)
-    store.mkdir(parents=True)
-    shutil.copyfile(source / "run_info.json", store / "run_info.json")
-    by_seed: dict[str, dict[str, dict[str, Any]]] = {}
+    info = json.loads((source / "run_info.json").read_text())
+    by_seed: dict[str, dict[str, Any]] = {}
     for path in results:
         run_dir = path.parent.parent
-        seed = by_seed.setdefault(run_dir.parent.name, {"results": {}, "runs": {}})
+        seed = by_seed.setdefault(
+            run_dir.parent.name, {"results": {}, "runs": {}, "made": _provenance(info, None)}
+        )
         result = seed["results"][run_dir.name] = json.loads(path.read_text())
         checkpoint = Path(result["checkpoint"])
         in_run = checkpoint.parent.name == CHECKPOINTS_DIR
@@ -147,20 +258,28 @@ def gather_policies(source: Path, store: Path) -> int:
         if (path.parent / "wall_s").is_file():
             facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())
         seed["runs"][run_dir.name] = facts
-    for name, payload in by_seed.items():
-        (store / f"{name}.json").write_text(json.dumps(payload, indent=1) + "\n")
+    every = {**_kept_seeds(store, info, set(by_seed)), **by_seed}
+    _write_store(store, _store_info(info, _seed_order(every)), every)
     return len(by_seed)
 
 
 def _policy_section(folder: Path, encoders: dict[str, str], title: str, description: str) -> str:
     info, seeds = load_policy_store(folder)
     settings = "\n".join(f"- {k}: `{v}`" for k, v in info.get("settings", {}).items())
+
+    def made(m: dict[str, Any]) -> str:
+        return f"{m.get('hardware')}; commit `{m.get('commit')}`; started {m.get('started')}"
+
+    lines = {seed: made(payload.get("made") or info) for seed, payload in seeds.items()}
+    if len(set(lines.values())) <= 1:
+        provenance = f"- hardware: {made(info)}"
+    else:  # seeds made in different sessions
+        provenance = "\n".join(f"- seed {seed}: {line}" for seed, line in lines.items())
     return "\n\n".join(
         [
             f"## {title}",
             description,
-            f"- hardware: {info.get('hardware')}; commit `{info.get('commit')}`; started "
-            f"{info.get('started')}\n{settings}",
+            f"{provenance}\n{settings}",
             policy_tables(seeds, collapsed=encoders),
         ]
     )

@@ -19,7 +19,7 @@ from dlam.eval.results_doc import (
     seed_cell,
     variance_table,
 )
-from dlam.recipes.results import gather_benchmark, render_pages
+from dlam.recipes.results import StoreMismatch, gather_benchmark, render_pages
 
 SPANS = [1, 2, 3, 4]
 BANDS = {"1k-2k": [1, 2], "3k-5k": [3, 4]}
@@ -180,18 +180,21 @@ def test_ablation_claim_reports_paired_difference() -> None:
     assert verdicts["Ablation (3k–5k): full DLAM beats dlam_rho0 on R_comp"].startswith("fails")
 
 
-def test_gather_and_render_round_trip(tmp_path) -> None:
-    source = tmp_path / "runs" / "synthetic"
+def write_experiment_seed(
+    source, seed: int, *, gap: float = 4.0, info: dict | None = None, evaluation: str = "30"
+) -> None:
+    """One seed of a ``dlam-experiment`` folder (a lam run and its compare) under ``source``,
+    and the folder's ``run_info.json`` (``info``, default: 100 steps)."""
     metrics = {
         "lam": fake_metrics(
-            r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[20.0] * 4, gap=4.0, collapsed=False
+            r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[20.0] * 4, gap=gap, collapsed=False
         )
     }
-    compare = source / "seed0" / "compare"
+    compare = source / f"seed{seed}" / "compare"
     (compare / ".hydra").mkdir(parents=True)
     (compare / "comparison.json").write_text(json.dumps(metrics))
-    (compare / "wall_s").write_text("30")
-    run = source / "seed0" / "lam"
+    (compare / "wall_s").write_text(evaluation)
+    run = source / f"seed{seed}" / "lam"
     (compare / ".hydra" / "config.yaml").write_text(f"names: [lam]\ncheckpoints: ['{run}']\n")
     (run / ".hydra").mkdir(parents=True)
     (run / ".hydra" / "config.yaml").write_text("trainer:\n  steps: 100\n  batch_size: 8\n")
@@ -199,7 +202,13 @@ def test_gather_and_render_round_trip(tmp_path) -> None:
     curve = run / "logs" / "scalars" / "train" / "loc_abs_mean.csv"
     curve.parent.mkdir(parents=True)
     curve.write_text("50,0.5\n100,0.25\n")
-    (source / "run_info.json").write_text(json.dumps({"settings": {"steps": "100"}}))
+    info = info if info is not None else {"settings": {"steps": "100"}}
+    (source / "run_info.json").write_text(json.dumps(info))
+
+
+def test_gather_and_render_round_trip(tmp_path) -> None:
+    source = tmp_path / "runs" / "synthetic"
+    write_experiment_seed(source, 0)
 
     store = tmp_path / "docs" / "results"
     assert gather_benchmark(source, store / "synthetic") == 1
@@ -212,6 +221,86 @@ def test_gather_and_render_round_trip(tmp_path) -> None:
     assert "0.500 → 0.250" in doc  # first and last logged mean abs(μ)
     assert "| lam | 100 | 8 | 3.3 | 4.0 |" in doc  # 200 s; 100 · 8 / 200 triplets/s
     assert "wall time: 3.8 min in all (of which evaluation 0.5 min)" in doc
+
+
+def session_info(commit: str, seeds: str, *, steps: str = "100", precision: str = "fp32") -> dict:
+    return {
+        "commit": commit,
+        "started": f"2026-12-2{commit[-1]}T10:00:00Z",
+        "hardware": "AMD EPYC, 2 cores, no GPU",
+        "threads": 1,
+        "torch": "2.13.0+cpu",
+        "precision": {"precision": precision},
+        "settings": {"steps": steps, "seeds": seeds, "reuse": f"made at {commit}"},
+    }
+
+
+def test_gather_keeps_the_seeds_an_earlier_session_made(tmp_path) -> None:
+    store = tmp_path / "docs" / "results"
+    earlier = tmp_path / "session1" / "synthetic"
+    write_experiment_seed(earlier, 0, gap=4.0, info=session_info("aaaaaa1", "0"), evaluation="30")
+    assert gather_benchmark(earlier, store / "synthetic") == 1
+    # a store written before seeds carried their provenance: its run_info made them
+    seed0 = json.loads((store / "synthetic" / "seed0.json").read_text())
+    del seed0["made"]
+    (store / "synthetic" / "seed0.json").write_text(json.dumps(seed0))
+    (store / "synthetic" / "seed0_figure.png").write_bytes(b"seed 0")
+
+    later = tmp_path / "session2" / "synthetic"  # the first session's run folders are gone
+    write_experiment_seed(later, 1, gap=2.0, info=session_info("bbbbbb2", "1"), evaluation="90")
+    assert gather_benchmark(later, store / "synthetic") == 1
+
+    bench = load_benchmark(store / "synthetic")
+    assert [s.seed for s in bench.seeds] == [0, 1]
+    gaps = [s.metrics["lam"]["informativeness"]["gap_zero_db_mean"] for s in bench.seeds]
+    assert gaps == [4.0, 2.0]
+    assert [s.made["commit"] for s in bench.seeds] == ["aaaaaa1", "bbbbbb2"]
+    assert [s.made["evaluation_wall_s"] for s in bench.seeds] == [30.0, 90.0]
+    assert bench.run_info["settings"]["seeds"] == "0 1"
+    assert bench.run_info["commit"] == "bbbbbb2"
+    assert bench.extra_wall_s == {"evaluation": 120.0}
+    assert (store / "synthetic" / "seed0_figure.png").read_bytes() == b"seed 0"  # the lowest seed's
+    doc = render_pages(store, tmp_path / "docs" / "RESULTS.md")[store / "synthetic.md"]
+    assert "- seed 0: AMD EPYC, 2 cores, no GPU, 1 thread(s) per run, torch 2.13.0+cpu; " in doc
+    assert "commit `aaaaaa1`; started 2026-12-21T10:00:00Z" in doc
+    assert "commit `bbbbbb2`; started 2026-12-22T10:00:00Z" in doc
+    assert "- hardware:" not in doc
+
+
+@pytest.mark.parametrize(
+    ("later", "match"),
+    [
+        (
+            session_info("bbbbbb2", "1", steps="200"),
+            r"seed0 were made with other settings \(steps\)",
+        ),
+        (session_info("bbbbbb2", "1", precision="bf16"), "must share the precision"),
+    ],
+)
+def test_gather_refuses_to_mix_seeds_made_otherwise(tmp_path, later, match) -> None:
+    store = tmp_path / "docs" / "results" / "synthetic"
+    write_experiment_seed(tmp_path / "s1" / "synthetic", 0, info=session_info("aaaaaa1", "0"))
+    gather_benchmark(tmp_path / "s1" / "synthetic", store)
+    before = {p.name: p.read_bytes() for p in store.iterdir()}
+    write_experiment_seed(tmp_path / "s2" / "synthetic", 1, info=later)
+    with pytest.raises(StoreMismatch, match=match):
+        gather_benchmark(tmp_path / "s2" / "synthetic", store)
+    assert {p.name: p.read_bytes() for p in store.iterdir()} == before  # left as it was
+
+
+def test_gather_remakes_a_seed_it_finds_again(tmp_path) -> None:
+    store = tmp_path / "docs" / "results" / "synthetic"
+    write_experiment_seed(
+        tmp_path / "s1" / "synthetic", 0, gap=4.0, info=session_info("aaaaaa1", "0")
+    )
+    gather_benchmark(tmp_path / "s1" / "synthetic", store)
+    write_experiment_seed(
+        tmp_path / "s2" / "synthetic", 0, gap=1.0, info=session_info("bbbbbb2", "0", steps="200")
+    )
+    assert gather_benchmark(tmp_path / "s2" / "synthetic", store) == 1  # nothing kept: no check
+    (seed,) = load_benchmark(store).seeds
+    assert seed.metrics["lam"]["informativeness"]["gap_zero_db_mean"] == 1.0
+    assert seed.made["commit"] == "bbbbbb2"
 
 
 def test_load_benchmark_refuses_a_foreign_folder(tmp_path) -> None:
@@ -371,6 +460,38 @@ def test_gather_policies_reads_training_facts_from_the_named_checkpoint(tmp_path
         "eval_wall_s": 90.0,
     }
     assert stored["results"]["dlam"]["tasks"]["reach"]["successes"] == 1
+
+
+def test_gather_policies_keeps_the_seeds_an_earlier_session_evaluated(tmp_path) -> None:
+    from dlam.recipes.results import gather_policies
+
+    def session(name: str, seed: int, successes: int, commit: str, steps: str = "300"):
+        source = tmp_path / name / "mt10"
+        evaluation = source / f"seed{seed}" / "action_only" / "eval"
+        evaluation.mkdir(parents=True)
+        (source / "run_info.json").write_text(
+            json.dumps(session_info(commit, str(seed), steps=steps))
+        )
+        result = fake_policy_results(
+            {"reach": (successes, 4), "door-open": (0, 4), "basketball": (0, 4)}
+        )
+        result["checkpoint"] = str(tmp_path / name / "trained")
+        (evaluation / "results.json").write_text(json.dumps(result))
+        return source
+
+    store = tmp_path / "store"
+    assert gather_policies(session("s1", 0, 1, "aaaaaa1"), store) == 1
+    assert gather_policies(session("s2", 1, 3, "bbbbbb2"), store) == 1
+    stored = {p.stem: json.loads(p.read_text()) for p in store.glob("seed*.json")}
+    reach = {s: stored[s]["results"]["action_only"]["tasks"]["reach"]["successes"] for s in stored}
+    assert reach == {"seed0": 1, "seed1": 3}
+    assert {s: stored[s]["made"]["commit"] for s in stored} == {
+        "seed0": "aaaaaa1",
+        "seed1": "bbbbbb2",
+    }
+    assert json.loads((store / "run_info.json").read_text())["settings"]["seeds"] == "0 1"
+    with pytest.raises(StoreMismatch, match="other settings"):
+        gather_policies(session("s3", 2, 0, "ccccccc3", steps="600"), store)
 
 
 def test_gap_by_span_shows_the_gap_and_the_zero_z_psnr_per_span() -> None:
