@@ -19,6 +19,7 @@ order:
   - synthetic_scale_invariant
   - synthetic_uncertainty
   - synthetic_uncertainty_study
+  - synthetic_uncertainty_free_nats
   - metaworld_gripper_si
   - metaworld_gripper_probes
   - metaworld_gripper_probes2
