@@ -14,8 +14,9 @@ description: >-
   (`true_uncertainty_spearman`), σ by level (`sigma_by_level`) and σ's rank correlation with the
   displacement length (`sigma_displacement_spearman`, a confound check). The three variants that
   learn a σ (the point variants and the fixed-σ one have none to rank); otherwise the synthetic
-  benchmark's protocol and budget. dlam_no_relations' wall time includes the minutes it was paused
-  (SIGSTOP) while the demo was timed. Made by `dlam-experiment synthetic_uncertainty`.
+  benchmark's protocol and budget. Seed 0 and seed 1 were made in different sessions (the lines
+  above the settings give each one's commit); seed 0's dlam_no_relations wall time includes the
+  minutes it was paused (SIGSTOP) while the demo was timed. Made by `dlam-experiment synthetic_uncertainty`.
 comparison: false
 vars:
   output: "runs/results/synthetic_uncertainty"

@@ -6,7 +6,8 @@ description: >-
   budget and held-out windows), with the paper's free-nats floor on the summed KL of a sample at
   a quarter of its default value (`model.free_nats=0.25`) and at four times it
   (`model.free_nats=4.0`), each against the default (`default`: 1 nat, the benchmark's own dlam
-  run, linked after its saved config is checked). A lower floor lets the KL's gradient reach the
+  run, linked after its saved config is checked; seed 0's is a rerun of the benchmark's seed-0
+  dlam command, made in this experiment's session because the first run's folder was gone). A lower floor lets the KL's gradient reach the
   log-variances sooner; a higher one leaves the posterior more room to move away from N(0, I)
   before the KL pushes back. Otherwise the equations of the paper. The variance block of each
   metrics.json reports σ, ρ, σ's rank correlation with the known noise level

@@ -17,8 +17,10 @@ description: >-
   Otherwise the equations of the paper. The variance block of each metrics.json reports σ, ρ,
   σ's rank correlation with the known noise level (`true_uncertainty_spearman`) and with the
   displacement (`sigma_displacement_spearman`). The default run is the benchmark's own dlam run
-  (linked after its saved config is checked). per_dim's wall time includes the minutes it was
-  paused (SIGSTOP) while the demo was timed. Made by
+  (linked after its saved config is checked). Seed 0 and seed 1 were made in different sessions
+  (the lines above the settings give each one's commit); seed 0's per_dim wall time includes the
+  minutes it was paused (SIGSTOP) while the demo was timed. The free-nats value is the next
+  experiment. Made by
   `dlam-experiment synthetic_uncertainty_study`.
 comparison: false
 vars:
