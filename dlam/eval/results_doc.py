@@ -51,6 +51,7 @@ __all__ = [
     "moved",
     "page_of",
     "policy_tables",
+    "provenance_lines",
     "render_benchmark",
     "rho_moved",
     "seed_cell",
@@ -773,6 +774,20 @@ def _made_line(made: dict[str, Any]) -> str:
     )
 
 
+def provenance_lines(
+    info: dict[str, Any],
+    made_by_seed: dict[int, dict[str, Any]],
+    line: Callable[[dict[str, Any]], str] = _made_line,
+) -> list[str]:
+    """The provenance of a page's seeds: one ``- hardware:`` line from ``info`` (the store's
+    run_info) when every seed was made alike, else one ``- seed <s>:`` line per seed (seeds made
+    in different sessions); a seed without ``made`` (an older store) was made by ``info``."""
+    lines = {seed: line(made or info) for seed, made in made_by_seed.items()}
+    if len(set(lines.values())) <= 1:
+        return [f"- hardware: {line(info)}"]
+    return [f"- seed {seed}: {text}" for seed, text in lines.items()]
+
+
 def render_benchmark(
     bench: Benchmark, *, title: str, description: str, comparison: bool = True
 ) -> str:
@@ -782,12 +797,10 @@ def render_benchmark(
     info = bench.run_info
     seeds = ", ".join(str(s.seed) for s in bench.seeds)
     settings = info.get("settings", {})
-    provenance = [f"- seeds: {seeds}; variants: {', '.join(bench.variants)}"]
-    made = {s.seed: s.made or info for s in bench.seeds}
-    if len({_made_line(m) for m in made.values()}) == 1:
-        provenance.append(f"- hardware: {_made_line(info)}")
-    else:  # seeds made in different sessions
-        provenance += [f"- seed {seed}: {_made_line(m)}" for seed, m in made.items()]
+    provenance = [
+        f"- seeds: {seeds}; variants: {', '.join(bench.variants)}",
+        *provenance_lines(info, {s.seed: s.made for s in bench.seeds}),
+    ]
     provenance += [
         f"- {key}: `{value}`" for key, value in settings.items() if key not in ("variants", "seeds")
     ]

@@ -74,7 +74,7 @@ def _mark_done(step: Command, start: int) -> None:
     (directory / "done").touch()
 
 
-def _failure(step: Command, command: Sequence[str], returncode: int) -> str:
+def _failure(step: Command | Printout, command: Sequence[str], returncode: int) -> str:
     return f"{step.name}: {shlex.join(command)} exited with {returncode}"
 
 
@@ -152,7 +152,7 @@ def _printout(step: Printout, python: str, env: Mapping[str, str], log: Callable
         command = [python, "-m", step.module, *step.args]
         returncode = subprocess.run(command, env=env, stdout=out, check=False).returncode
     if returncode != 0:
-        raise StepFailed(f"{step.name}: {shlex.join(command)} exited with {returncode}")
+        raise StepFailed(_failure(step, command, returncode))
     lines = path.read_text().splitlines()
     log(lines[-1] if lines else "")
 

@@ -49,6 +49,7 @@ from dlam.eval.results_doc import (
     load_policy_store,
     page_of,
     policy_tables,
+    provenance_lines,
     render_benchmark,
 )
 from dlam.experiments import Document, Experiment, load_document, load_experiments
@@ -118,24 +119,27 @@ def _compared_settings(info: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in settings.items() if k not in _SESSION_SETTINGS}
 
 
-def _kept_seeds(store: Path, info: dict[str, Any], gathered: set[str]) -> dict[str, dict]:
+def _kept_seeds(
+    store: Path, info: dict[str, Any], gathered: set[str]
+) -> tuple[dict[str, dict], dict[str, Any]]:
     """The seeds of ``store`` that this gather does not remake (their run folders may be gone:
-    a later session made the other seeds), each with its provenance.
+    a later session made the other seeds), each with its provenance, and the store's
+    run_info (both empty when no seed is kept).
 
     Raises:
         StoreMismatch: their settings (other than the seed list and the links) or their precision
             differ from those of the seeds gathered now.
     """
     if not (store / "run_info.json").is_file():
-        return {}
+        return {}, {}
     old_info = json.loads((store / "run_info.json").read_text())
     old_files = sorted(store.glob("seed*.json"))
     kept = {p.stem: json.loads(p.read_text()) for p in old_files if p.stem not in gathered}
     if not kept:
-        return {}
+        return {}, {}
     names = ", ".join(sorted(kept))
-    if _compared_settings(old_info) != _compared_settings(info):
-        old, new = _compared_settings(old_info), _compared_settings(info)
+    old, new = _compared_settings(old_info), _compared_settings(info)
+    if old != new:
         differ = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
         raise StoreMismatch(
             f"{store}: {names} were made with other settings ({', '.join(differ)}) than the "
@@ -157,7 +161,7 @@ def _kept_seeds(store: Path, info: dict[str, Any], gathered: set[str]) -> dict[s
             f"{store}: {names} ran in {precisions} but the seeds gathered now in {now}; seeds "
             "of one table must share the precision (rerun them, or set precision explicitly)"
         )
-    return kept
+    return kept, old_info
 
 
 def _seed_order(payloads: dict[str, Any]) -> list[str]:
@@ -209,8 +213,7 @@ def gather_benchmark(source: Path, store: Path) -> int:
             "runs": runs,
             "made": _provenance(info, evaluation),
         }
-    kept = _kept_seeds(store, info, set(payloads))
-    old_info = json.loads((store / "run_info.json").read_text()) if kept else {}
+    kept, old_info = _kept_seeds(store, info, set(payloads))
     old_figures = {p.name: p.read_bytes() for p in store.glob("*.png")} if kept else {}
     every = {**kept, **payloads}
     order = _seed_order(every)
@@ -258,7 +261,8 @@ def gather_policies(source: Path, store: Path) -> int:
         if (path.parent / "wall_s").is_file():
             facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())
         seed["runs"][run_dir.name] = facts
-    every = {**_kept_seeds(store, info, set(by_seed)), **by_seed}
+    kept, _ = _kept_seeds(store, info, set(by_seed))
+    every = {**kept, **by_seed}
     _write_store(store, _store_info(info, _seed_order(every)), every)
     return len(by_seed)
 
@@ -270,11 +274,8 @@ def _policy_section(folder: Path, encoders: dict[str, str], title: str, descript
     def made(m: dict[str, Any]) -> str:
         return f"{m.get('hardware')}; commit `{m.get('commit')}`; started {m.get('started')}"
 
-    lines = {seed: made(payload.get("made") or info) for seed, payload in seeds.items()}
-    if len(set(lines.values())) <= 1:
-        provenance = f"- hardware: {made(info)}"
-    else:  # seeds made in different sessions
-        provenance = "\n".join(f"- seed {seed}: {line}" for seed, line in lines.items())
+    made_by = {seed: payload.get("made", {}) for seed, payload in seeds.items()}
+    provenance = "\n".join(provenance_lines(info, made_by, made))
     return "\n\n".join(
         [
             f"## {title}",
