@@ -16,7 +16,7 @@ plots: true              # PNG figures (report.md shows them); false: metrics.js
 synthetic: false         # true: sprite video with known displacements instead of a dataset
 data_path: null          # an on-disk dlam episode dataset (dlam.data); "synthetic" also selects sprites
 camera: null             # camera of the dataset (null: the dataset's only / default camera)
-split: heldout
+split: heldout           # the episodes the windows come from: heldout, train, or null (every episode)
 gap: 10                  # k, frames per segment (paper: 10)
 num_windows: 256
 seed: 0                  # window sampling, shuffled-z references and the probe split

@@ -351,7 +351,7 @@ def sample_eval_windows(
     num_windows: int,
     camera: str,
     seed: int = 0,
-    split: str = "heldout",
+    split: str | None = "heldout",
 ) -> TensorDict:
     """Draws distinct evaluation windows of ``num_segments * gap + 1`` frames, deterministically.
 
@@ -368,7 +368,8 @@ def sample_eval_windows(
         num_windows (int): number of windows ``W``.
         camera (str): the camera to read.
         seed (int, optional): seed of the draw. Defaults to ``0``.
-        split (str, optional): the split to draw from. Defaults to ``"heldout"``.
+        split (str, optional): the split to draw from (``None``: every episode, as for a dataset
+            that no model trained on). Defaults to ``"heldout"``.
 
     Returns:
         A TensorDict of batch size ``[W]``::
@@ -390,9 +391,9 @@ def sample_eval_windows(
     span = gap * num_segments
     starts = _Starts.build(
         dataset,
-        dataset.split(split),
+        _split_episodes(dataset, split),
         span,
-        f"evaluation windows of {num_segments} x {gap} frames ({split} split)",
+        f"evaluation windows of {num_segments} x {gap} frames ({split or 'every'} split)",
     )
     if starts.total < num_windows:
         logger.warning(

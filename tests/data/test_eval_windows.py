@@ -32,6 +32,17 @@ class TestEvalWindows:
         assert (windows["gap"] == 4).all()
         assert len(set(frames[:, 0].tolist())) == 40  # distinct windows
 
+    def test_split_none_draws_from_every_episode(self, make_dataset):
+        dataset = make_dataset(LENGTHS, heldout_fraction=0.25)
+        kwargs = {"gap": 4, "num_segments": 5, "num_windows": 10_000, "camera": "corner2"}
+        every = sample_eval_windows(dataset, split=None, **kwargs)
+        # all valid starts of all episodes: an episode of T frames has T - 20 windows of 21 frames
+        assert every.batch_size[0] == sum(n - 20 for n in LENGTHS)
+        assert set(every["episode"].tolist()) == set(range(len(LENGTHS)))
+        heldout = sample_eval_windows(dataset, split="heldout", **kwargs)
+        train = sample_eval_windows(dataset, split="train", **kwargs)
+        assert heldout.batch_size[0] + train.batch_size[0] == every.batch_size[0]
+
     def test_action_sum(self, make_dataset):
         dataset = make_dataset(LENGTHS)
         windows = sample_eval_windows(
