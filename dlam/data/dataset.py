@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 from functools import cached_property
 from pathlib import Path
@@ -168,6 +170,24 @@ class EpisodeDataset:
         if name not in SPLITS:
             raise KeyError(f"Unknown split {name!r}; valid splits: {list(SPLITS)}.")
         return torch.tensor([e.id for e in self.episodes if e.split == name], dtype=torch.int64)
+
+    def content_digest(self, *, chunk_frames: int = 4096) -> str:
+        """The sha256 (hex) of what the dataset holds: every stored key's name, dtype, shape and
+        values, in key order, then the episode table. Two collections that wrote the same frames,
+        actions, states and episodes have the same digest wherever they live, so runs of
+        different sessions can be checked to have read the same data. Reads every frame once
+        (``chunk_frames`` at a time); nothing is written.
+        """
+        digest = hashlib.sha256()
+        keys = sorted(self.data.keys(include_nested=True, leaves_only=True), key=str)
+        for key in keys:
+            value = self.data.get(key)
+            digest.update(f"{key}|{value.dtype}|{list(value.shape)}\n".encode())
+            for start in range(0, value.shape[0], chunk_frames):
+                digest.update(value[start : start + chunk_frames].contiguous().numpy().tobytes())
+        table = [e.to_json() for e in self.episodes]
+        digest.update(json.dumps(table, sort_keys=True).encode())
+        return digest.hexdigest()
 
     def as_storage(self) -> TensorStorage:
         """The frames as a TorchRL :class:`~torchrl.data.TensorStorage` (no copy)."""

@@ -167,7 +167,8 @@ def label_dataset(
 
     Returns:
         The written :class:`~dlam.data.policy_dataset.LatentLabels`. Besides the dataset,
-        encoder and precision, ``labels.json`` holds ``gap``; ``departures`` (list of str, empty
+        the encoder (``path``, ``variant``, ``step``, ``sha256``: its weights' digest) and
+        precision, ``labels.json`` holds ``gap``; ``departures`` (list of str, empty
         at gap 1); ``informativeness``: ``gap``, ``requested_pairs``, ``seed``, ``status``
         (``"ok"`` / ``"skipped"``, with a ``note``) and ``views``: ``{view:``
         :func:`label_informativeness` ``}``; ``stats``: ``file``, ``rows``, ``count`` and
@@ -232,6 +233,7 @@ def label_dataset(
             "path": str(pretrained.path),
             "variant": pretrained.variant,
             "step": pretrained.step,
+            "sha256": pretrained.weights_digest,
         },
         "precision": resolved.describe(),
         "gap": gap,

@@ -284,7 +284,8 @@ def run_policy_benchmark(
     Returns:
         The results dict written to ``results.json``: ``benchmark``, ``protocol``, the
         benchmark's :meth:`~PolicyBenchmark.settings`, ``precision``, ``compiled``,
-        ``checkpoint``, ``step``, ``encoder``, ``render`` (:func:`check_render`), ``videos``
+        ``checkpoint``, ``step``, ``encoder``, ``data`` (the training dataset's path and digest,
+        or ``None``), ``render`` (:func:`check_render`), ``videos``
         and the benchmark's summary.
 
     Raises:
@@ -361,6 +362,7 @@ def run_policy_benchmark(
         "checkpoint": str(loaded.path),
         "step": loaded.step,
         "encoder": loaded.encoder,
+        "data": loaded.data,
         "render": render,
         "videos": gathered.videos,
         **summary,

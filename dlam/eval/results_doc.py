@@ -776,7 +776,7 @@ def _made_line(made: dict[str, Any]) -> str:
 
 def provenance_lines(
     info: dict[str, Any],
-    made_by_seed: dict[int, dict[str, Any]],
+    made_by_seed: dict[int | str, dict[str, Any]],
     line: Callable[[dict[str, Any]], str] = _made_line,
 ) -> list[str]:
     """The provenance of a page's seeds: one ``- hardware:`` line from ``info`` (the store's
@@ -1026,8 +1026,10 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
         collapsed: ``{policy: note}`` on the encoder behind each latent stream.
     """
     first = seeds[min(seeds)]
-    policies = list(first["results"])
-    r0 = first["results"][policies[0]]
+    # every policy of any seed (a seed may hold some of them: sessions make policies apart)
+    policies = list(dict.fromkeys(p for s in sorted(seeds) for p in seeds[s]["results"]))
+    lowest = {p: seeds[min(s for s in seeds if p in seeds[s]["results"])] for p in policies}
+    r0 = first["results"][next(iter(first["results"]))]
     if r0.get("benchmark") == "libero":
         group_key, average = "suites", "Avg"
         groups = [(suite, SUITE_LABELS.get(suite, suite)) for suite in r0["suites"]]
@@ -1059,10 +1061,10 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
         per_task += _paired_parts(pooled, policies, sorted(seeds))
     cost = []
     for p in policies:
-        facts = first["runs"].get(p, {})
+        facts = lowest[p]["runs"].get(p, {})
         train_s, eval_s = facts.get("wall_s"), facts.get("eval_wall_s")
         samples = facts.get("steps", 0) * facts.get("batch_size", 0)
-        episodes = first["results"][p]["tasks"]
+        episodes = lowest[p]["results"][p]["tasks"]
         episodes = sum(entry["episodes"] for entry in episodes.values())
         cost.append(
             [
@@ -1075,13 +1077,18 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
                 fmt(episodes / (eval_s / 60), 1) if eval_s else "n/a",
             ]
         )
+    cost_title = (
+        f"Cost of the seed {min(seeds)} runs:"
+        if all(lowest[p] is first for p in policies)
+        else "Cost of each policy's run of its lowest seed:"
+    )
     return "\n\n".join(
         [
             markdown_table(header, rows),
             *by_seed,
             _protocol_line(r0, sorted(seeds)),
             *per_task,
-            *([f"Cost of the seed {min(seeds)} runs:"] if len(seeds) > 1 else []),
+            *([cost_title] if len(seeds) > 1 else []),
             markdown_table(
                 [
                     "policy",

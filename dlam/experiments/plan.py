@@ -259,12 +259,15 @@ def labels_folder(trained_root: str, policy: str, encoder_seed: int) -> str:
 
 
 def _policies(spec: RunSpec) -> list[Step]:
-    """Per seed and policy: its encoder's labels (joint policies, once per encoder), training and
-    evaluation, or a checked link to a finished policy run (``policy_links``)."""
+    """The encoders' labels (joint policies, once per encoder), then every seed's and policy's
+    training (or a checked link to a finished policy run, ``policy_links``), then every
+    evaluation: the trainings are consecutive, so that ``--jobs`` runs them side by side."""
     root = spec.policy_output or spec.output
     trained_root = spec.trained_root or root
     pretrained = spec.pretrained or spec.output
     steps: list[Step] = []
+    trainings: list[Step] = []
+    evaluations: list[Step] = []
     labelled: set[str] = set()
     for seed in spec.seeds:
         for policy in spec.policies:
@@ -300,11 +303,11 @@ def _policies(spec: RunSpec) -> list[Step]:
             module = f"{_RECIPES}.train_policy"
             source = spec.policy_links.get(name)
             if source is None:
-                steps.append(
+                trainings.append(
                     Command("train_policy", f"{name}/train", policy, module, args, trained)
                 )
             else:
-                steps.append(
+                trainings.append(
                     Link(f"{name}/train", policy, trained, source, args, "train_policy", module)
                 )
             evaluation = f"{root}/seed{seed}/{policy}/eval"
@@ -320,7 +323,7 @@ def _policies(spec: RunSpec) -> list[Step]:
             module = f"{_RECIPES}.evaluate_policy"
             if source is not None and evaluation == f"{trained}/eval":
                 # inside the linked folder: the finished run's evaluation, checked
-                steps.append(
+                evaluations.append(
                     Link(
                         f"{name}/eval",
                         policy,
@@ -334,10 +337,10 @@ def _policies(spec: RunSpec) -> list[Step]:
                     )
                 )
             else:
-                steps.append(
+                evaluations.append(
                     Command("evaluate_policy", f"{name}/eval", policy, module, args, evaluation)
                 )
-    return steps
+    return steps + trainings + evaluations
 
 
 def plan(spec: RunSpec, *, cpu_kind: str | None = None) -> list[Step]:

@@ -100,13 +100,13 @@ def _run_facts(run_dir: Path) -> dict[str, Any]:
 #: The run_info fields that say how and where one seed was made (kept in its ``seed<s>.json``).
 PROVENANCE_FIELDS = ("commit", "dirty", "started", "hardware", "threads", "torch", "precision")
 #: Settings that may differ between the sessions whose seeds one store holds: the seed list
-#: itself, and which runs were linked rather than trained (a link is checked against the run's
-#: saved config before it is used).
-_SESSION_SETTINGS = ("seeds", "reuse")
+#: itself (``seeds``; ``seed`` in the policy experiments), and which runs were linked rather than
+#: trained (a link is checked against the run's saved config before it is used).
+_SESSION_SETTINGS = ("seeds", "seed", "reuse")
 
 
 class StoreMismatch(ValueError):
-    """Seeds kept in the store were made otherwise than the seeds being gathered."""
+    """Results kept in the store were made otherwise than the results being gathered."""
 
 
 def _provenance(info: dict[str, Any], evaluation_wall_s: float | None) -> dict[str, Any]:
@@ -117,6 +117,39 @@ def _provenance(info: dict[str, Any], evaluation_wall_s: float | None) -> dict[s
 def _compared_settings(info: dict[str, Any]) -> dict[str, Any]:
     settings = info.get("settings", {})
     return {k: v for k, v in settings.items() if k not in _SESSION_SETTINGS}
+
+
+def _precision(made: dict[str, Any]) -> str | None:
+    return (made.get("precision") or {}).get("precision")
+
+
+def _check_made_alike(
+    store: Path, old_info: dict[str, Any], info: dict[str, Any], made: dict[str, dict]
+) -> None:
+    """Refuse to keep the store's results ``made`` (``{name: provenance}``) next to those
+    gathered now (``info``) unless both share the settings (all but the seed list and the
+    links) and the precision.
+
+    Raises:
+        StoreMismatch: the settings or the precision differ.
+    """
+    names = ", ".join(made)
+    old, new = _compared_settings(old_info), _compared_settings(info)
+    if old != new:
+        differ = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
+        raise StoreMismatch(
+            f"{store}: {names} were made with other settings ({', '.join(differ)}) than the "
+            "results gathered now; rerun them under the current settings or delete their files "
+            "from the store"
+        )
+    precisions = {name: _precision(m) for name, m in made.items()}
+    now = _precision(info)
+    if any(p != now for p in precisions.values()):
+        raise StoreMismatch(
+            f"{store}: {names} ran in {precisions} but the results gathered now in {now}; "
+            "results of one table must share the precision (rerun them, or set precision "
+            "explicitly)"
+        )
 
 
 def _kept_seeds(
@@ -137,30 +170,12 @@ def _kept_seeds(
     kept = {p.stem: json.loads(p.read_text()) for p in old_files if p.stem not in gathered}
     if not kept:
         return {}, {}
-    names = ", ".join(sorted(kept))
-    old, new = _compared_settings(old_info), _compared_settings(info)
-    if old != new:
-        differ = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
-        raise StoreMismatch(
-            f"{store}: {names} were made with other settings ({', '.join(differ)}) than the "
-            "seeds gathered now; rerun them under the current settings or delete their files "
-            "from the store"
-        )
     # a store written before seeds carried their provenance: its run_info made them all
     evaluation = old_info.get("extra_wall_s", {}).get("evaluation")
     legacy = _provenance(old_info, evaluation if len(old_files) == 1 else None)
     for payload in kept.values():
         payload.setdefault("made", legacy)
-    precisions = {
-        name: (payload["made"].get("precision") or {}).get("precision")
-        for name, payload in kept.items()
-    }
-    now = (info.get("precision") or {}).get("precision")
-    if any(p != now for p in precisions.values()):
-        raise StoreMismatch(
-            f"{store}: {names} ran in {precisions} but the seeds gathered now in {now}; seeds "
-            "of one table must share the precision (rerun them, or set precision explicitly)"
-        )
+    _check_made_alike(store, old_info, info, {n: p["made"] for n, p in kept.items()})
     return kept, old_info
 
 
@@ -169,9 +184,11 @@ def _seed_order(payloads: dict[str, Any]) -> list[str]:
 
 
 def _store_info(info: dict[str, Any], order: list[str]) -> dict[str, Any]:
-    """The latest gather's run_info with the seed list of the whole store."""
-    seeds = " ".join(name[4:] for name in order)
-    return {**info, "settings": {**info.get("settings", {}), "seeds": seeds}}
+    """The latest gather's run_info with the seed list of the whole store (its ``seed`` setting
+    where it names the seeds so, as the policy experiments do)."""
+    settings = info.get("settings", {})
+    key = "seed" if "seed" in settings and "seeds" not in settings else "seeds"
+    return {**info, "settings": {**settings, key: " ".join(name[4:] for name in order)}}
 
 
 def _write_store(store: Path, info: dict[str, Any], payloads: dict[str, Any]) -> None:
@@ -241,18 +258,30 @@ def gather_benchmark(source: Path, store: Path) -> int:
 def gather_policies(source: Path, store: Path) -> int:
     """Copy the policy evaluations (``seed<s>/<policy>/eval/results.json``) into the store,
     with the training facts of the run whose checkpoint each evaluation names (which may live
-    under another folder: a re-evaluation of trained policies). Seeds of the store that
-    ``source`` lacks are kept, as :func:`gather_benchmark` keeps them."""
+    under another folder: a re-evaluation of trained policies) and their provenance
+    (``runs[<policy>]["made"]``); returns the number of seeds found.
+
+    The policies of the store that ``source`` lacks are kept, seed by seed and policy by policy
+    (a session trains and evaluates some of them; the run folders of the others may be gone),
+    once checked to be comparable with those gathered now: the same settings and precision
+    (:func:`gather_benchmark`'s check), the same training data (the digest every policy
+    checkpoint records, :meth:`~dlam.data.EpisodeDataset.content_digest`) and, for a latent
+    policy whose encoder has the same path as one gathered now, the same encoder weights (a
+    retrained encoder must be the same model). Policies are listed in the order of the
+    experiment's ``policies`` setting.
+
+    Raises:
+        StoreMismatch: a kept policy fails one of these checks (the store is left untouched).
+    """
     results = sorted(source.glob("seed*/*/eval/results.json"))
     if not results:
         return 0
     info = json.loads((source / "run_info.json").read_text())
+    made = _provenance(info, None)
     by_seed: dict[str, dict[str, Any]] = {}
     for path in results:
         run_dir = path.parent.parent
-        seed = by_seed.setdefault(
-            run_dir.parent.name, {"results": {}, "runs": {}, "made": _provenance(info, None)}
-        )
+        seed = by_seed.setdefault(run_dir.parent.name, {"results": {}, "runs": {}})
         result = seed["results"][run_dir.name] = json.loads(path.read_text())
         checkpoint = Path(result["checkpoint"])
         in_run = checkpoint.parent.name == CHECKPOINTS_DIR
@@ -260,11 +289,93 @@ def gather_policies(source: Path, store: Path) -> int:
         facts.pop("loc_abs_mean")
         if (path.parent / "wall_s").is_file():
             facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())
-        seed["runs"][run_dir.name] = facts
-    kept, _ = _kept_seeds(store, info, set(by_seed))
-    every = {**kept, **by_seed}
+        seed["runs"][run_dir.name] = {**facts, "made": made}
+    kept = _kept_policies(store, info, by_seed)
+    order = str(info.get("settings", {}).get("policies", "")).split()
+    every: dict[str, dict[str, Any]] = {}
+    for name in kept.keys() | by_seed.keys():
+        merged = {
+            part: {**kept.get(name, {}).get(part, {}), **by_seed.get(name, {}).get(part, {})}
+            for part in ("results", "runs")
+        }
+        present = merged["results"]
+        listed = [p for p in order if p in present] + sorted(p for p in present if p not in order)
+        every[name] = {part: {p: merged[part][p] for p in listed} for part in ("results", "runs")}
     _write_store(store, _store_info(info, _seed_order(every)), every)
     return len(by_seed)
+
+
+def _kept_policies(
+    store: Path, info: dict[str, Any], gathered: dict[str, dict[str, Any]]
+) -> dict[str, dict[str, Any]]:
+    """``{seed<s>: {"results": {policy: ...}, "runs": {policy: facts}}}``: the store's policies
+    that ``gathered`` does not hold, each with its provenance in ``runs[policy]["made"]``
+    (from its seed's, or from the store's run_info in a store older than both), once checked
+    (see :func:`gather_policies`)."""
+    if not (store / "run_info.json").is_file():
+        return {}
+    old_info = json.loads((store / "run_info.json").read_text())
+    kept: dict[str, dict[str, Any]] = {}
+    for path in sorted(store.glob("seed*.json")):
+        payload = json.loads(path.read_text())
+        remade = gathered.get(path.stem, {}).get("results", {})
+        seed_made = payload.get("made") or _provenance(old_info, None)
+        for policy, result in payload["results"].items():
+            if policy in remade:
+                continue
+            facts = {**payload.get("runs", {}).get(policy, {})}
+            facts.setdefault("made", seed_made)
+            entry = kept.setdefault(path.stem, {"results": {}, "runs": {}})
+            entry["results"][policy], entry["runs"][policy] = result, facts
+    made = {f"{s}/{p}": e["runs"][p]["made"] for s, e in kept.items() for p in e["runs"]}
+    if made:
+        _check_made_alike(store, old_info, info, made)
+        _check_same_inputs(store, kept, gathered)
+    return kept
+
+
+def _entries(seeds: dict[str, dict[str, Any]]) -> list[tuple[str, dict[str, Any]]]:
+    return [(f"{s}/{p}", r) for s, payload in seeds.items() for p, r in payload["results"].items()]
+
+
+def _check_same_inputs(
+    store: Path, kept: dict[str, dict[str, Any]], gathered: dict[str, dict[str, Any]]
+) -> None:
+    """Refuse kept policies trained on other data, or on another encoder of the same path,
+    than the policies gathered now (a digest not recorded cannot be checked: refused too)."""
+
+    def data(result: dict[str, Any]) -> str | None:
+        return (result.get("data") or {}).get("sha256")
+
+    old, new = _entries(kept), _entries(gathered)
+    digests = {data(r) for _, r in old + new}
+    if None in digests or len(digests) > 1:
+        names = ", ".join(n for n, _ in old)
+        raise StoreMismatch(
+            f"{store}: {names} were trained on data {sorted({str(data(r)) for _, r in old})}, "
+            f"the policies gathered now on {sorted({str(data(r)) for _, r in new})} (dataset "
+            "digests; None: not recorded); policies of one table must read the same data: "
+            "collect it again with the same settings, or delete their files from the store"
+        )
+    now: dict[tuple[str, str], set[str | None]] = {}
+    for name, result in new:
+        encoder = result.get("encoder") or {}
+        if encoder:
+            key = (name.split("/")[1], str(encoder.get("path")))
+            now.setdefault(key, set()).add(encoder.get("sha256"))
+    for name, result in old:
+        encoder = result.get("encoder") or {}
+        key = (name.split("/")[1], str(encoder.get("path")))
+        if not encoder or key not in now:
+            continue
+        weights = now[key] | {encoder.get("sha256")}
+        if None in weights or len(weights) > 1:
+            raise StoreMismatch(
+                f"{store}: {name}'s encoder {key[1]} had weights {encoder.get('sha256')}, the "
+                f"same encoder gathered now has {sorted(str(w) for w in now[key])} (None: not "
+                "recorded); a retrained encoder must be the same model: pretrain it with the "
+                "same settings and precision, or rerun the kept policies"
+            )
 
 
 def _policy_section(folder: Path, encoders: dict[str, str], title: str, description: str) -> str:
@@ -274,7 +385,15 @@ def _policy_section(folder: Path, encoders: dict[str, str], title: str, descript
     def made(m: dict[str, Any]) -> str:
         return f"{m.get('hardware')}; commit `{m.get('commit')}`; started {m.get('started')}"
 
-    made_by = {seed: payload.get("made", {}) for seed, payload in seeds.items()}
+    made_by: dict[str, dict[str, Any]] = {}
+    for seed, payload in seeds.items():
+        # one line per seed, or per policy where a seed's policies come from several sessions
+        runs = {p: payload.get("runs", {}).get(p, {}) for p in payload["results"]}
+        made_of = {p: facts.get("made") or payload.get("made", {}) for p, facts in runs.items()}
+        if len({json.dumps(m, sort_keys=True) for m in made_of.values()}) <= 1:
+            made_by[str(seed)] = next(iter(made_of.values()), {})
+        else:
+            made_by.update({f"{seed}, {p}": m for p, m in made_of.items()})
     provenance = "\n".join(provenance_lines(info, made_by, made))
     return "\n\n".join(
         [

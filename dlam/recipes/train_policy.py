@@ -114,6 +114,7 @@ def _train(config: dict[str, Any], settings: TrainerConfig, context: Distributed
             config=config,
             normalization=normalization,
             render=dataset.metadata.get("render"),
+            data={"path": str(dataset.path), "sha256": dataset.content_digest()},
         ),
         resume_must_match=POLICY_RESUME_MUST_MATCH,
         name="train_policy",

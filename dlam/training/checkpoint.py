@@ -46,6 +46,7 @@ __all__ = [
     "resolve_checkpoint",
     "restore_rng_state",
     "save_checkpoint",
+    "weights_digest",
 ]
 
 #: ``manifest.json["format"]`` of a dlam pretraining checkpoint.
@@ -74,6 +75,18 @@ def _sha256(path: Path) -> str:
     with path.open("rb") as f:
         for block in iter(lambda: f.read(1 << 22), b""):
             digest.update(block)
+    return digest.hexdigest()
+
+
+def weights_digest(module: nn.Module) -> str:
+    """The sha256 (hex) of ``module``'s state dict: each entry's name, dtype, shape and bytes, in
+    name order. Equal for equal weights whatever file or device holds them, so that a model
+    trained again in another session can be checked to be the same model."""
+    digest = hashlib.sha256()
+    for name, tensor in sorted(module.state_dict().items()):
+        value = tensor.detach().cpu().contiguous()
+        digest.update(f"{name}|{value.dtype}|{list(value.shape)}\n".encode())
+        digest.update(value.reshape(-1).view(torch.uint8).numpy().tobytes())
     return digest.hexdigest()
 
 

@@ -35,6 +35,9 @@ class LoadedPolicy:
             (:func:`~dlam.training.fit_normalizer`; the values are buffers of the actor);
             ``None`` for checkpoints without one.
         run_config: the resolved training run config (``None`` when not recorded).
+        data: ``{"path", "sha256"}`` of its training dataset (the digest of what the dataset
+            holds, :meth:`~dlam.data.EpisodeDataset.content_digest`); ``None`` for older
+            checkpoints.
     """
 
     actor: FlowMatchingActor
@@ -46,6 +49,7 @@ class LoadedPolicy:
     render: dict[str, Any] | None = None
     normalization: dict[str, Any] | None = None
     run_config: dict[str, Any] | None = None
+    data: dict[str, Any] | None = None
 
     @classmethod
     def from_description(
@@ -73,6 +77,7 @@ class LoadedPolicy:
             render=description.get("render"),
             normalization=normalization or None,
             run_config=description.get("config"),
+            data=description.get("data"),
         )
 
     def save_pretrained(self, directory: str | os.PathLike, *, overwrite: bool = False) -> Path:

@@ -68,10 +68,12 @@ class LatentSource:
         labels: precomputed labels (``latent_source=labels``), else ``None``.
         transform: the frozen encoder writing ``("latent_target", view)`` on frame windows
             (``latent_source=encoder``), else ``None``.
-        encoder: ``{"path", "variant", "step", "label_gap", "informativeness"}`` of the encoder
-            (recorded in the checkpoint): ``label_gap`` is the frames from source to target of
-            the latent targets (1 for the on-the-fly transform), ``informativeness`` the labels'
-            per-view PSNR gaps (true z − z = 0, true z − another pair's z; dB), or ``None``.
+        encoder: ``{"path", "variant", "step", "sha256", "label_gap", "informativeness"}`` of
+            the encoder (recorded in the checkpoint): ``sha256`` the digest of its weights
+            (absent from labels written before it was recorded), ``label_gap`` the frames from
+            source to target of the latent targets (1 for the on-the-fly transform),
+            ``informativeness`` the labels' per-view PSNR gaps (true z − z = 0, true z −
+            another pair's z; dB), or ``None``.
         latent_shape: ``(K, d)`` of one latent target.
     """
 
@@ -118,6 +120,7 @@ def make_latent_source(
         "path": str(pretrained.path),
         "variant": pretrained.variant,
         "step": pretrained.step,
+        "sha256": pretrained.weights_digest,
         "label_gap": 1,
         "informativeness": None,
     }
@@ -276,14 +279,17 @@ def policy_description(
     config: Mapping[str, Any],
     normalization: Mapping[str, Any] | None = None,
     render: Mapping[str, Any] | None = None,
+    data: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The ``config.json`` of a policy checkpoint (the trainer adds ``step`` and ``precision``).
 
     Keys: ``kind`` (:data:`~dlam.training.POLICY_KIND`), ``actor_config`` (the
     :class:`FlowActorConfig` fields), ``encoder`` (:attr:`LatentSource.encoder` or ``None``),
     ``replan_every`` (int), ``config`` (the resolved run config), ``render`` (the training
-    dataset's ``metadata["render"]``, :mod:`dlam.data.format`; ``None`` when it has none) and,
-    when given, ``normalization`` (:func:`fit_normalizer`).
+    dataset's ``metadata["render"]``, :mod:`dlam.data.format`; ``None`` when it has none),
+    ``data`` (``{"path", "sha256"}`` of the training dataset:
+    :meth:`~dlam.data.EpisodeDataset.content_digest`; ``None`` when not given) and, when given,
+    ``normalization`` (:func:`fit_normalizer`).
     """
     return {
         "kind": POLICY_KIND,
@@ -292,6 +298,7 @@ def policy_description(
         "replan_every": replan_every,
         "config": dict(config),
         "render": None if render is None else dict(render),
+        "data": None if data is None else dict(data),
         **({} if normalization is None else {"normalization": dict(normalization)}),
     }
 

@@ -11,7 +11,12 @@ import torch
 
 from dlam.modules import ModelConfig, SourceConditionedDecoder, TransitionEncoder
 from dlam.objectives import DLAMLoss
-from dlam.training.checkpoint import CheckpointError, load_weights, read_checkpoint_config
+from dlam.training.checkpoint import (
+    CheckpointError,
+    load_weights,
+    read_checkpoint_config,
+    weights_digest,
+)
 from dlam.training.model import make_loss
 from dlam.variants import VariantSpec, get_variant
 
@@ -116,6 +121,12 @@ class Pretrained:
     def spec(self) -> VariantSpec:
         """The :class:`~dlam.variants.VariantSpec` of :attr:`variant`."""
         return get_variant(self.variant)
+
+    @property
+    def weights_digest(self) -> str:
+        """The sha256 of the model's weights (encoder, decoder, ρ;
+        :func:`~dlam.training.checkpoint.weights_digest`)."""
+        return weights_digest(self.loss)
 
     @property
     def rho(self) -> float:

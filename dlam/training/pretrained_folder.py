@@ -10,7 +10,8 @@ Layout (written by :func:`save_pretrained`, read by :func:`from_pretrained`)::
                               "weights": {"file", "sha256"}, and
                               encoder: "variant", "model_config", "loss_options"
                               policy:  "actor_config", "encoder" (the encoder record),
-                                       "replan_every", "render", "normalization" (mode,
+                                       "replan_every", "render", "data" (path, sha256),
+                                       "normalization" (mode,
                                        features, the tensor names of the statistics)}
         model.safetensors    encoder: the DLAMLoss state dict (encoder, decoder, ρ, VQ codebook);
                              policy: the actor's, the normaliser's ``mean`` / ``scale`` buffers
@@ -172,6 +173,7 @@ def _policy_config(policy: LoadedPolicy, state_names: list[str]) -> dict[str, An
         "encoder": None if policy.encoder is None else dict(policy.encoder),
         "replan_every": policy.replan_every,
         "render": None if policy.render is None else dict(policy.render),
+        "data": None if policy.data is None else dict(policy.data),
         "normalization": normalization,
     }
 

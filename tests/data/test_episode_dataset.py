@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import shutil
 
 import pytest
 import torch
@@ -132,6 +134,49 @@ class TestBadInput:
             dataset.split("val")
         with pytest.raises(IndexError, match="4 episodes"):
             dataset.episode_slice(4)
+
+
+class TestContentDigest:
+    def test_same_content_same_digest_anywhere(self, make_dataset, tmp_path):
+        dataset = make_dataset(LENGTHS, ["a", "b", "a", "b"])
+        again = make_dataset(LENGTHS, ["a", "b", "a", "b"])
+        moved = tmp_path / "elsewhere"
+        shutil.copytree(dataset.path, moved)
+        digest = dataset.content_digest()
+        assert len(digest) == 64
+        assert again.content_digest() == digest
+        assert load_dataset(moved).content_digest() == digest
+        # reading in chunks of one frame hashes the same bytes
+        assert dataset.content_digest(chunk_frames=1) == digest
+
+    def test_digest_of_whole_arrays(self, make_dataset):
+        dataset = make_dataset(LENGTHS)
+        reference = hashlib.sha256()
+        for key in sorted(dataset.data.keys(True, True), key=str):
+            value = dataset.data.get(key)
+            reference.update(f"{key}|{value.dtype}|{list(value.shape)}\n".encode())
+            reference.update(value.numpy().tobytes())
+        table = [e.to_json() for e in dataset.episodes]
+        reference.update(json.dumps(table, sort_keys=True).encode())
+        assert dataset.content_digest() == reference.hexdigest()
+
+    def test_one_pixel_or_one_split_changes_it(self, make_dataset, tmp_path):
+        dataset = make_dataset(LENGTHS)
+        digest = dataset.content_digest()
+        pixel = tmp_path / "pixel"
+        shutil.copytree(dataset.path, pixel)
+        image = pixel / "frames" / "observation" / "image" / "corner2.memmap"
+        data = bytearray(image.read_bytes())
+        data[-1] ^= 1
+        image.write_bytes(bytes(data))
+        assert load_dataset(pixel).content_digest() != digest
+        split = tmp_path / "split"
+        shutil.copytree(dataset.path, split)
+        meta = json.loads((split / "metadata.json").read_text())
+        first = meta["episodes"][0]
+        first["split"] = "heldout" if first["split"] == "train" else "train"
+        (split / "metadata.json").write_text(json.dumps(meta))
+        assert load_dataset(split).content_digest() != digest
 
 
 class TestIncompleteAndResume:

@@ -453,12 +453,14 @@ def test_gather_policies_reads_training_facts_from_the_named_checkpoint(tmp_path
 
     assert gather_policies(source, tmp_path / "store") == 1
     stored = json.loads((tmp_path / "store" / "seed0.json").read_text())
+    made = stored["runs"]["dlam"].pop("made")
     assert stored["runs"]["dlam"] == {
         "steps": 300,
         "batch_size": 32,
         "wall_s": 120.0,
         "eval_wall_s": 90.0,
     }
+    assert made["evaluation_wall_s"] is None and set(made) >= {"commit", "hardware", "precision"}
     assert stored["results"]["dlam"]["tasks"]["reach"]["successes"] == 1
 
 
@@ -476,6 +478,7 @@ def test_gather_policies_keeps_the_seeds_an_earlier_session_evaluated(tmp_path) 
             {"reach": (successes, 4), "door-open": (0, 4), "basketball": (0, 4)}
         )
         result["checkpoint"] = str(tmp_path / name / "trained")
+        result["data"] = {"path": "data", "sha256": "same"}
         (evaluation / "results.json").write_text(json.dumps(result))
         return source
 
@@ -485,13 +488,120 @@ def test_gather_policies_keeps_the_seeds_an_earlier_session_evaluated(tmp_path) 
     stored = {p.stem: json.loads(p.read_text()) for p in store.glob("seed*.json")}
     reach = {s: stored[s]["results"]["action_only"]["tasks"]["reach"]["successes"] for s in stored}
     assert reach == {"seed0": 1, "seed1": 3}
-    assert {s: stored[s]["made"]["commit"] for s in stored} == {
+    assert {s: stored[s]["runs"]["action_only"]["made"]["commit"] for s in stored} == {
         "seed0": "aaaaaa1",
         "seed1": "bbbbbb2",
     }
     assert json.loads((store / "run_info.json").read_text())["settings"]["seeds"] == "0 1"
     with pytest.raises(StoreMismatch, match="other settings"):
         gather_policies(session("s3", 2, 0, "ccccccc3", steps="600"), store)
+
+
+def policy_session(
+    root, commit: str, made: dict[tuple[int, str], int], *, data: str = "d1", weights=None
+):
+    """A policy experiment's folder as one session leaves it: ``made`` gives each
+    ``(seed, policy)`` evaluated and its reach successes out of 4; every policy read the data of
+    digest ``data``; ``weights`` gives a latent policy's encoder digest (default ``w-<policy>``)."""
+    weights = weights or {}
+    source = root / commit / "mt10"
+    seeds = " ".join(sorted({str(seed) for seed, _ in made}))
+    info = session_info(commit, seeds)
+    info["settings"] = {"seed": seeds, "policies": "action_only lam alam", "steps": "300"}
+    source.mkdir(parents=True)
+    (source / "run_info.json").write_text(json.dumps(info))
+    for (seed, policy), successes in made.items():
+        evaluation = source / f"seed{seed}" / policy / "eval"
+        evaluation.mkdir(parents=True)
+        result = fake_policy_results(
+            {"reach": (successes, 4), "door-open": (0, 4), "basketball": (0, 4)}
+        )
+        result["checkpoint"] = str(root / commit / "trained" / f"seed{seed}" / policy)
+        result["data"] = {"path": "runs/mt10/data", "sha256": data}
+        result["encoder"] = None
+        if policy != "action_only":
+            path = f"runs/encoders/seed0/{policy}"
+            result["encoder"] = {"path": path, "sha256": weights.get(policy, f"w-{policy}")}
+        (evaluation / "results.json").write_text(json.dumps(result))
+    return source
+
+
+def test_gather_policies_keeps_the_policies_an_earlier_session_made(tmp_path) -> None:
+    """Sessions make some policies of a seed each: the store holds the union, in the
+    experiment's policy order, each policy with its own session's provenance."""
+    from dlam.recipes.results import gather_policies
+
+    store = tmp_path / "store"
+    first = {(0, "action_only"): 1, (0, "lam"): 2}
+    assert gather_policies(policy_session(tmp_path, "aaaaaa1", first), store) == 1
+    later = {(0, "alam"): 3, (1, "lam"): 4, (0, "lam"): 0}
+    assert gather_policies(policy_session(tmp_path, "bbbbbb2", later), store) == 2
+    stored = {p.stem: json.loads(p.read_text()) for p in store.glob("seed*.json")}
+    assert list(stored["seed0"]["results"]) == ["action_only", "lam", "alam"]
+    assert list(stored["seed1"]["results"]) == ["lam"]
+    reach = {
+        (s, p): r["tasks"]["reach"]["successes"]
+        for s, payload in stored.items()
+        for p, r in payload["results"].items()
+    }
+    # seed0/lam was remade by the later session: its result replaces the earlier one
+    assert reach == {
+        ("seed0", "action_only"): 1,
+        ("seed0", "lam"): 0,
+        ("seed0", "alam"): 3,
+        ("seed1", "lam"): 4,
+    }
+    commits = {(s, p): f["made"]["commit"] for s, x in stored.items() for p, f in x["runs"].items()}
+    assert commits == {
+        ("seed0", "action_only"): "aaaaaa1",
+        ("seed0", "lam"): "bbbbbb2",
+        ("seed0", "alam"): "bbbbbb2",
+        ("seed1", "lam"): "bbbbbb2",
+    }
+    assert json.loads((store / "run_info.json").read_text())["settings"]["seed"] == "0 1"
+
+
+@pytest.mark.parametrize(
+    "later, match",
+    [
+        ({"data": "d2"}, "trained on data"),
+        ({"weights": {"lam": "w-other"}}, "same model"),
+        ({"weights": {"lam": None}}, "same model"),
+    ],
+)
+def test_gather_policies_refuses_policies_of_other_data_or_encoders(tmp_path, later, match):
+    from dlam.recipes.results import gather_policies
+
+    store = tmp_path / "store"
+    gather_policies(policy_session(tmp_path, "aaaaaa1", {(0, "lam"): 1}), store)
+    before = {p.name: p.read_bytes() for p in store.iterdir()}
+    with pytest.raises(StoreMismatch, match=match):
+        gather_policies(policy_session(tmp_path, "bbbbbb2", {(1, "lam"): 2}, **later), store)
+    assert {p.name: p.read_bytes() for p in store.iterdir()} == before
+
+
+def test_gather_policies_accepts_another_encoder_path_with_other_weights(tmp_path) -> None:
+    """Only an encoder of the same path must have the same weights: alam's encoder is not lam's."""
+    from dlam.recipes.results import gather_policies
+
+    store = tmp_path / "store"
+    gather_policies(policy_session(tmp_path, "aaaaaa1", {(0, "lam"): 1}), store)
+    assert gather_policies(policy_session(tmp_path, "bbbbbb2", {(0, "alam"): 2}), store) == 1
+
+
+def test_policy_page_names_each_policys_session_and_fills_missing_seeds(tmp_path) -> None:
+    from dlam.recipes.results import _policy_section, gather_policies
+
+    store = tmp_path / "store"
+    gather_policies(policy_session(tmp_path, "aaaaaa1", {(0, "action_only"): 1}), store)
+    gather_policies(policy_session(tmp_path, "bbbbbb2", {(0, "lam"): 2, (1, "lam"): 3}), store)
+    text = _policy_section(store, {}, "MT10", "two sessions")
+    assert "- seed 0, action_only: AMD EPYC" in text and "commit `aaaaaa1`" in text
+    assert "- seed 0, lam: AMD EPYC" in text and "- seed 1: AMD EPYC" in text
+    # task means: action_only 1/12 in seed 0 only; lam 2/12 and 3/12
+    assert "| action_only | 8.3 | n/a | 8.3 |" in text
+    assert "| lam | 16.7 | 25.0 | 20.8 ± 5.9 |" in text
+    assert "Cost of the seed 0 runs:" in text
 
 
 def test_gap_by_span_shows_the_gap_and_the_zero_z_psnr_per_span() -> None:

@@ -237,10 +237,8 @@ class TestTransferComparison:
         assert transfer.policy_data == data and transfer.collect is None
         assert transfer.policies == ("action_only", "lam", "alam", "dlam")
         assert transfer.seeds == (0, 1, 2)
-        # the baseline's finished seeds stand in for this one's, checked at run time
-        assert dict(transfer.policy_links) == {
-            f"seed{s}/action_only": f"{base.output}/seed{s}/action_only" for s in base.seeds
-        }
+        # run folders do not outlive a session: every policy is trained by this experiment
+        assert dict(transfer.policy_links) == {}
 
     def test_encoders_are_the_candidate_protocol_on_both_policy_views(self) -> None:
         from dlam.configs.presets import load_preset
@@ -249,7 +247,9 @@ class TestTransferComparison:
         transfer = self.BY_NAME["metaworld_mt10_transfer"]
         assert transfer.encoder_benchmark == encoders.name
         assert transfer.run.pretrained == encoders.run.output
-        assert transfer.run.encoder_seed in encoders.run.seeds
+        # each policy seed labelled by the encoders of its own seed, pretrained per session
+        assert transfer.run.encoder_seed is None
+        assert encoders.run.seeds == transfer.run.seeds
         assert set(encoders.run.variants) == set(transfer.run.policies) - {"action_only"}
         recipes = load_preset("metaworld_wrist").recipes
 

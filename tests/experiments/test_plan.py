@@ -213,33 +213,6 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
     expected = [
         RunInfo("runs/pol/run_info.json", {"policies": "action_only dlam"}),
         Command(
-            "train_policy",
-            "seed0/action_only/train",
-            "action_only",
-            "dlam.recipes.train_policy",
-            (
-                "policy=action_only",
-                *train_tail,
-                "output_dir=runs/trained/seed0/action_only",
-                "resume=true",
-            ),
-            "runs/trained/seed0/action_only",
-        ),
-        Command(
-            "evaluate_policy",
-            "seed0/action_only/eval",
-            "action_only",
-            "dlam.recipes.evaluate_policy",
-            (
-                "checkpoint=runs/trained/seed0/action_only",
-                *eval_tail,
-                "progress=false",
-                "num_videos=1",
-                "output_dir=runs/pol/seed0/action_only/eval",
-            ),
-            "runs/pol/seed0/action_only/eval",
-        ),
-        Command(
             "label",
             "labels/dlam",
             "dlam",
@@ -255,6 +228,19 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
         ),
         Command(
             "train_policy",
+            "seed0/action_only/train",
+            "action_only",
+            "dlam.recipes.train_policy",
+            (
+                "policy=action_only",
+                *train_tail,
+                "output_dir=runs/trained/seed0/action_only",
+                "resume=true",
+            ),
+            "runs/trained/seed0/action_only",
+        ),
+        Command(
+            "train_policy",
             "seed0/dlam/train",
             "dlam",
             "dlam.recipes.train_policy",
@@ -267,6 +253,20 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
                 "resume=true",
             ),
             "runs/trained/seed0/dlam",
+        ),
+        Command(
+            "evaluate_policy",
+            "seed0/action_only/eval",
+            "action_only",
+            "dlam.recipes.evaluate_policy",
+            (
+                "checkpoint=runs/trained/seed0/action_only",
+                *eval_tail,
+                "progress=false",
+                "num_videos=1",
+                "output_dir=runs/pol/seed0/action_only/eval",
+            ),
+            "runs/pol/seed0/action_only/eval",
         ),
         Command(
             "evaluate_policy",
@@ -594,19 +594,26 @@ def test_a_policy_link_must_name_a_policy(tmp_path: Path) -> None:
 def test_cli_dry_run_counts_of_the_transfer_experiments(capsys) -> None:
     main(["metaworld_mt10_encoders", "--dry-run"])
     lines = capsys.readouterr().out.splitlines()
-    # run_info, collect, three pretraining runs, the corner2 comparison, the gripperPOV printout
+    # run_info, collect, per seed three pretraining runs and the corner2 comparison, the
+    # gripperPOV printout of seed 0
+    per_seed = [f"seed{s}/{run}" for s in (0, 1, 2) for run in ("lam", "alam", "dlam", "compare")]
     assert [line.split("]")[0][1:] for line in lines] == [
         "run_info",
         "collect",
-        "seed0/lam",
-        "seed0/alam",
-        "seed0/dlam",
-        "seed0/compare",
+        *per_seed,
         "compare_gripperPOV",
     ]
-    main(["metaworld_mt10_transfer", "--dry-run"])
+    main(["metaworld_mt10_transfer", "--dry-run", "--seeds", "1"])
     lines = capsys.readouterr().out.splitlines()
-    # run_info, one labelling per latent variant, 4 policies x 3 seeds trained and evaluated
-    assert len(lines) == 1 + 3 + 4 * 3 * 2
-    assert sum(" link " in f" {line.split('] ', 1)[1]}" for line in lines) == 2
-    assert sum(line.split("] ", 1)[1].startswith("reuse ") for line in lines) == 2
+    # run_info, one labelling per latent variant by the seed-1 encoders, then the 4 policies
+    # trained (consecutive: --jobs runs them side by side), then evaluated; nothing linked
+    names = [line.split("]")[0][1:] for line in lines]
+    policies = ("action_only", "lam", "alam", "dlam")
+    assert names == [
+        "run_info",
+        *[f"labels/seed1/{p}" for p in policies[1:]],
+        *[f"seed1/{p}/train" for p in policies],
+        *[f"seed1/{p}/eval" for p in policies],
+    ]
+    assert "checkpoint=runs/results/metaworld_mt10_encoders/seed1/lam" in lines[1]
+    assert not any(" link " in line or "] reuse " in line for line in lines)

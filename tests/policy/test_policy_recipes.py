@@ -28,10 +28,12 @@ from dlam.training import (
     NonFiniteLossError,
     TrainerConfig,
     load_policy,
+    load_pretrained,
     load_trainer_state,
     read_checkpoint_config,
     read_csv_scalars,
 )
+from dlam.training.checkpoint import weights_digest
 
 
 def train_curves(output_dir: Path) -> dict[str, dict[int, float]]:
@@ -60,6 +62,13 @@ class TestTrainPolicy:
         assert loaded.step == 4 and loaded.config.latent_views == ("corner2", "gripperPOV")
         assert loaded.encoder["variant"] == "dlam"
         assert loaded.encoder["path"] == str(pretrained_path)
+        # what a later session's gather checks: the encoder's weights and the data read
+        encoder = load_pretrained(pretrained_path)
+        assert loaded.encoder["sha256"] == weights_digest(encoder.loss)
+        assert loaded.data == {
+            "path": str(tiny_dataset.path),
+            "sha256": tiny_dataset.content_digest(),
+        }
         curves = read_csv_scalars(tmp_path / "joint", "logs")
         assert {
             "train/loss_action",
@@ -115,7 +124,9 @@ class TestTrainPolicy:
             "step",
             "normalization",
             "render",
+            "data",
         }
+        assert saved["data"]["sha256"] == tiny_dataset.content_digest()
         assert saved["normalization"]["mode"] == "mean_std"
         assert set(saved["normalization"]["features"]) == {"action", "state"}
         assert saved["normalization"]["features"]["action"]["count"] == sum(n - 1 for n in LENGTHS)

@@ -213,8 +213,12 @@ class TestEvaluation:
 
     def test_same_pose_runs(self, policies, tmp_path):
         report = _evaluate(policies["alam"], tmp_path / "eval", protocol="alam")
-        render = json.loads((tmp_path / "eval" / "results.json").read_text())["render"]
+        written = json.loads((tmp_path / "eval" / "results.json").read_text())
+        render = written["render"]
         assert render["mismatches"] == [] and render["mismatch_allowed"] is False
+        # the training data, named by its digest (what a later session's gather compares)
+        data = load_dataset(policies["alam_data"])
+        assert written["data"] == {"path": str(data.path), "sha256": data.content_digest()}
         assert render["evaluated"]["cameras"]["corner2"]["position"] == pytest.approx(ALAM_CORNER2)
         assert (
             report["tasks"]["reach"]["episodes"] == 1 and report["tasks"]["reach"]["errors"] == []

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from pathlib import Path
@@ -192,3 +193,31 @@ def _rehash(checkpoint: Path, name: str) -> None:
     path = checkpoint / name
     manifest["files"][name] = {"bytes": path.stat().st_size, "sha256": _sha256(path)}
     (checkpoint / MANIFEST_FILE).write_text(json.dumps(manifest))
+
+
+class TestWeightsDigest:
+    def test_matches_a_hash_of_the_state_dict_by_hand(self):
+        from dlam.training.checkpoint import weights_digest
+
+        torch.manual_seed(0)
+        module = torch.nn.Linear(3, 2)
+        reference = hashlib.sha256()
+        for name in ("bias", "weight"):  # name order
+            value = getattr(module, name).detach()
+            reference.update(f"{name}|torch.float32|{list(value.shape)}\n".encode())
+            reference.update(value.numpy().tobytes())
+        assert weights_digest(module) == reference.hexdigest()
+
+    def test_equal_weights_equal_digest_and_one_changed_weight_differs(self):
+        from dlam.training.checkpoint import weights_digest
+
+        torch.manual_seed(0)
+        module = torch.nn.Sequential(torch.nn.Linear(3, 2), torch.nn.Linear(2, 1))
+        copy = torch.nn.Sequential(torch.nn.Linear(3, 2), torch.nn.Linear(2, 1))
+        copy.load_state_dict(module.state_dict())
+        assert weights_digest(copy) == weights_digest(module)
+        with torch.no_grad():
+            copy[1].bias += 1e-7
+        assert weights_digest(copy) != weights_digest(module)
+        # a bf16 copy holds other bytes: not the same model
+        assert weights_digest(module.to(torch.bfloat16)) != weights_digest(copy)

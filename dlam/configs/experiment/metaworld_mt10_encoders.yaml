@@ -10,7 +10,8 @@ description: >-
   dlam pretrained with the candidate protocol's settings (the `metaworld_wrist` preset: early
   fusion, the decoder reading the means at unit scale, scale-invariant relations at a fifth of
   the paper's weights, 3000 steps) on both views (each triplet from either camera, so each view
-  has about half the steps of the preset's one-view runs), training seed 0. The comparison below
+  has about half the steps of the preset's one-view runs), training seeds 0, 1 and 2 (seed s labels
+  the transfer comparison's policy seed s; one seed per session). The comparison below
   is on corner2, the view the candidate protocol's encoders never saw; the same comparison on
   gripperPOV is the printout `compare_gripperPOV.txt` of the run's folder, and every labelling of
   the transfer comparison records each view's informativeness at the label gap. Departure from
@@ -39,10 +40,10 @@ run:
     "optim.warmup_steps=40", "model.scale_invariant_relations=true",
     "model_size.decoder_latent_norm=true", "model.comp_coef=0.01", "model.rev_coef=0.01"]
   variants: [lam, alam, dlam]
-  seeds: [0]
+  seeds: [0, 1, 2]
   compare: ["data_path=${vars.data}", "camera=corner2", "gap=10", "num_windows=128",
     "precision=auto"]
-  compare_options: ["plots=true"]
+  compare_options: ["plots={first_seed}"]
   printouts:
     compare_gripperPOV: >-
       dlam.recipes.compare
