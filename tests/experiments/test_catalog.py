@@ -266,3 +266,64 @@ class TestTransferComparison:
         )
         assert "data.env_preset=alam" in collect
         assert "data.cameras=[corner2,gripperPOV]" in collect
+
+
+class TestHeldOutTestSplit:
+    """The test split is valid only if no training or validation episode is in it (tasks and
+    seeds) and everything else is what the validation windows measure."""
+
+    BY_NAME = {e.name: e for e in EXPERIMENTS}
+    TEST_TASKS = {"bin-picking", "box-close", "hand-insert", "door-lock", "door-unlock"}
+
+    @staticmethod
+    def _settings(overrides) -> dict[str, str]:
+        return dict(o.partition("=")[::2] for o in overrides)
+
+    def test_tasks_and_seeds_unseen_in_training(self) -> None:
+        from dlam.envs import MT50_TASKS
+
+        train = self._settings(self.BY_NAME["metaworld_wrist_mt45"].run.collect)
+        test = self._settings(self.BY_NAME["metaworld_wrist_mt45_test"].run.collect)
+
+        def tasks(value: str) -> set[str]:
+            return set(value.strip("[]").split(","))
+
+        # MetaWorld's ML45 test tasks: held out by that rule, five of them
+        assert tasks(test["data.tasks"]) == self.TEST_TASKS
+        assert tasks(train["data.tasks"]) == set(MT50_TASKS) - self.TEST_TASKS
+        assert test.get("data.seed") not in (None, train.get("data.seed", "10"))
+        # every test episode is read; none was held out for or from anything
+        assert test["data.heldout_fraction"] == "0.0"
+        differ = {"data.path", "data.tasks", "data.seed", "data.heldout_fraction"}
+        assert {k: v for k, v in test.items() if k not in differ | {"data.episodes_per_task"}} == {
+            k: v for k, v in train.items() if k not in differ | {"data.episodes_per_task"}
+        }
+
+    def test_the_same_six_checkpoints_measured_as_the_validation_windows(self) -> None:
+        from dlam.configs.presets import load_preset
+
+        train = self.BY_NAME["metaworld_wrist_mt45"].run
+        test = self.BY_NAME["metaworld_wrist_mt45_test"].run
+        assert tuple(train.runs) == (
+            "lam",
+            "alam",
+            "dlam_no_relations",
+            "dlam_mean_only",
+            "dlam_rho0",
+            "dlam",
+        )
+        assert {n: r.path for n, r in test.runs.items()} == {
+            n: f"{train.output}/seed0/{n}" for n in train.runs
+        }
+        assert train.seeds == (0,)
+        assert self._settings(test.compare) == {
+            **self._settings(train.compare),
+            "data_path": self._settings(test.collect)["data.path"],
+            "split": "null",
+        }
+        # the candidate protocol's pretraining, on the training tasks' data
+        recipes = load_preset("metaworld_wrist").recipes
+        assert {**self._settings(train.pretrain), "data.path": ""} == {
+            **self._settings(recipes["pretrain"]),
+            "data.path": "",
+        }

@@ -31,6 +31,8 @@ order:
   - metaworld_gripper_noisy_norm_3000_rel001
   - metaworld_gripper_noisy_norm_3000_rel001_ablation
   - metaworld_gripper_candidate
+  - metaworld_wrist_mt45
+  - metaworld_wrist_mt45_test
   - metaworld_uncertainty_study
   - metaworld_mt10_encoders
   - policy
