@@ -11,7 +11,8 @@ Two steps, both run by default::
 the compact store that is committed (``docs/results/<bench>/``: ``run_info.json``,
 ``seed<s>.json`` with each seed's provenance, the first seed's figures); seeds of the store
 that the folder lacks (made in an earlier session, whose run folders are gone) are kept when they
-were made with the same settings and precision, and refused otherwise. *Render* builds, from
+were made with the same settings, precision and data (the datasets' digests), and refused
+otherwise; a policy store merges policy by policy. *Render* builds, from
 the store alone (so everything can be regenerated without rerunning anything), the
 machine-readable headline
 (``docs/results/headline.json``, :mod:`dlam.eval.headline`), the document (its introduction, the
@@ -31,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import json
 import os
 import shutil
@@ -83,14 +85,38 @@ def _read_curve(path: Path) -> list[list[float]]:
         return [[float(step), float(value)] for step, value in csv.reader(f)]
 
 
+def _dataset_digest(path: str) -> str | None:
+    """:meth:`~dlam.data.EpisodeDataset.content_digest` of the dataset at ``path`` (``None``
+    where there is none: synthetic data, or a dataset gone since); read once per gather for all
+    the runs of that dataset (a dataset written again has a new metadata file)."""
+    from dlam.data.format import METADATA_FILE
+
+    metadata = Path(path) / METADATA_FILE
+    if not metadata.is_file():
+        return None
+    return _content_digest(os.path.realpath(path), metadata.stat().st_mtime_ns)
+
+
+@functools.cache
+def _content_digest(path: str, _written_ns: int) -> str:
+    from dlam.data import load_dataset
+
+    return load_dataset(path).content_digest()
+
+
 def _run_facts(run_dir: Path) -> dict[str, Any]:
-    """Steps, batch, wall time and the |μ| curve of one pretraining folder."""
+    """Steps, batch, wall time and the |μ| curve of one pretraining folder, and the digest of
+    the dataset it read (``data_sha256``, when its config names one that is still there: a
+    gather runs in the session that made the runs)."""
     facts: dict[str, Any] = {}
     config = run_dir / ".hydra" / "config.yaml"
     if config.is_file():
         cfg = OmegaConf.load(config)
         facts["steps"] = int(cfg.trainer.steps)
         facts["batch_size"] = int(cfg.trainer.batch_size)
+        data_path = OmegaConf.select(cfg, "data.path")
+        if isinstance(data_path, str) and (digest := _dataset_digest(data_path)) is not None:
+            facts["data_sha256"] = digest
     if (run_dir / "wall_s").is_file():
         facts["wall_s"] = float((run_dir / "wall_s").read_text())
     facts["loc_abs_mean"] = _read_curve(run_dir / "logs" / "scalars" / "train" / "loc_abs_mean.csv")
@@ -179,6 +205,32 @@ def _kept_seeds(
     return kept, old_info
 
 
+def _check_same_pretraining_data(
+    store: Path, kept: dict[str, dict[str, Any]], gathered: dict[str, dict[str, Any]]
+) -> None:
+    """Refuse kept seeds whose run read a dataset of another digest than the same run of the
+    seeds gathered now. A digest not recorded (synthetic data, a store older than the digests)
+    is not compared: the pretraining stores hold seeds from before it was recorded.
+
+    Raises:
+        StoreMismatch: a run's dataset digests differ between the kept and the gathered seeds.
+    """
+    now: dict[str, str] = {}
+    for payload in gathered.values():
+        for run, facts in payload["runs"].items():
+            if facts.get("data_sha256"):
+                now.setdefault(run, facts["data_sha256"])
+    for seed, payload in kept.items():
+        for run, facts in payload.get("runs", {}).items():
+            old = facts.get("data_sha256")
+            if old and run in now and old != now[run]:
+                raise StoreMismatch(
+                    f"{store}: {seed}/{run} read data of digest {old}, the same run gathered now "
+                    f"{now[run]}; seeds of one table must read the same data: collect it again "
+                    "with the same settings, or delete the kept seed's file from the store"
+                )
+
+
 def _seed_order(payloads: dict[str, Any]) -> list[str]:
     return sorted(payloads, key=lambda name: int(name[4:]))
 
@@ -205,7 +257,9 @@ def gather_benchmark(source: Path, store: Path) -> int:
 
     Seeds that the store holds and ``source`` does not are kept (a session remakes only some
     seeds; the run folders of the others may be gone), after a check that they were made with
-    the same settings and precision (:class:`StoreMismatch` otherwise). Each ``seed<s>.json``
+    the same settings and precision and that each of their runs read the dataset of the same
+    digest as that run now, where both were recorded (:class:`StoreMismatch` otherwise). Each
+    run's facts carry that digest (``data_sha256``). Each ``seed<s>.json``
     carries its provenance (``made``: commit, hardware, precision, start, evaluation time); the
     store's ``run_info.json`` is that of the latest gather with the seed list of the whole store.
     The figures are those of the lowest seed.
@@ -231,6 +285,7 @@ def gather_benchmark(source: Path, store: Path) -> int:
             "made": _provenance(info, evaluation),
         }
     kept, old_info = _kept_seeds(store, info, set(payloads))
+    _check_same_pretraining_data(store, kept, payloads)
     old_figures = {p.name: p.read_bytes() for p in store.glob("*.png")} if kept else {}
     every = {**kept, **payloads}
     order = _seed_order(every)

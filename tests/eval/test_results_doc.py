@@ -181,10 +181,17 @@ def test_ablation_claim_reports_paired_difference() -> None:
 
 
 def write_experiment_seed(
-    source, seed: int, *, gap: float = 4.0, info: dict | None = None, evaluation: str = "30"
+    source,
+    seed: int,
+    *,
+    gap: float = 4.0,
+    info: dict | None = None,
+    evaluation: str = "30",
+    data_path=None,
 ) -> None:
     """One seed of a ``dlam-experiment`` folder (a lam run and its compare) under ``source``,
-    and the folder's ``run_info.json`` (``info``, default: 100 steps)."""
+    and the folder's ``run_info.json`` (``info``, default: 100 steps); the run's config names
+    the dataset ``data_path`` when given."""
     metrics = {
         "lam": fake_metrics(
             r_comp=[0.5] * 4, r_rev=[1.0] * 4, psnr=[20.0] * 4, gap=gap, collapsed=False
@@ -197,7 +204,8 @@ def write_experiment_seed(
     run = source / f"seed{seed}" / "lam"
     (compare / ".hydra" / "config.yaml").write_text(f"names: [lam]\ncheckpoints: ['{run}']\n")
     (run / ".hydra").mkdir(parents=True)
-    (run / ".hydra" / "config.yaml").write_text("trainer:\n  steps: 100\n  batch_size: 8\n")
+    data = "" if data_path is None else f"data:\n  path: '{data_path}'\n"
+    (run / ".hydra" / "config.yaml").write_text("trainer:\n  steps: 100\n  batch_size: 8\n" + data)
     (run / "wall_s").write_text("200")
     curve = run / "logs" / "scalars" / "train" / "loc_abs_mean.csv"
     curve.parent.mkdir(parents=True)
@@ -301,6 +309,43 @@ def test_gather_remakes_a_seed_it_finds_again(tmp_path) -> None:
     (seed,) = load_benchmark(store).seeds
     assert seed.metrics["lam"]["informativeness"]["gap_zero_db_mean"] == 1.0
     assert seed.made["commit"] == "bbbbbb2"
+
+
+def write_tiny_dataset(path, value: int):
+    """A one-episode, one-camera dataset whose frames are all ``value``."""
+    import torch
+
+    from dlam.data import EpisodeDatasetWriter
+
+    with EpisodeDatasetWriter(path, cameras=["c"], resolution=4, fps=10) as writer:
+        writer.add_episode({"c": torch.full((3, 3, 4, 4), value, dtype=torch.uint8)}, task="t")
+    return path
+
+
+def test_gather_records_each_runs_data_and_refuses_seeds_of_other_data(tmp_path) -> None:
+    from dlam.data import load_dataset
+
+    store = tmp_path / "docs" / "results" / "mw"
+    data = write_tiny_dataset(tmp_path / "s1" / "data", 7)
+    s1 = tmp_path / "s1" / "mw"
+    write_experiment_seed(s1, 0, info=session_info("aaaaaa1", "0"), data_path=data)
+    gather_benchmark(s1, store)
+    (seed,) = load_benchmark(store).seeds
+    assert seed.runs["lam"]["data_sha256"] == load_dataset(data).content_digest()
+    before = {p.name: p.read_bytes() for p in store.iterdir()}
+    # a later session collected other frames: its seed may not join the table
+    other = write_tiny_dataset(tmp_path / "s2" / "data", 8)
+    s2 = tmp_path / "s2" / "mw"
+    write_experiment_seed(s2, 1, info=session_info("bbbbbb2", "1"), data_path=other)
+    with pytest.raises(StoreMismatch, match="seed0/lam read data of digest"):
+        gather_benchmark(s2, store)
+    assert {p.name: p.read_bytes() for p in store.iterdir()} == before
+    # the same frames collected again elsewhere: the same digest, kept
+    again = write_tiny_dataset(tmp_path / "s3" / "data", 7)
+    s3 = tmp_path / "s3" / "mw"
+    write_experiment_seed(s3, 1, info=session_info("ccccccc3", "1"), data_path=again)
+    assert gather_benchmark(s3, store) == 1
+    assert [s.seed for s in load_benchmark(store).seeds] == [0, 1]
 
 
 def test_load_benchmark_refuses_a_foreign_folder(tmp_path) -> None:
