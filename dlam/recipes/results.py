@@ -389,8 +389,9 @@ def _kept_policies(
     return kept
 
 
-def _entries(seeds: dict[str, dict[str, Any]]) -> list[tuple[str, dict[str, Any]]]:
-    return [(f"{s}/{p}", r) for s, payload in seeds.items() for p, r in payload["results"].items()]
+def _entries(seeds: dict[str, dict[str, Any]]) -> list[tuple[str, str, dict[str, Any]]]:
+    """``(seed<s>, policy, results.json)`` of every policy of ``seeds``."""
+    return [(s, p, r) for s, payload in seeds.items() for p, r in payload["results"].items()]
 
 
 def _check_same_inputs(
@@ -403,33 +404,32 @@ def _check_same_inputs(
         return (result.get("data") or {}).get("sha256")
 
     old, new = _entries(kept), _entries(gathered)
-    digests = {data(r) for _, r in old + new}
+    digests = {data(r) for *_, r in old + new}
     if None in digests or len(digests) > 1:
-        names = ", ".join(n for n, _ in old)
+        names = ", ".join(f"{s}/{p}" for s, p, _ in old)
         raise StoreMismatch(
-            f"{store}: {names} were trained on data {sorted({str(data(r)) for _, r in old})}, "
-            f"the policies gathered now on {sorted({str(data(r)) for _, r in new})} (dataset "
+            f"{store}: {names} were trained on data {sorted({str(data(r)) for *_, r in old})}, "
+            f"the policies gathered now on {sorted({str(data(r)) for *_, r in new})} (dataset "
             "digests; None: not recorded); policies of one table must read the same data: "
             "collect it again with the same settings, or delete their files from the store"
         )
     now: dict[tuple[str, str], set[str | None]] = {}
-    for name, result in new:
+    for _, policy, result in new:
+        if encoder := result.get("encoder"):
+            now.setdefault((policy, str(encoder.get("path"))), set()).add(encoder.get("sha256"))
+    for seed, policy, result in old:
         encoder = result.get("encoder") or {}
-        if encoder:
-            key = (name.split("/")[1], str(encoder.get("path")))
-            now.setdefault(key, set()).add(encoder.get("sha256"))
-    for name, result in old:
-        encoder = result.get("encoder") or {}
-        key = (name.split("/")[1], str(encoder.get("path")))
+        key = (policy, str(encoder.get("path")))
         if not encoder or key not in now:
             continue
         weights = now[key] | {encoder.get("sha256")}
         if None in weights or len(weights) > 1:
             raise StoreMismatch(
-                f"{store}: {name}'s encoder {key[1]} had weights {encoder.get('sha256')}, the "
-                f"same encoder gathered now has {sorted(str(w) for w in now[key])} (None: not "
-                "recorded); a retrained encoder must be the same model: pretrain it with the "
-                "same settings and precision, or rerun the kept policies"
+                f"{store}: {seed}/{policy}'s encoder {key[1]} had weights "
+                f"{encoder.get('sha256')}, the same encoder gathered now has "
+                f"{sorted(str(w) for w in now[key])} (None: not recorded); a retrained encoder "
+                "must be the same model: pretrain it with the same settings and precision, or "
+                "rerun the kept policies"
             )
 
 
@@ -445,7 +445,7 @@ def _policy_section(folder: Path, encoders: dict[str, str], title: str, descript
         # one line per seed, or per policy where a seed's policies come from several sessions
         runs = {p: payload.get("runs", {}).get(p, {}) for p in payload["results"]}
         made_of = {p: facts.get("made") or payload.get("made", {}) for p, facts in runs.items()}
-        if len({json.dumps(m, sort_keys=True) for m in made_of.values()}) <= 1:
+        if len({made(m) for m in made_of.values()}) <= 1:
             made_by[str(seed)] = next(iter(made_of.values()), {})
         else:
             made_by.update({f"{seed}, {p}": m for p, m in made_of.items()})
