@@ -55,6 +55,7 @@ __all__ = [
     "render_benchmark",
     "rho_moved",
     "seed_cell",
+    "threads_cell",
     "variance_moved",
 ]
 
@@ -552,25 +553,37 @@ def ablation_table(bench: Benchmark, band: str = _BAND_RECON) -> str:
     return markdown_table(header, rows)
 
 
+def threads_cell(counts: Sequence[Any]) -> str:
+    """The distinct CPU thread counts of some runs, ``1`` or ``1, 2`` (``n/a``: none known)."""
+    known = sorted({c for c in counts if isinstance(c, int)})
+    return ", ".join(str(c) for c in known) if known else "n/a"
+
+
 def cost_table(bench: Benchmark) -> str:
-    """Training wall time and throughput per variant (whole process: start-up and checkpoints)."""
-    header = ["variant", "steps", "batch", "wall (min)", "triplets/s"]
+    """Training wall time and throughput per variant (whole process: start-up and checkpoints);
+    with a ``threads`` column where a run records its thread count (a seed's other runs then
+    count their session's, from its provenance)."""
+    with_threads = any("threads" in r for s in bench.seeds for r in s.runs.values())
+    header = ["variant", "steps", "batch", *(["threads"] if with_threads else [])]
     rows = []
     for v in bench.variants:
-        runs = [s.runs[v] for s in bench.seeds if v in s.runs and s.runs[v].get("wall_s")]
-        if not runs:
+        seeds = [s for s in bench.seeds if v in s.runs and s.runs[v].get("wall_s")]
+        if not seeds:
             continue
+        runs = [s.runs[v] for s in seeds]
         rate = [r["steps"] * r["batch_size"] / r["wall_s"] for r in runs]
+        threads = [s.runs[v].get("threads", s.made.get("threads")) for s in seeds]
         rows.append(
             [
                 v,
                 str(runs[0]["steps"]),
                 str(runs[0]["batch_size"]),
+                *([threads_cell(threads)] if with_threads else []),
                 seed_cell([r["wall_s"] / 60 for r in runs], 1),
                 seed_cell(rate, 1),
             ]
         )
-    return markdown_table(header, rows)
+    return markdown_table([*header, "wall (min)", "triplets/s"], rows)
 
 
 # --- the paper's claims ---------------------------------------------------------------------------
@@ -1060,17 +1073,20 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
         pooled = {p: pool_task_results([first["results"][p]["tasks"]]) for p in policies}
         per_task += _paired_parts(pooled, policies, sorted(seeds))
     cost = []
-    for p in policies:
-        facts = lowest[p]["runs"].get(p, {})
+    costed = {p: lowest[p]["runs"].get(p, {}) for p in policies}
+    with_threads = any("threads" in facts for facts in costed.values())
+    for p, facts in costed.items():
         train_s, eval_s = facts.get("wall_s"), facts.get("eval_wall_s")
         samples = facts.get("steps", 0) * facts.get("batch_size", 0)
         episodes = lowest[p]["results"][p]["tasks"]
         episodes = sum(entry["episodes"] for entry in episodes.values())
+        threads = facts.get("threads", facts.get("made", {}).get("threads"))
         cost.append(
             [
                 p,
                 str(facts.get("steps", "n/a")),
                 str(facts.get("batch_size", "n/a")),
+                *([threads_cell([threads])] if with_threads else []),
                 fmt(train_s / 60, 1) if train_s else "n/a",
                 fmt(samples / train_s, 0) if train_s and samples else "n/a",
                 fmt(eval_s / 60, 1) if eval_s else "n/a",
@@ -1094,6 +1110,7 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
                     "policy",
                     "steps",
                     "batch",
+                    *(["training threads"] if with_threads else []),
                     "training (min)",
                     "training samples/s",
                     "evaluation (min)",

@@ -28,12 +28,11 @@ from dlam.experiments.plan import (
 )
 from dlam.experiments.reuse import ReuseRefused, differences, link_run, saved_config_differences
 from dlam.experiments.run_info import collect_run_info, write_run_info
-from dlam.experiments.runner import ONE_THREAD, StepFailed, child_environment, execute
+from dlam.experiments.runner import StepFailed, child_environment, execute
 from dlam.experiments.spec import RUN_INFO_WORDS, RunDefinition, RunSpec
 
 __all__ = [
     "EXPERIMENT_KINDS",
-    "ONE_THREAD",
     "PRETRAIN_OPTIONS",
     "RUN_INFO_WORDS",
     "Command",

@@ -8,14 +8,20 @@ Examples::
     dlam-experiment metaworld_gripper_noisy_norm_3000_rel001 --only alam   # one run's jobs
     dlam-experiment metaworld_gripper_probes --only dlam_6000 dlam_3000    # a subset, no compare
     dlam-experiment synthetic_uncertainty_study --jobs 2   # two pretraining runs side by side
+    dlam-experiment metaworld_mt10_encoders --only dlam compare --threads 2   # one run, 2 threads
 
 Run it from the checkout's root (the experiments' folders are relative to it); then
-``python -m dlam.recipes.results`` regenerates ``docs/RESULTS.md``.
+``python -m dlam.recipes.results`` regenerates ``docs/RESULTS.md``. On a 2-core CPU, two runs at
+one thread each (``--jobs 2``) finish sooner than one after the other at two threads, but a lone
+run is nearly twice as fast at two threads (``--threads 2``) as at one (AMD EPYC, AVX2: 3000
+steps of the candidate protocol's dlam in 67 min at one thread, 36.5 min at two), so an odd run
+out is best given both cores.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from dlam.experiments.catalog import load_experiment
@@ -48,15 +54,29 @@ def main(argv: list[str] | None = None) -> None:
         "--jobs",
         type=int,
         default=1,
-        help="pretraining or policy-training runs side by side, one thread each (default 1; "
-        "each run's output goes to output.log in its folder)",
+        help="pretraining or policy-training runs side by side (default 1; each run's output "
+        "goes to output.log in its folder)",
+    )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="CPU threads of each pretraining run, policy training and labelling (default 1; "
+        "a policy evaluation's workers keep one each); --jobs times --threads may not exceed "
+        "the CPU cores",
     )
     parser.add_argument(
         "--python", default=sys.executable, help="the interpreter of the recipes (default: this)"
     )
     args = parser.parse_args(argv)
-    if args.jobs < 1:
-        parser.error(f"--jobs must be at least 1, got {args.jobs}")
+    if args.jobs < 1 or args.threads < 1:
+        parser.error(f"--jobs and --threads must be at least 1, got {args.jobs}, {args.threads}")
+    cores = len(os.sched_getaffinity(0))
+    if args.jobs * args.threads > cores:
+        parser.error(
+            f"--jobs {args.jobs} times --threads {args.threads} exceeds the {cores} CPU cores this "
+            "process may use: more threads than cores spin and run several times slower"
+        )
     overrides = {} if args.seeds is None else {"run.seeds": list(args.seeds)}
     try:
         name = load_experiment(args.name).made_by or args.name
@@ -65,14 +85,14 @@ def main(argv: list[str] | None = None) -> None:
         experiment = load_experiment(name, overrides=overrides)
         if experiment.run is None:
             raise ValueError(f"{experiment.name} has no run definition")
-        steps = select(plan(experiment.run), args.only)
+        steps = select(plan(experiment.run, threads=args.threads), args.only)
     except ValueError as error:
         parser.error(str(error))
     if args.dry_run:
         for step in steps:
             print(f"[{step.name}] {step.describe()}")
         return
-    execute(experiment.run, steps, python=args.python, jobs=args.jobs)
+    execute(experiment.run, steps, python=args.python, jobs=args.jobs, threads=args.threads)
 
 
 if __name__ == "__main__":

@@ -29,10 +29,10 @@ __all__ = [
     "select",
 ]
 
-#: What the runner adds to every pretraining run after the seed: one thread, a checkpoint every
-#: 250 steps, a log line every 50, no progress bar (``run_overrides`` come after and win).
+#: What the runner adds to every pretraining run after the seed and its thread count
+#: (``trainer.num_threads``, :func:`plan`'s ``threads``): a checkpoint every 250 steps, a log line
+#: every 50, no progress bar (``run_overrides`` come after and win).
 PRETRAIN_OPTIONS = (
-    "trainer.num_threads=1",
     "trainer.checkpoint_every=250",
     "trainer.log_every=50",
     "trainer.progress=false",
@@ -198,12 +198,15 @@ def _words(spec: RunSpec) -> dict[str, str]:
     }
 
 
-def _pretrain_args(spec: RunSpec, name: str, seed: int, directory: str) -> tuple[str, ...]:
+def _pretrain_args(
+    spec: RunSpec, name: str, seed: int, directory: str, threads: int
+) -> tuple[str, ...]:
     run = spec.runs[name]
     return (
         f"model={run.variant}",
         *spec.pretrain,
         f"trainer.seed={seed}",
+        f"trainer.num_threads={threads}",
         *PRETRAIN_OPTIONS,
         *spec.run_overrides,
         *run.overrides,
@@ -212,7 +215,7 @@ def _pretrain_args(spec: RunSpec, name: str, seed: int, directory: str) -> tuple
     )
 
 
-def _pretraining(spec: RunSpec) -> list[Step]:
+def _pretraining(spec: RunSpec, threads: int) -> list[Step]:
     """Per seed: every run (trained or linked), then the comparison."""
     steps: list[Step] = []
     for seed in spec.seeds:
@@ -223,7 +226,7 @@ def _pretraining(spec: RunSpec) -> list[Step]:
             if run.path is not None:
                 continue
             key = f"seed{seed}/{name}"
-            args = _pretrain_args(spec, name, seed, directory)
+            args = _pretrain_args(spec, name, seed, directory, threads)
             if key in spec.links:
                 steps.append(Link(key, name, directory, spec.links[key], args))
             else:
@@ -258,7 +261,7 @@ def labels_folder(trained_root: str, policy: str, encoder_seed: int) -> str:
     return f"{trained_root}/labels/seed{encoder_seed}/{policy}"
 
 
-def _policies(spec: RunSpec) -> list[Step]:
+def _policies(spec: RunSpec, threads: int) -> list[Step]:
     """The encoders' labels (joint policies, once per encoder), then every seed's and policy's
     training (or a checked link to a finished policy run, ``policy_links``), then every
     evaluation: the trainings are consecutive, so that ``--jobs`` runs them side by side."""
@@ -281,7 +284,7 @@ def _policies(spec: RunSpec) -> list[Step]:
                     f"checkpoint={pretrained}/seed{encoder_seed}/{policy}",
                     f"data_path={spec.policy_data}",
                     f"labels_path={labels}/latents",
-                    "num_threads=1",
+                    f"num_threads={threads}",
                     "progress=false",
                 )
                 name = labels.removeprefix(f"{trained_root}/")
@@ -293,7 +296,7 @@ def _policies(spec: RunSpec) -> list[Step]:
                 *latent,
                 *spec.policy_train,
                 f"trainer.seed={seed}",
-                "trainer.num_threads=1",
+                f"trainer.num_threads={threads}",
                 "trainer.checkpoint_every=500",
                 "trainer.progress=false",
                 f"output_dir={trained}",
@@ -343,7 +346,7 @@ def _policies(spec: RunSpec) -> list[Step]:
     return steps + trainings + evaluations
 
 
-def plan(spec: RunSpec, *, cpu_kind: str | None = None) -> list[Step]:
+def plan(spec: RunSpec, *, cpu_kind: str | None = None, threads: int = 1) -> list[Step]:
     """Every step of a run definition, in the order they run.
 
     Args:
@@ -353,6 +356,9 @@ def plan(spec: RunSpec, *, cpu_kind: str | None = None) -> list[Step]:
         cpu_kind (str, optional): the folder of benchmark printouts under ``output``; defaults to
             :func:`dlam.bench.timing.cpu_kind` of this machine (asked only when there are
             printouts).
+        threads (int): the CPU threads of each pretraining run, policy training and labelling
+            (default 1); a policy evaluation's workers (``num_workers`` processes) keep one
+            each.
 
     Returns:
         list of steps: :class:`Require` for every finished run compared in place, then
@@ -376,8 +382,10 @@ def plan(spec: RunSpec, *, cpu_kind: str | None = None) -> list[Step]:
         args = (*spec.collect, "progress=false")
         directory = f"{spec.output}/collect"
         steps.append(Command("collect", "collect", None, f"{_RECIPES}.collect", args, directory))
-    steps.extend(_pretraining(spec))
-    steps.extend(_policies(spec))
+    if threads < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    steps.extend(_pretraining(spec, threads))
+    steps.extend(_policies(spec, threads))
     if spec.bench:
         if cpu_kind is None:
             from dlam.bench.timing import cpu_kind as this_cpu_kind

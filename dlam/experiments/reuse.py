@@ -30,8 +30,9 @@ __all__ = [
     "saved_config_differences",
 ]
 
-#: Keys never compared: where a run writes is not how it was trained.
-IGNORED = frozenset({"output_dir"})
+#: Keys never compared: where a run writes, and on how many CPU threads, is not how it was
+#: trained.
+IGNORED = frozenset({"output_dir", "trainer.num_threads"})
 _ABSENT = "<absent>"
 _PRETRAIN = "dlam.recipes.pretrain"
 _SAVED_CONFIG = Path(".hydra") / "config.yaml"
@@ -72,7 +73,7 @@ def differences(
             to the same folder (:func:`os.path.realpath`).
 
     Returns:
-        list of str: empty when the configs match (``output_dir`` is never compared).
+        list of str: empty when the configs match (:data:`IGNORED` is never compared).
     """
     wanted, saved, defaults = flatten(wanted), flatten(saved), flatten(defaults)
     lines = []

@@ -1,4 +1,4 @@
-"""Run an experiment's steps (:func:`execute`): each recipe in its own process, one thread.
+"""Run an experiment's steps (:func:`execute`): each recipe in its own process.
 
 A :class:`~dlam.experiments.plan.Command` is skipped when its folder holds ``done``; otherwise its
 folder is created, the recipe runs (``python -m dlam.recipes.<recipe> overrides...``), and on
@@ -8,7 +8,7 @@ command stops the experiment.
 
 With ``jobs`` > 1, consecutive commands of a recipe in :data:`SIDE_BY_SIDE` (independent runs:
 each writes its own folder and reads only what the steps before the group made) run up to
-``jobs`` at a time, each with one thread and its output in ``<folder>/output.log``; any other
+``jobs`` at a time, each with its output in ``<folder>/output.log``; any other
 step waits for the group to end. A failing run of a group lets the runs already started finish
 (their work is kept), starts no more, and then stops the experiment.
 """
@@ -30,10 +30,8 @@ from dlam.experiments.reuse import link_run
 from dlam.experiments.run_info import write_run_info
 from dlam.experiments.spec import RunSpec
 
-__all__ = ["ONE_THREAD", "SIDE_BY_SIDE", "StepFailed", "child_environment", "execute"]
+__all__ = ["SIDE_BY_SIDE", "StepFailed", "child_environment", "execute"]
 
-#: Set for every command, whatever the caller's environment holds.
-ONE_THREAD = {"OMP_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
 #: The recipes whose consecutive commands may run side by side (``execute(..., jobs=N)``).
 SIDE_BY_SIDE = frozenset({"dlam.recipes.pretrain", "dlam.recipes.train_policy"})
 #: Where a command run side by side writes its stdout and stderr, inside its folder.
@@ -44,13 +42,16 @@ class StepFailed(RuntimeError):
     """A step's command exited with an error, or a run it needs is not finished."""
 
 
-def child_environment(spec: RunSpec, base: Mapping[str, str] | None = None) -> dict[str, str]:
+def child_environment(
+    spec: RunSpec, base: Mapping[str, str] | None = None, *, threads: int = 1
+) -> dict[str, str]:
     """The environment of the experiment's commands: ``base`` (default: this process's), the run
-    definition's ``env`` where ``base`` lacks the name, and :data:`ONE_THREAD`."""
+    definition's ``env`` where ``base`` lacks the name, ``OMP_NUM_THREADS=threads`` and
+    unbuffered Python output, whatever ``base`` holds."""
     env = dict(os.environ if base is None else base)
     for key, value in spec.env.items():
         env.setdefault(key, value)
-    env.update(ONE_THREAD)
+    env.update({"OMP_NUM_THREADS": str(threads), "PYTHONUNBUFFERED": "1"})
     return env
 
 
@@ -165,6 +166,7 @@ def execute(
     base_env: Mapping[str, str] | None = None,
     log: Callable[[str], object] = print,
     jobs: int = 1,
+    threads: int = 1,
 ) -> None:
     """Run ``steps`` of ``spec`` (from :func:`dlam.experiments.plan`) in order.
 
@@ -176,16 +178,18 @@ def execute(
         python (str): the interpreter of the recipes (default: this one).
         base_env (mapping, optional): the environment to start from (default: this process's).
         log (callable): receives one line per step.
-        jobs (int): how many commands of a :data:`SIDE_BY_SIDE` recipe may run at once, each
-            with one thread (default 1: one step at a time, its output on this process's).
+        jobs (int): how many commands of a :data:`SIDE_BY_SIDE` recipe may run at once
+            (default 1: one step at a time, its output on this process's).
+        threads (int): ``OMP_NUM_THREADS`` of every command (default 1); the steps' own thread
+            options come from :func:`~dlam.experiments.plan`'s ``threads``, which should match.
 
     Raises:
         StepFailed: a command failed or a required run is not finished.
         dlam.experiments.ReuseRefused: a link's finished run is unfinished or trained otherwise.
     """
-    if jobs < 1:
-        raise ValueError(f"jobs must be at least 1, got {jobs}")
-    env = child_environment(spec, base_env)
+    if jobs < 1 or threads < 1:
+        raise ValueError(f"jobs and threads must be at least 1, got {jobs} and {threads}")
+    env = child_environment(spec, base_env, threads=threads)
     for group in _groups(steps, jobs):
         if len(group) > 1:
             _run_side_by_side(group, python, env, log, jobs)

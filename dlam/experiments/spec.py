@@ -13,8 +13,8 @@ The steps, in the order they run:
    ``<output>/collect`` (its ``done`` and ``wall_s``);
 3. per seed of ``seeds``, per run of ``variants`` (a run per variant, named by it) or ``runs``:
    ``python -m dlam.recipes.pretrain model=<variant> <pretrain> trainer.seed=<seed>
-   trainer.num_threads=1 trainer.checkpoint_every=250 trainer.log_every=50 trainer.progress=false
-   <run_overrides> <the run's overrides> output_dir=<output>/seed<seed>/<run> resume=true``, or,
+   trainer.num_threads=<threads> trainer.checkpoint_every=250 trainer.log_every=50
+   trainer.progress=false <run_overrides> <the run's overrides> output_dir=<output>/seed<seed>/<run> resume=true``, or,
    when ``links`` holds ``seed<seed>/<run>``, a link to that finished run once its saved config is
    checked to equal that command's (:mod:`dlam.experiments.reuse`); then, with ``compare``,
    ``python -m dlam.recipes.compare checkpoints=[...] names=[...] <compare> <compare_options>
@@ -33,7 +33,8 @@ key                    meaning
 =====================  =====================================================================
 ``output``             the experiment's folder (``runs/results/<name>`` by convention)
 ``env``                environment variables every command gets unless already set
-                       (``OMP_NUM_THREADS=1`` and ``PYTHONUNBUFFERED=1`` are always set)
+                       (``OMP_NUM_THREADS=<threads>``, ``dlam-experiment --threads``, default
+                       1, and ``PYTHONUNBUFFERED=1`` are always set)
 ``run_info``           the settings of ``run_info.json`` (``{name: value}``); ``{word}`` in a
                        value is replaced by one of :data:`RUN_INFO_WORDS`; absent: no file
 ``collect``            overrides of the collection recipe; absent: no collection

@@ -53,6 +53,7 @@ from dlam.eval.results_doc import (
     policy_tables,
     provenance_lines,
     render_benchmark,
+    threads_cell,
 )
 from dlam.experiments import Document, Experiment, load_document, load_experiments
 from dlam.training.checkpoint import CHECKPOINTS_DIR
@@ -105,15 +106,18 @@ def _content_digest(path: str, _written_ns: int) -> str:
 
 
 def _run_facts(run_dir: Path) -> dict[str, Any]:
-    """Steps, batch, wall time and the |μ| curve of one pretraining folder, and the digest of
-    the dataset it read (``data_sha256``, when its config names one that is still there: a
-    gather runs in the session that made the runs)."""
+    """Steps, batch, CPU threads (``threads``, when the config sets them), wall time and the |μ|
+    curve of one pretraining folder, and the digest of the dataset it read (``data_sha256``,
+    when its config names one that is still there: a gather runs in the session that made the
+    runs)."""
     facts: dict[str, Any] = {}
     config = run_dir / ".hydra" / "config.yaml"
     if config.is_file():
         cfg = OmegaConf.load(config)
         facts["steps"] = int(cfg.trainer.steps)
         facts["batch_size"] = int(cfg.trainer.batch_size)
+        if isinstance(threads := OmegaConf.select(cfg, "trainer.num_threads"), int):
+            facts["threads"] = threads
         data_path = OmegaConf.select(cfg, "data.path")
         if isinstance(data_path, str) and (digest := _dataset_digest(data_path)) is not None:
             facts["data_sha256"] = digest
@@ -138,6 +142,16 @@ class StoreMismatch(ValueError):
 def _provenance(info: dict[str, Any], evaluation_wall_s: float | None) -> dict[str, Any]:
     made = {key: info.get(key) for key in PROVENANCE_FIELDS}
     return {**made, "evaluation_wall_s": evaluation_wall_s}
+
+
+def _threads_of_runs(made: dict[str, Any], runs: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """``made`` with the runs' own thread counts where they record others than its ``threads``
+    (the session's last invocation): ``"1, 2"`` when an experiment was run in parts."""
+    recorded = {r["threads"] for r in runs if "threads" in r}
+    if not recorded or recorded == {made.get("threads")}:
+        return made
+    threads = recorded.pop() if len(recorded) == 1 else threads_cell(sorted(recorded))
+    return {**made, "threads": threads}
 
 
 def _compared_settings(info: dict[str, Any]) -> dict[str, Any]:
@@ -282,7 +296,7 @@ def gather_benchmark(source: Path, store: Path) -> int:
         payloads[seed_dir.name] = {
             "metrics": metrics,
             "runs": runs,
-            "made": _provenance(info, evaluation),
+            "made": _threads_of_runs(_provenance(info, evaluation), runs.values()),
         }
     kept, old_info = _kept_seeds(store, info, set(payloads))
     _check_same_pretraining_data(store, kept, payloads)
@@ -344,7 +358,7 @@ def gather_policies(source: Path, store: Path) -> int:
         facts.pop("loc_abs_mean")
         if (path.parent / "wall_s").is_file():
             facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())
-        seed["runs"][run_dir.name] = {**facts, "made": made}
+        seed["runs"][run_dir.name] = {**facts, "made": _threads_of_runs(made, [facts])}
     kept = _kept_policies(store, info, by_seed)
     order = str(info.get("settings", {}).get("policies", "")).split()
     every: dict[str, dict[str, Any]] = {}

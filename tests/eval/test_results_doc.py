@@ -231,6 +231,18 @@ def test_gather_and_render_round_trip(tmp_path) -> None:
     assert "wall time: 3.8 min in all (of which evaluation 0.5 min)" in doc
 
 
+def test_gather_records_a_runs_threads_from_its_config(tmp_path) -> None:
+    source = tmp_path / "runs" / "synthetic"
+    write_experiment_seed(source, 0)
+    config = source / "seed0" / "lam" / ".hydra" / "config.yaml"
+    config.write_text(config.read_text().replace("trainer:\n", "trainer:\n  num_threads: 2\n"))
+    gather_benchmark(source, tmp_path / "store")
+    seed = load_benchmark(tmp_path / "store").seeds[0]
+    assert seed.runs["lam"]["threads"] == 2
+    # the session's run_info named no threads (its last invocation's): the runs' count stands
+    assert seed.made["threads"] == 2
+
+
 def session_info(commit: str, seeds: str, *, steps: str = "100", precision: str = "fp32") -> dict:
     return {
         "commit": commit,
@@ -435,6 +447,26 @@ def test_policy_cost_rates() -> None:
     text = policy_tables({0: {"results": results, "runs": runs}}, collapsed={})
     # 300 · 32 samples in 120 s = 80 /s; 12 episodes in 1.5 min = 8.0 /min
     assert "| dlam | 300 | 32 | 2.0 | 80 | 1.5 | 8.0 |" in text
+    assert "threads" not in text  # no run records its threads: no column
+    runs["dlam"]["threads"] = 2
+    text = policy_tables({0: {"results": results, "runs": runs}}, collapsed={})
+    assert "| policy | steps | batch | training threads | training (min) |" in text
+    assert "| dlam | 300 | 32 | 2 | 2.0 | 80 | 1.5 | 8.0 |" in text
+
+
+def test_pretraining_cost_names_each_runs_threads_else_its_sessions() -> None:
+    from dlam.eval.results_doc import Benchmark, SeedRun, cost_table
+
+    run = {"steps": 100, "batch_size": 8, "wall_s": 200.0}
+    seeds = [
+        SeedRun(0, {"lam": {}}, {"lam": dict(run)}, {"threads": 1}),  # before runs recorded it
+        SeedRun(1, {"lam": {}}, {"lam": {**run, "wall_s": 100.0, "threads": 2}}, {"threads": 1}),
+    ]
+    table = cost_table(Benchmark("b", {}, seeds))
+    assert "| variant | steps | batch | threads | wall (min) | triplets/s |" in table
+    # 200 s and 100 s: 3.3 and 1.7 min, 4.0 and 8.0 triplets/s
+    assert "| lam | 100 | 8 | 1, 2 | 2.5 ± 1.2 | 6.0 ± 2.8 |" in table
+    assert "threads" not in cost_table(Benchmark("b", {}, seeds[:1]))
 
 
 def test_policy_tables_libero_suites() -> None:

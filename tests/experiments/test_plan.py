@@ -286,6 +286,21 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
     assert steps == expected
 
 
+def test_threads_reach_labels_and_trainings_but_not_evaluation_workers(tmp_path: Path) -> None:
+    spec = _experiment(tmp_path, POLICY, "pol").run
+    one, two = plan(spec, cpu_kind="unused"), plan(spec, cpu_kind="unused", threads=2)
+    assert [s.name for s in two] == [s.name for s in one]
+    for a, b in zip(one, two, strict=True):
+        if a.part in ("label", "train_policy"):
+            # the only difference: the thread option, in the same place
+            swapped = tuple(w.replace("num_threads=1", "num_threads=2") for w in a.args)
+            assert b.args == swapped and b.args != a.args
+        else:
+            assert b == a  # the evaluations' workers keep one thread each
+    with pytest.raises(ValueError, match="threads must be at least 1"):
+        plan(spec, cpu_kind="unused", threads=0)
+
+
 def test_a_run_in_place_is_required_and_compared_but_not_trained(tmp_path: Path) -> None:
     steps = plan(_experiment(tmp_path, PROBES, "probes").run, cpu_kind="unused")
     late = "runs/probes/seed0/late"

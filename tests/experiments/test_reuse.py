@@ -21,6 +21,16 @@ class TestDifferences:
     def test_identical_configs_match_whatever_the_output_dir(self) -> None:
         assert differences(_tree(), {**_tree(), "output_dir": "runs/old"}, DEFAULTS) == []
 
+    def test_the_thread_count_is_not_how_a_run_was_trained(self) -> None:
+        two, one = _tree(), _tree()
+        two["trainer"], one["trainer"] = (
+            {"num_threads": 2, "steps": 5},
+            {"num_threads": 1, "steps": 5},
+        )
+        assert differences(two, one, DEFAULTS) == []
+        one["trainer"]["steps"] = 6  # the other trainer keys still count
+        assert differences(two, one, DEFAULTS) == ["trainer.steps: wanted 5, the saved run has 6"]
+
     def test_a_changed_value_is_refused_and_named(self) -> None:
         assert differences(_tree(prior_coef=0.0), _tree(), DEFAULTS) == [
             "model.prior_coef: wanted 0.0, the saved run has 0.005"

@@ -137,8 +137,34 @@ def test_a_failing_run_side_by_side_keeps_the_others_and_stops_after_them(
 
 def test_jobs_must_be_positive(tiny) -> None:
     spec, steps, python, _ = tiny
-    with pytest.raises(ValueError, match="jobs must be at least 1"):
+    with pytest.raises(ValueError, match="jobs and threads must be at least 1, got 0 and 1"):
         execute(spec, steps, python=python, log=lambda line: None, jobs=0)
+    with pytest.raises(ValueError, match="jobs and threads must be at least 1, got 1 and 0"):
+        execute(spec, steps, python=python, log=lambda line: None, threads=0)
+
+
+def test_threads_reach_every_command_and_the_run_info(tiny) -> None:
+    spec, _, python, log = tiny
+    execute(spec, plan(spec, cpu_kind="unused", threads=2), python=python, threads=2, log=print)
+    recorded = calls(log)
+    assert {c["threads"] for c in recorded} == {"2"}
+    pretraining = [c["argv"] for c in recorded if c["argv"][1] == "dlam.recipes.pretrain"]
+    assert len(pretraining) == 2
+    assert all(a.count("trainer.num_threads=2") == 1 for a in pretraining)
+    assert not any("trainer.num_threads=1" in a for a in pretraining)
+    assert json.loads(Path("out/run_info.json").read_text())["threads"] == 2
+
+
+def test_the_command_line_refuses_more_threads_than_cores(tiny, monkeypatch, capsys) -> None:
+    from dlam.experiments.__main__ import main
+
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: {0, 1})
+    with pytest.raises(SystemExit):
+        main(["metaworld", "--jobs", "2", "--threads", "2", "--dry-run"])
+    assert "--jobs 2 times --threads 2 exceeds the 2 CPU cores" in capsys.readouterr().err
+    main(["synthetic", "--threads", "2", "--dry-run"])  # 1 x 2 fits
+    printed = capsys.readouterr().out
+    assert "trainer.num_threads=2" in printed and "trainer.num_threads=1" not in printed
 
 
 def test_environment_defaults_yield_to_the_callers(tiny) -> None:
