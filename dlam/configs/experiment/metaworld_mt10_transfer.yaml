@@ -17,7 +17,11 @@ description: >-
   other than 0 with --only collect pretrain compare, the gripperPOV printout being seed 0's), this
   experiment with --seeds s --jobs 2, then the results' gather, which keeps the seeds of earlier
   sessions only when their settings, precision and training data (the dataset's digest, recorded
-  by every policy) are those of the seeds gathered now. Made by `dlam-experiment metaworld_mt10_transfer`.
+  by every policy) are those of the seeds gathered now. On an AVX2 CPU a seed takes two sessions,
+  the second needing the run folders of the first: the encoders in one (--seeds s --only collect
+  lam alam --jobs 2, then --seeds s --only dlam compare --threads 2, about 2.2 hours), the
+  baseline's collection and this experiment in the next. Made by `dlam-experiment
+  metaworld_mt10_transfer`.
 source: metaworld_mt10_transfer
 encoder_benchmark: metaworld_mt10_encoders
 vars:
