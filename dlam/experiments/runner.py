@@ -3,7 +3,11 @@
 A :class:`~dlam.experiments.plan.Command` is skipped when its folder holds ``done``; otherwise its
 folder is created, the recipe runs (``python -m dlam.recipes.<recipe> overrides...``), and on
 success ``wall_s`` (whole seconds) and ``done`` are written. Pretraining and policy training pass
-``resume=true``, so a killed run continues from its last checkpoint when started again. A failing
+``resume=true``, so a killed run continues from its last checkpoint when started again; its
+``wall_s`` is then the sum of its launches (each launch that ends, by success, failure or an
+interrupted runner, adds its seconds to ``wall_s_parts``). A launch that the runner could not see
+end (the runner itself killed, the machine gone) leaves ``launched`` behind; the next launch then
+marks the run's wall time unknown (``wall_s_unknown``, and no ``wall_s`` is written). A failing
 command stops the experiment.
 
 With ``jobs`` > 1, consecutive commands of a recipe in :data:`SIDE_BY_SIDE` (independent runs:
@@ -30,12 +34,26 @@ from dlam.experiments.reuse import link_run
 from dlam.experiments.run_info import write_run_info
 from dlam.experiments.spec import RunSpec
 
-__all__ = ["SIDE_BY_SIDE", "StepFailed", "child_environment", "execute"]
+__all__ = [
+    "LAUNCHED",
+    "SIDE_BY_SIDE",
+    "WALL_PARTS",
+    "WALL_UNKNOWN",
+    "StepFailed",
+    "child_environment",
+    "execute",
+]
 
 #: The recipes whose consecutive commands may run side by side (``execute(..., jobs=N)``).
 SIDE_BY_SIDE = frozenset({"dlam.recipes.pretrain", "dlam.recipes.train_policy"})
 #: Where a command run side by side writes its stdout and stderr, inside its folder.
 OUTPUT_LOG = "output.log"
+#: In a command's folder: the seconds of its earlier launches that ended (see the module doc).
+WALL_PARTS = "wall_s_parts"
+#: In a command's folder while a launch runs: its start (epoch seconds).
+LAUNCHED = "launched"
+#: In a command's folder: a launch ended unseen, so the run's wall time is not known.
+WALL_UNKNOWN = "wall_s_unknown"
 
 
 class StepFailed(RuntimeError):
@@ -69,9 +87,35 @@ def _command(step: Command, python: str, log: Callable, *, where: str = "") -> l
     return command
 
 
+def _now() -> int:
+    return int(time.time())
+
+
+def _launch(step: Command) -> int:
+    """Record a launch of ``step`` in its folder; returns its start."""
+    directory = Path(step.directory)
+    if (directory / LAUNCHED).exists():  # the last launch ended unseen: its length is lost
+        (directory / WALL_UNKNOWN).touch()
+    start = _now()
+    (directory / LAUNCHED).write_text(f"{start}\n")
+    return start
+
+
+def _end_launch(step: Command, start: int) -> int:
+    """Add the launch begun at ``start`` to the folder's seconds; returns their sum."""
+    directory = Path(step.directory)
+    parts = directory / WALL_PARTS
+    total = (int(parts.read_text()) if parts.is_file() else 0) + _now() - start
+    parts.write_text(f"{total}\n")
+    (directory / LAUNCHED).unlink(missing_ok=True)
+    return total
+
+
 def _mark_done(step: Command, start: int) -> None:
     directory = Path(step.directory)
-    (directory / "wall_s").write_text(f"{int(time.time()) - start}\n")
+    total = _end_launch(step, start)
+    if not (directory / WALL_UNKNOWN).exists():
+        (directory / "wall_s").write_text(f"{total}\n")
     (directory / "done").touch()
 
 
@@ -83,9 +127,14 @@ def _run_timed(step: Command, python: str, env: Mapping[str, str], log: Callable
     if _finished(step, log):
         return
     command = _command(step, python, log)
-    start = int(time.time())
-    returncode = subprocess.run(command, env=env, check=False).returncode
+    start = _launch(step)
+    try:
+        returncode = subprocess.run(command, env=env, check=False).returncode
+    except BaseException:  # interrupted: the launch ends here
+        _end_launch(step, start)
+        raise
     if returncode != 0:
+        _end_launch(step, start)
         raise StepFailed(_failure(step, command, returncode))
     _mark_done(step, start)
 
@@ -104,8 +153,9 @@ def _run_side_by_side(
                 output = Path(step.directory) / OUTPUT_LOG
                 command = _command(step, python, log, where=f" (output: {output})")
                 out = open(output, "a")  # noqa: SIM115 - closed when the process ends
+                start = _launch(step)
                 process = subprocess.Popen(command, env=env, stdout=out, stderr=subprocess.STDOUT)
-                running.append((process, step, command, int(time.time()), out))
+                running.append((process, step, command, start, out))
             time.sleep(0.2)
             for entry in [entry for entry in running if entry[0].poll() is not None]:
                 process, step, command, start, out = entry
@@ -115,12 +165,14 @@ def _run_side_by_side(
                     _mark_done(step, start)
                     log(f"[dlam-experiment] {step.name}: finished")
                 else:
+                    _end_launch(step, start)
                     failures.append(_failure(step, command, process.returncode))
                     log(f"[dlam-experiment] {failures[-1]}; no further run of the group starts")
     finally:
-        for process, *_, out in running:  # interrupted: the runs resume from their checkpoints
+        for process, step, _, start, out in running:  # interrupted: they resume when rerun
             process.terminate()
             process.wait()
+            _end_launch(step, start)
             out.close()
     if failures:
         raise StepFailed("; ".join(failures))

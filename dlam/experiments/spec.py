@@ -14,7 +14,8 @@ The steps, in the order they run:
 3. per seed of ``seeds``, per run of ``variants`` (a run per variant, named by it) or ``runs``:
    ``python -m dlam.recipes.pretrain model=<variant> <pretrain> trainer.seed=<seed>
    trainer.num_threads=<threads> trainer.checkpoint_every=250 trainer.log_every=50
-   trainer.progress=false <run_overrides> <the run's overrides> output_dir=<output>/seed<seed>/<run> resume=true``, or,
+   trainer.progress=false <run_overrides> <the run's overrides>
+   output_dir=<output>/seed<seed>/<run> resume=true``, or,
    when ``links`` holds ``seed<seed>/<run>``, a link to that finished run once its saved config is
    checked to equal that command's (:mod:`dlam.experiments.reuse`); then, with ``compare``,
    ``python -m dlam.recipes.compare checkpoints=[...] names=[...] <compare> <compare_options>

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -133,6 +134,67 @@ def test_a_failing_run_side_by_side_keeps_the_others_and_stops_after_them(
     assert not (Path("out/seed0/lam") / "done").exists()
     assert (Path("out/seed0/dlam") / "done").is_file()  # started beside lam: it ran to its end
     assert not Path("out/seed0/alam").exists() and not Path("out/seed0/compare").exists()
+
+
+def _clock(monkeypatch, *times: int) -> None:
+    """The runner's clock reads ``times`` in turn."""
+    ticks = iter(times)
+    monkeypatch.setattr("dlam.experiments.runner._now", lambda: next(ticks))
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_resumed_runs_wall_time_sums_its_launches(tiny, monkeypatch, jobs) -> None:
+    spec, steps, python, _ = tiny
+    pretraining = [s for s in steps if getattr(s, "part", None) == "pretrain"]
+    monkeypatch.setenv("FAKE_FAIL", "model=dlam")
+    # collect 0 -> 5; one job: lam 10 -> 20, dlam 21 -> 40 (fails); two: lam and dlam launched
+    # at 10 and 11, ending at 20 and 40 in the order the runner sees them end
+    _clock(monkeypatch, 0, 5, *((10, 11, 20, 40) if jobs == 2 else (10, 20, 21, 40)))
+    with pytest.raises(StepFailed):
+        execute(spec, steps, python=python, log=lambda line: None, jobs=jobs)
+    dlam, lam = Path("out/seed0/dlam"), Path("out/seed0/lam")
+    lam_s, failed_s = int((lam / "wall_s").read_text()), int((dlam / "wall_s_parts").read_text())
+    if jobs == 1:
+        assert (lam_s, failed_s) == (10, 19)
+    else:
+        assert {10 + lam_s, 11 + failed_s} == {20, 40}
+    assert not (dlam / "launched").exists() and not (dlam / "wall_s").exists()
+    monkeypatch.delenv("FAKE_FAIL")
+    _clock(monkeypatch, 100, 130, 200, 203)  # dlam resumed 100 -> 130, compare 200 -> 203
+    execute(spec, pretraining + steps[-1:], python=python, log=lambda line: None)
+    assert int((dlam / "wall_s").read_text()) == failed_s + 30
+    assert int((lam / "wall_s").read_text()) == lam_s  # done: not run again
+
+
+def test_an_interrupted_launch_still_counts(tiny, monkeypatch) -> None:
+    spec, steps, python, _ = tiny
+
+    run = subprocess.run
+
+    def interrupted(command, *args, **kwargs):
+        if command[0] == python:  # the recipe, not run_info's git calls
+            raise KeyboardInterrupt
+        return run(command, *args, **kwargs)
+
+    monkeypatch.setattr("dlam.experiments.runner.subprocess.run", interrupted)
+    _clock(monkeypatch, 3, 10)
+    with pytest.raises(KeyboardInterrupt):
+        execute(spec, steps, python=python, log=lambda line: None)
+    collect = Path("out/collect")
+    assert (collect / "wall_s_parts").read_text() == "7\n"
+    assert not (collect / "launched").exists() and not (collect / "done").exists()
+
+
+def test_a_launch_that_ended_unseen_leaves_the_wall_time_unknown(tiny, monkeypatch) -> None:
+    spec, steps, python, _ = tiny
+    dlam = Path("out/seed0/dlam")
+    dlam.mkdir(parents=True)
+    (dlam / "launched").write_text("7\n")  # a runner killed while dlam ran
+    _clock(monkeypatch, *range(0, 80, 10))
+    execute(spec, steps, python=python, log=lambda line: None)
+    assert (dlam / "done").is_file() and (dlam / "wall_s_unknown").is_file()
+    assert not (dlam / "wall_s").exists()
+    assert Path("out/seed0/lam/wall_s").read_text() == "10\n"
 
 
 def test_jobs_must_be_positive(tiny) -> None:
