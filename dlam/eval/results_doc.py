@@ -559,10 +559,21 @@ def threads_cell(counts: Sequence[Any]) -> str:
     return ", ".join(str(c) for c in known) if known else "n/a"
 
 
+def _by_count_cell(
+    by_count: Mapping[Any, Sequence[dict[str, Any]]], get: Callable[[dict[str, Any]], float]
+) -> str:
+    """:func:`seed_cell` of ``get`` over runs grouped by thread count: ``"3.3 at 1; 1.7 at 2"``
+    where there are several counts."""
+    parts = {count: seed_cell([get(r) for r in runs], 1) for count, runs in by_count.items()}
+    if len(parts) == 1:
+        return next(iter(parts.values()))
+    return "; ".join(f"{text} at {count}" for count, text in parts.items())
+
+
 def cost_table(bench: Benchmark) -> str:
     """Training wall time and throughput per variant (whole process: start-up and checkpoints);
     with a ``threads`` column where a run records its thread count (a seed's other runs then
-    count their session's, from its provenance)."""
+    count their session's, from its provenance), runs at different counts apart in each cell."""
     with_threads = any("threads" in r for s in bench.seeds for r in s.runs.values())
     header = ["variant", "steps", "batch", *(["threads"] if with_threads else [])]
     rows = []
@@ -571,16 +582,19 @@ def cost_table(bench: Benchmark) -> str:
         if not seeds:
             continue
         runs = [s.runs[v] for s in seeds]
-        rate = [r["steps"] * r["batch_size"] / r["wall_s"] for r in runs]
         threads = [s.runs[v].get("threads", s.made.get("threads")) for s in seeds]
+        # runs at different thread counts are not averaged together: one cell part per count
+        by_count: dict[Any, list[dict[str, Any]]] = {}
+        for run, count in zip(runs, threads, strict=True):
+            by_count.setdefault(count, []).append(run)
         rows.append(
             [
                 v,
                 str(runs[0]["steps"]),
                 str(runs[0]["batch_size"]),
                 *([threads_cell(threads)] if with_threads else []),
-                seed_cell([r["wall_s"] / 60 for r in runs], 1),
-                seed_cell(rate, 1),
+                _by_count_cell(by_count, lambda r: r["wall_s"] / 60),
+                _by_count_cell(by_count, lambda r: r["steps"] * r["batch_size"] / r["wall_s"]),
             ]
         )
     return markdown_table([*header, "wall (min)", "triplets/s"], rows)

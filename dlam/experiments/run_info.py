@@ -65,8 +65,18 @@ def collect_run_info(
 def write_run_info(
     path: str | Path, settings: Mapping[str, str], env: Mapping[str, str] | None = None
 ) -> Path:
-    """Write :func:`collect_run_info` to ``path`` (its folder created); returns ``path``."""
+    """Write :func:`collect_run_info` to ``path`` (its folder created); returns ``path``.
+
+    An experiment continued in parts (``--only``, a rerun after a crash) keeps the ``started``
+    of the file already there when its settings are the same; the other fields are this
+    invocation's.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(collect_run_info(settings, env), indent=2))
+    info = collect_run_info(settings, env)
+    if path.is_file():
+        earlier = json.loads(path.read_text())
+        if earlier.get("settings") == info["settings"] and earlier.get("started"):
+            info["started"] = earlier["started"]
+    path.write_text(json.dumps(info, indent=2))
     return path

@@ -464,8 +464,13 @@ def test_pretraining_cost_names_each_runs_threads_else_its_sessions() -> None:
     ]
     table = cost_table(Benchmark("b", {}, seeds))
     assert "| variant | steps | batch | threads | wall (min) | triplets/s |" in table
-    # 200 s and 100 s: 3.3 and 1.7 min, 4.0 and 8.0 triplets/s
-    assert "| lam | 100 | 8 | 1, 2 | 2.5 ± 1.2 | 6.0 ± 2.8 |" in table
+    # 200 s at one thread and 100 s at two: 3.3 and 1.7 min, 4.0 and 8.0 triplets/s, not averaged
+    assert "| lam | 100 | 8 | 1, 2 | 3.3 at 1; 1.7 at 2 | 4.0 at 1; 8.0 at 2 |" in table
+    seeds.append(SeedRun(2, {"lam": {}}, {"lam": {**run, "wall_s": 400.0}}, {"threads": 1}))
+    # seeds 0 and 2 at one thread: 200 s and 400 s, 5.0 ± 2.4 min, 3.0 ± 1.4 triplets/s
+    assert "| lam | 100 | 8 | 1, 2 | 5.0 ± 2.4 at 1; 1.7 at 2 | 3.0 ± 1.4 at 1; 8.0 at 2 |" in (
+        cost_table(Benchmark("b", {}, seeds))
+    )
     assert "threads" not in cost_table(Benchmark("b", {}, seeds[:1]))
 
 

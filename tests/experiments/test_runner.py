@@ -217,6 +217,19 @@ def test_threads_reach_every_command_and_the_run_info(tiny) -> None:
     assert json.loads(Path("out/run_info.json").read_text())["threads"] == 2
 
 
+def test_an_experiment_continued_in_parts_keeps_its_start(tiny) -> None:
+    spec, steps, python, _ = tiny
+    info = Path("out/run_info.json")
+    info.parent.mkdir()
+    info.write_text(json.dumps({"started": "then", "settings": {"steps": "3", "variants": "x"}}))
+    execute(spec, steps[:1], python=python, log=lambda line: None)
+    now = json.loads(info.read_text())["started"]
+    assert now != "then"  # other settings: another experiment's start is not kept
+    info.write_text(json.dumps({**json.loads(info.read_text()), "started": "then"}))
+    execute(spec, steps[:1], python=python, log=lambda line: None)
+    assert json.loads(info.read_text())["started"] == "then"
+
+
 def test_the_command_line_refuses_more_threads_than_cores(tiny, monkeypatch, capsys) -> None:
     from dlam.experiments.__main__ import main
 

@@ -13,9 +13,10 @@ description: >-
   so a dimension's log-variance gets the KL's gradient once its own share is passed). The
   placement is the knob with a mechanism: under the paper's floor the KL passes no gradient, and
   the decoder reads only the means, so nothing else asks σ to vary. Sized to run one seed inside
-  one session on 2 cores (three runs of about 70 minutes at one thread, two side by side); seed 1
-  is its second seed. Made by `dlam-experiment metaworld_uncertainty_study` (`--seeds 0`, then
-  `--seeds 0 1`).
+  one session on 2 cores (three runs of 70 to 80 minutes at one thread, two side by side); seed 1
+  is its second seed, made in another session. Made by `dlam-experiment
+  metaworld_uncertainty_study` (seed 0: `--seeds 0 --jobs 2`; seed 1: `--seeds 1 --jobs 2`, its
+  third run given both cores, `--seeds 1 --only per_dim compare --threads 2`).
 comparison: false
 vars:
   output: "runs/results/metaworld_uncertainty_study"
