@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 
 from dlam.experiments.catalog import load_experiment
@@ -92,7 +93,16 @@ def main(argv: list[str] | None = None) -> None:
         for step in steps:
             print(f"[{step.name}] {step.describe()}")
         return
+    # ``kill`` (SIGTERM) or SIGINT, even when started in the background where the shell ignores
+    # SIGINT, stops the runs through the runner's cleanup: they are terminated and their
+    # launches' seconds recorded (a resumed run's wall time then sums them)
+    signal.signal(signal.SIGTERM, _exit_on_signal)
+    signal.signal(signal.SIGINT, _exit_on_signal)
     execute(experiment.run, steps, python=args.python, jobs=args.jobs, threads=args.threads)
+
+
+def _exit_on_signal(signum: int, frame: object) -> None:
+    sys.exit(128 + signum)
 
 
 if __name__ == "__main__":

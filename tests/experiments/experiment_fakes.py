@@ -23,9 +23,10 @@ run:
 FAKE = '''#!{python}
 """Records argv (and the thread setting) to $FAKE_LOG; ``--cfg job`` prints the overrides as a
 config tree (value overrides nested by their dots, group choices under ``groups``); exits 3 when
-$FAKE_FAIL is one of the arguments. With $FAKE_MEET set, a pretraining call marks its start in
-that folder and waits (at most $FAKE_MEET_TIMEOUT s, then exits 4) until two calls have started:
-it succeeds only when run side by side with another."""
+$FAKE_FAIL is one of the arguments; with $FAKE_SLEEP set, writes its pid to that file and sleeps
+a minute. With $FAKE_MEET set, a pretraining call marks its start in that folder and waits (at
+most $FAKE_MEET_TIMEOUT s, then exits 4) until two calls have started: it succeeds only when run
+side by side with another."""
 import json, os, sys, time
 
 args = sys.argv[1:]
@@ -46,6 +47,10 @@ if args[-2:] == ["--cfg", "job"]:
     print(json.dumps(tree))
 elif os.environ.get("FAKE_FAIL") in args:
     sys.exit(3)
+elif os.environ.get("FAKE_SLEEP"):
+    with open(os.environ["FAKE_SLEEP"], "w") as pid:
+        pid.write(str(os.getpid()))
+    time.sleep(60)
 elif os.environ.get("FAKE_MEET") and "dlam.recipes.pretrain" in args:
     meet = os.environ["FAKE_MEET"]
     open(os.path.join(meet, str(os.getpid())), "w").close()

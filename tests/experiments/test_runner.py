@@ -230,6 +230,34 @@ def test_an_experiment_continued_in_parts_keeps_its_start(tiny) -> None:
     assert json.loads(info.read_text())["started"] == "then"
 
 
+def test_a_killed_runner_stops_its_run_and_records_the_launch(tmp_path, monkeypatch) -> None:
+    import os
+    import sys
+    import time
+
+    python, _ = fake_python(tmp_path)
+    monkeypatch.setenv("FAKE_LOG", str(tmp_path / "calls.jsonl"))
+    monkeypatch.setenv("FAKE_SLEEP", str(tmp_path / "pid"))
+    monkeypatch.chdir(tmp_path)
+    runner = subprocess.Popen(
+        [sys.executable, "-m", "dlam.experiments", "metaworld_uncertainty_study"]
+        + ["--only", "collect", "--python", python],
+        stdout=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "pid").is_file() or not (tmp_path / "pid").read_text():
+        assert time.monotonic() < deadline and runner.poll() is None
+        time.sleep(0.1)
+    runner.terminate()  # SIGTERM, as kill sends
+    assert runner.wait(timeout=30) == 128 + 15
+    collect = Path("runs/results/metaworld_uncertainty_study/collect")
+    assert (collect / "wall_s_parts").is_file() and not (collect / "launched").exists()
+    assert not (collect / "done").exists()
+    recipe = int((tmp_path / "pid").read_text())
+    with pytest.raises(ProcessLookupError):  # the recipe was stopped with the runner
+        os.kill(recipe, 0)
+
+
 def test_the_command_line_refuses_more_threads_than_cores(tiny, monkeypatch, capsys) -> None:
     from dlam.experiments.__main__ import main
 
