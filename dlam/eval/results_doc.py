@@ -567,7 +567,7 @@ def _by_count_cell(
     parts = {count: seed_cell([get(r) for r in runs], 1) for count, runs in by_count.items()}
     if len(parts) == 1:
         return next(iter(parts.values()))
-    return "; ".join(f"{text} at {count}" for count, text in parts.items())
+    return "; ".join(f"{text} at {threads_cell([count])}" for count, text in parts.items())
 
 
 def cost_table(bench: Benchmark) -> str:

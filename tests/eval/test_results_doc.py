@@ -472,6 +472,10 @@ def test_pretraining_cost_names_each_runs_threads_else_its_sessions() -> None:
         cost_table(Benchmark("b", {}, seeds))
     )
     assert "threads" not in cost_table(Benchmark("b", {}, seeds[:1]))
+    # a seed of an older store knows no thread count: its part reads n/a (200 s, 3.3 min; seed 2
+    # alone at one thread, 400 s, 6.7 min)
+    seeds[0] = SeedRun(0, {"lam": {}}, {"lam": dict(run)}, {})
+    assert "| 3.3 at n/a; 1.7 at 2; 6.7 at 1 |" in cost_table(Benchmark("b", {}, seeds))
 
 
 def test_policy_tables_libero_suites() -> None:
