@@ -164,6 +164,23 @@ class TestCollectLibero:
         fixed_frame, sampled_frame = (d.frames(CAMERAS[0])[0].float() for d in (dataset, sampled))
         assert (fixed_frame - sampled_frame).abs().mean() > 1.0  # the objects stand elsewhere
 
+    def test_held_action_noise(self, collected, tmp_path):
+        """The first noisy action is the clean expert's first action (same state) plus the
+        first draw of the episode's seed, on the position dimensions only, then clipped; the
+        levels are recorded (the holding is tested in tests/envs/test_expert_noise.py)."""
+        dataset, _ = collected
+        std = [0.1, 0.1, 0.1, 0.0, 0.0, 0.0, 0.0]
+        noisy = load_dataset(
+            _collect(tmp_path / "noisy", action_noise_std=std, action_noise_hold_steps=4)
+        )
+        info = noisy.metadata["info"]
+        assert info["action_noise_std"] == std and info["action_noise_hold_steps"] == 4
+        generator = torch.Generator().manual_seed(episode_seed(SEED, TASK, 0))
+        draw = torch.randn((7,), generator=generator)
+        clean, actions = dataset.episode(0)[ACTION_KEY], noisy.episode(0)[ACTION_KEY]
+        expected = (clean[0] + torch.tensor(std) * draw).clamp(-1.0, 1.0)
+        torch.testing.assert_close(actions[0], expected, rtol=0, atol=0)
+
     def test_finished_dataset_is_left_alone(self, collected):
         dataset, _ = collected
         expert = _RecordingExpert()
@@ -195,6 +212,9 @@ class TestLiberoConfigAndErrors:
             ({"task_ids": [1, 1]}, "distinct"),
             ({"preset": "nope"}, "valid presets"),
             ({"init_states": "random"}, "'fixed' or 'sampled'"),
+            ({"action_noise_std": -0.1}, "non-negative"),
+            ({"action_noise_std": [0.1, 0.1]}, "LIBERO actions have 7"),
+            ({"action_noise_hold_steps": 0}, "at least 1"),
         ],
     )
     def test_bad_arguments(self, tmp_path, kwargs, match):

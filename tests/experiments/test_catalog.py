@@ -268,6 +268,71 @@ class TestTransferComparison:
         assert "data.cameras=[corner2,gripperPOV]" in collect
 
 
+class TestLiberoObjectTransfer:
+    """The LIBERO-Object comparison is valid only if its encoders see the policies' views as the
+    policies see them (same cameras, resolution and render preset) and the policies differ in
+    nothing but their targets; its evaluation renders as the demonstrations did."""
+
+    BY_NAME = {e.name: e for e in EXPERIMENTS}
+
+    @staticmethod
+    def _settings(overrides) -> dict[str, str]:
+        return dict(o.partition("=")[::2] for o in overrides)
+
+    def test_encoders_are_the_candidate_protocol_on_noisy_video_rendered_as_the_demos(
+        self,
+    ) -> None:
+        from dlam.configs.presets import load_preset
+
+        encoders = self.BY_NAME["libero_object_encoders"]
+        transfer = self.BY_NAME["libero_object_transfer"]
+        assert transfer.encoder_benchmark == encoders.name
+        assert transfer.run.pretrained == encoders.run.output
+        assert transfer.run.encoder_seed is None and encoders.run.seeds == transfer.run.seeds
+        assert set(encoders.run.variants) == set(transfer.run.policies) - {"action_only"}
+        recipes = load_preset("metaworld_wrist").recipes
+        pretrain = self._settings(encoders.run.pretrain)
+        assert {**pretrain, "data": "", "data.path": ""} == {
+            **self._settings(recipes["pretrain"]),
+            "data": "",
+            "data.path": "",
+        }
+        assert pretrain["data"] == "libero"
+        video = self._settings(encoders.run.collect)
+        demos = self._settings(transfer.run.collect)
+        rendering = ("data", "data.suite", "data.env_preset", "data.render_size", "data.cameras")
+        assert {k: video[k] for k in (*rendering, "data.resolution")} == {
+            k: demos[k] for k in (*rendering, "data.resolution")
+        }
+        assert demos["data.env_preset"] == "openpi"
+        assert demos["data.cameras"] == "[agentview,robot0_eye_in_hand]"
+        # noisy video for the encoders (held, position only), clean demonstrations
+        assert video["data.action_noise_std"] == "[0.1,0.1,0.1,0,0,0,0]"
+        assert video["data.action_noise_hold_steps"] == "10"
+        assert not any(k.startswith("data.action_noise") for k in demos)
+        assert video["data.seed"] != demos.get("data.seed", "10")
+
+    def test_policies_train_as_the_mt10_comparison_and_evaluate_with_openpi(self) -> None:
+        mt10 = self.BY_NAME["metaworld_mt10_transfer"].run
+        run = self.BY_NAME["libero_object_transfer"].run
+        assert run.policies == mt10.policies == ("action_only", "lam", "alam", "dlam")
+        assert run.seeds == (0, 1, 2) and dict(run.policy_links) == {}
+        data = self._settings(run.collect)["data.path"]
+        assert run.policy_data == data
+        assert self._settings(run.policy_train) == {
+            **self._settings(mt10.policy_train),
+            "data_path": data,
+        }
+        evaluate = self._settings(run.policy_evaluate)
+        assert evaluate == {
+            "benchmark": "libero",
+            "protocol": "openpi",
+            "suites": "[libero_object]",
+            "trials": "reduced",
+        }
+        assert self._settings(run.collect)["data.init_states"] == "sampled"
+
+
 class TestHeldOutTestSplit:
     """The test split is valid only if no training or validation episode is in it (tasks and
     seeds) and everything else is what the validation windows measure."""

@@ -632,3 +632,24 @@ def test_cli_dry_run_counts_of_the_transfer_experiments(capsys) -> None:
     ]
     assert "checkpoint=runs/results/metaworld_mt10_encoders/seed1/lam" in lines[1]
     assert not any(" link " in line or "] reuse " in line for line in lines)
+
+
+def test_cli_dry_run_counts_of_the_libero_transfer_experiments(capsys) -> None:
+    main(["libero_object_encoders", "--dry-run", "--seeds", "2"])
+    names = [line.split("]")[0][1:] for line in capsys.readouterr().out.splitlines()]
+    # the wrist-camera printout (seed 0's checkpoints) is a step whatever the seeds: a seed
+    # other than 0 runs with --only collect pretrain compare, as the MT10 encoders
+    per_seed = [f"seed2/{r}" for r in ("lam", "alam", "dlam", "compare")]
+    assert names == ["run_info", "collect", *per_seed, "compare_robot0_eye_in_hand"]
+    main(["libero_object_transfer", "--dry-run", "--seeds", "1"])
+    lines = capsys.readouterr().out.splitlines()
+    policies = ("action_only", "lam", "alam", "dlam")
+    assert [line.split("]")[0][1:] for line in lines] == [
+        "run_info",
+        "collect",
+        *[f"labels/seed1/{p}" for p in policies[1:]],
+        *[f"seed1/{p}/train" for p in policies],
+        *[f"seed1/{p}/eval" for p in policies],
+    ]
+    assert "checkpoint=runs/results/libero_object_encoders/seed1/dlam" in lines[4]
+    assert "benchmark=libero protocol=openpi" in lines[-1]

@@ -14,6 +14,9 @@ env_preset: default       # dlam.envs.LIBERO_PRESETS: render switches, wait, ste
                           # the openpi evaluation's shadows and reflections); recorded in metadata
 preset: null              # former name of env_preset (data.preset=openpi still works)
 init_states: fixed        # fixed | sampled
+action_noise_std: 0.0     # Gaussian noise on the expert's actions: one std, or 7 (position (5 cm
+                          # per unit), rotation, gripper), e.g. [0.1,0.1,0.1,0,0,0,0]
+action_noise_hold_steps: 1   # steps each noise draw is held (1: white noise)
 max_episode_steps: null   # null: the preset's limit for the suite (default: object 280, spatial 220)
 cameras: [agentview, robot0_eye_in_hand]
 resolution: 64

@@ -35,10 +35,12 @@ order:
   - metaworld_wrist_mt45_test
   - metaworld_uncertainty_study
   - metaworld_mt10_encoders
+  - libero_object_encoders
   - policy
   - policy_mt50
   - libero_policy_eval
   - metaworld_mt10_policy
   - metaworld_mt10_transfer
+  - libero_object_transfer
   - bench
   - experts

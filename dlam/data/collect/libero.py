@@ -11,6 +11,7 @@ from dlam.data.collect.base import COLLECTION_SOURCES, CollectOptions
 from dlam.data.collect.expert_rollouts import ExpertSource, collect_expert_rollouts
 
 __all__ = [
+    "LIBERO_ACTION_DIM",
     "LIBERO_DEFAULTS",
     "LIBERO_EXPERT_SUITES",
     "LIBERO_FPS",
@@ -20,6 +21,8 @@ __all__ = [
 
 #: Frame rate of LIBERO rollouts: one frame per control step (LIBERO controls at 20 Hz).
 LIBERO_FPS = 20.0
+#: Action size of LIBERO's OSC_POSE controller: delta position, delta rotation, gripper.
+LIBERO_ACTION_DIM = 7
 #: The LIBERO suites with a scripted expert (:class:`dlam.envs.LiberoPickPlaceExpert`).
 LIBERO_EXPERT_SUITES: tuple[str, ...] = ("libero_object", "libero_spatial")
 #: The defaults of the shared options: agentview and the wrist camera, 20 Hz; the step limit
@@ -50,6 +53,8 @@ def collect_libero(
     env_preset: str = "default",
     preset: str | None = None,
     init_states: str = "fixed",
+    action_noise_std: float | Sequence[float] = 0.0,
+    action_noise_hold_steps: int = 1,
     make_env: Callable[..., Any] | None = None,
     make_expert: Callable[[Any], Any] | None = None,
     **options: Any,
@@ -97,6 +102,14 @@ def collect_libero(
         init_states (str, optional): ``"fixed"`` (episode ``e`` from init state
             ``e % num_init_states``) or ``"sampled"`` (a fresh seeded placement per episode).
             Defaults to ``"fixed"``.
+        action_noise_std (float or sequence of float, optional): Gaussian noise added to the
+            expert's actions before they are clipped to ``[-1, 1]``, one standard deviation or
+            one per action dimension (7: OSC delta position (5 cm per unit), rotation,
+            gripper), drawn from a generator seeded with the episode's seed
+            (:class:`~dlam.envs.experts.noise.HeldGaussianNoise`). The expert reads the state
+            at every step, so it corrects the drift. Defaults to ``0.0``.
+        action_noise_hold_steps (int, optional): steps each noise draw is held for (1: white
+            noise). Defaults to ``1``.
         make_env (callable, optional): env factory with the signature of
             ``dlam.envs.make_libero_env`` (default: that one); it gets ``privileged=True``.
         make_expert (callable, optional): ``make_expert(env) -> policy`` (default:
@@ -112,8 +125,9 @@ def collect_libero(
 
     Raises:
         ValueError: on an unknown suite, preset or ``init_states``, ``preset`` and
-            ``env_preset`` both given and different, a suite without an expert,
-            or a task id outside the suite (the messages list the valid values).
+            ``env_preset`` both given and different, a suite without an expert, a task id
+            outside the suite (the messages list the valid values), a negative noise level, a
+            noise hold below 1 step or a list of noise levels not of length 7.
         ImportError: without the ``libero`` extra, with the install command (raised before
             anything is written). LiberoSetupError: if its set-up step has not been run.
     """
@@ -154,6 +168,14 @@ def collect_libero(
         raise ValueError(
             f"Unknown LIBERO preset {preset!r}; valid presets: {list(LIBERO_PRESETS)}."
         )
+    from dlam.envs.experts.noise import HeldGaussianNoise, NoisyExpert
+
+    checked = HeldGaussianNoise(action_noise_std, hold_steps=action_noise_hold_steps)
+    if checked.std.ndim == 1 and checked.std.numel() != LIBERO_ACTION_DIM:
+        raise ValueError(
+            f"action_noise_std has {checked.std.numel()} values; LIBERO actions have "
+            f"{LIBERO_ACTION_DIM} (OSC delta position [3], rotation [3], gripper [1])."
+        )
     from dlam.envs.libero import describe_libero_render
 
     describe = None if make_env is not None else partial(describe_libero_render, preset=preset)
@@ -182,7 +204,11 @@ def collect_libero(
         return env
 
     def expert_for(task: str, env: Any, rollout_seed: int) -> Any:
-        return make_expert(env)
+        expert = make_expert(env)
+        noise = HeldGaussianNoise(
+            action_noise_std, hold_steps=action_noise_hold_steps, seed=rollout_seed
+        )
+        return NoisyExpert(expert, noise) if noise.active else expert
 
     return collect_expert_rollouts(
         opts.path,
@@ -198,5 +224,7 @@ def collect_libero(
                 "episode % num_init_states" if init_states == "fixed" else "sampled (seeded)"
             ),
             "instructions": {name: languages[t] for name, t in task_of.items()},
+            "action_noise_std": action_noise_std,
+            "action_noise_hold_steps": action_noise_hold_steps,
         },
     )

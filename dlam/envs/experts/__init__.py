@@ -1,5 +1,6 @@
 """Scripted experts: MetaWorld's own policies, waypoint experts for robosuite Lift, Stack and
-PickPlaceCan and for LIBERO's pick-and-place tasks.
+PickPlaceCan and for LIBERO's pick-and-place tasks; held Gaussian action noise for any of them
+(:mod:`dlam.envs.experts.noise`).
 
 The robosuite and LIBERO experts share their approach and grasp gains
 (:class:`WaypointGains`, :mod:`dlam.envs.experts.waypoint`). Their success is measured by
@@ -16,6 +17,7 @@ from dlam.envs.experts.libero_scene import (
     pick_place_scene,
 )
 from dlam.envs.experts.metaworld import MetaWorldExpertPolicy
+from dlam.envs.experts.noise import HeldGaussianNoise, NoisyExpert
 from dlam.envs.experts.robosuite import (
     LiftExpertPolicy,
     LiftGains,
@@ -37,11 +39,13 @@ from dlam.envs.experts.waypoint import (
 
 __all__ = [
     "PICK_PLACE_PHASES",
+    "HeldGaussianNoise",
     "LiberoPickPlaceExpert",
     "LiberoPickPlaceGains",
     "LiftExpertPolicy",
     "LiftGains",
     "MetaWorldExpertPolicy",
+    "NoisyExpert",
     "PickPlaceCanExpertPolicy",
     "PickPlaceCanGains",
     "PickPlaceGoal",

@@ -11,6 +11,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from tensordict.utils import NestedKey
 
+from dlam.envs.experts.noise import HeldGaussianNoise
 from dlam.envs.metaworld import FULL_STATE_KEY
 from dlam.envs.metaworld_tasks import TASK_SUFFIX, canonical_task
 from dlam.keys import ACTION_KEY
@@ -22,11 +23,9 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
     """The scripted MetaWorld expert of one task, reading and writing tensordicts.
 
     Usable as ``env.rollout(policy=...)`` and in TorchRL collectors. The expert is
-    deterministic; optional Gaussian noise (own seeded generator, so runs repeat) is added
-    before the action is clipped to ``[-1, 1]``. Each noise draw can be held for several steps:
-    white noise averages out over a frame gap of k steps (its sum grows like √k, the expert's
-    motion like k), held noise moves the arm off the expert's path in a direction the current
-    frame does not reveal.
+    deterministic; optional Gaussian noise (:class:`~dlam.envs.experts.noise.HeldGaussianNoise`:
+    own seeded generator, so runs repeat; each draw can be held for several steps) is added
+    before the action is clipped to ``[-1, 1]``.
 
     Keys (any batch shape ``*B``)::
 
@@ -67,35 +66,17 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
     ) -> None:
         super().__init__()
         self.task = canonical_task(task)
-        if noise_std < 0:
-            raise ValueError(f"noise_std must be non-negative, got {noise_std}.")
-        if noise_hold_steps < 1:
-            raise ValueError(f"noise_hold_steps must be at least 1, got {noise_hold_steps}.")
+        self._noise = HeldGaussianNoise(noise_std, hold_steps=noise_hold_steps, seed=seed)
         self.noise_std = float(noise_std)
-        self.noise_hold_steps = int(noise_hold_steps)
-        self._noise: torch.Tensor | None = None
-        self._noise_age = 0
-        self.seed = int(seed)
+        self.noise_hold_steps = self._noise.hold_steps
+        self.seed = self._noise.seed
         self.in_keys = [in_key]
         self.out_keys = [out_key]
         self._expert = ENV_POLICY_MAP[self.task + TASK_SUFFIX]()
-        self._generator = torch.Generator().manual_seed(self.seed)
 
     def reset_noise(self, seed: int | None = None) -> None:
         """Restarts the noise generator (from ``seed``, else from the constructor's seed)."""
-        self._generator.manual_seed(self.seed if seed is None else int(seed))
-        self._noise = None
-
-    def _next_noise(self, shape: torch.Size) -> torch.Tensor:
-        if (
-            self._noise is None
-            or self._noise.shape != shape
-            or self._noise_age >= self.noise_hold_steps
-        ):
-            self._noise = torch.randn(shape, generator=self._generator)
-            self._noise_age = 0
-        self._noise_age += 1
-        return self._noise
+        self._noise.reset(seed)
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         obs = tensordict.get(self.in_keys[0])
@@ -106,8 +87,8 @@ class MetaWorldExpertPolicy(TensorDictModuleBase):
             warnings.simplefilter("ignore", UserWarning)
             actions = np.stack([self._expert.get_action(row) for row in flat])
         action = torch.as_tensor(actions, dtype=torch.float32).reshape(*obs.shape[:-1], -1)
-        if self.noise_std > 0:
-            action = action + self.noise_std * self._next_noise(action.shape)
+        if self._noise.active:
+            action = action + self._noise(action.shape)
         tensordict.set(self.out_keys[0], action.clamp_(-1.0, 1.0).to(obs.device))
         return tensordict
 
