@@ -16,10 +16,12 @@ description: >-
   3000 steps) on both views, training seeds 0, 1 and 2 (seed s labels the transfer comparison's
   policy seed s). The comparison below is on the agent view; the same comparison on the wrist
   camera is the printout `compare_robot0_eye_in_hand.txt` of the run's folder. Departures from
-  the preset: LIBERO video, both views, noise on the position actions only. On 2 cores of an AVX2
-  CPU a seed is about two hours of pretraining (lam and alam side by side at one thread, then
-  dlam at two threads: --only collect lam alam --jobs 2, then --only dlam compare --threads 2;
-  estimated from the MetaWorld candidate-protocol runs, not measured on LIBERO). Made by
+  the preset: LIBERO video, both views, noise on the position actions only. Not yet run; on 2
+  cores of an AVX2 CPU, estimated: the video about 1.5 hours at one thread (a probe of two noisy
+  episodes, 408 steps, took 108 s of CPU on an AMD EPYC: about 0.25 s per step with both cameras;
+  the collection resumes where it stopped), then per seed about two hours of pretraining (lam
+  and alam side by side at one thread, then dlam at two threads: --only collect lam alam --jobs
+  2, then --only dlam compare --threads 2; from the MetaWorld candidate-protocol runs). Made by
   `dlam-experiment libero_object_encoders`.
 comparison: true
 vars:

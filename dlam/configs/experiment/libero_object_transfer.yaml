@@ -15,8 +15,8 @@ description: >-
   seeds 0, 1 and 2; what differs between the rows is the policy. The labels are the posterior
   means over one frame (the paper's Eq. 14), each labelling recording its encoder's
   informativeness on both views at that gap. Not yet run; on 2 cores of an AVX2 CPU, estimated:
-  the demonstrations about two hours at one thread (the one-camera LIBERO-Object policy benchmark
-  collected 100 episodes in 46 min on an Intel Xeon), then per seed, after the encoders, four
+  the demonstrations about two hours at one thread (about 0.25 s per step with both cameras, the
+  expert needing 110-170 steps an episode; the collection resumes), then per seed, after the encoders, four
   policy trainings (about 24 min each at one thread, two side by side) and four evaluations of 30
   episodes (about 16 min each at two workers). `--only collect action_only` first checks that the
   action-only policy learns at this budget. Made by `dlam-experiment libero_object_transfer`.
