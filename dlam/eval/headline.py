@@ -28,7 +28,7 @@ How each value is read:
   (``metrics.json["model"]["rho"]``). ``collapsed_seeds``: in how many of the seeds the
   evaluation flagged the variant's latent as collapsed. ``variance_moved`` and ``rho_moved``:
   whether σ and ρ moved from their initial values 1 and 0 by the rule of
-  :func:`~dlam.eval.results_doc.variance_moved` and :func:`~dlam.eval.results_doc.rho_moved`
+  :func:`~dlam.eval.results.variance_moved` and :func:`~dlam.eval.results.rho_moved`
   (on the seed means above; ``null``: not measured).
 - ``claims``: the paper's claims that the section checks, ``null`` where it checks none (no
   comparison, or every latent collapsed); each ``{"claim", "verdict", "seeds_better", "seeds"}``,
@@ -66,7 +66,7 @@ from pathlib import Path
 from typing import Any
 
 from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
-from dlam.eval.results_doc import (
+from dlam.eval.results import (
     VARIANT_FIELDS,
     VERDICTS,
     Benchmark,
@@ -318,7 +318,7 @@ def build_headline(
         store: the results store (``docs/results``).
         experiments: defaults to :func:`~dlam.experiments.load_experiments`; experiments without
             results in the store are left out.
-        pages: the shared pages; defaults to :func:`~dlam.eval.results_doc.load_pages`.
+        pages: the shared pages; defaults to :func:`~dlam.eval.results.load_pages`.
     """
     store = Path(store)
     if experiments is None:

@@ -44,7 +44,7 @@ from omegaconf import OmegaConf
 
 from dlam.configs.presets import departures_markdown, load_preset, preset_names
 from dlam.eval.headline import HEADLINE_FILE, build_headline, headline_json, render_headline
-from dlam.eval.results_doc import (
+from dlam.eval.results import (
     Page,
     load_benchmark,
     load_pages,

@@ -14,7 +14,7 @@ from dlam.eval.policy_protocol import (
     summarize_policy_results,
     wilson_interval,
 )
-from dlam.eval.results_doc import policy_tables
+from dlam.eval.results import policy_tables
 from dlam.eval.stats import mean_t95, t975
 
 #: The evaluation settings of every fake results.json.

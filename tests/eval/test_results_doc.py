@@ -7,7 +7,7 @@ import statistics
 
 import pytest
 
-from dlam.eval.results_doc import (
+from dlam.eval.results import (
     ABLATION_VARIANTS,
     NOT_MOVED_RULE,
     Benchmark,
@@ -17,8 +17,8 @@ from dlam.eval.results_doc import (
     load_benchmark,
     render_benchmark,
     seed_cell,
-    variance_table,
 )
+from dlam.eval.results.pretrain_tables import variance_table
 from dlam.recipes.results import StoreMismatch, gather_benchmark, render_pages
 
 SPANS = [1, 2, 3, 4]
@@ -398,7 +398,7 @@ def fake_policy_results(success: dict[str, tuple[int, int]]) -> dict:
 
 
 def test_policy_tables_tiers_and_intervals() -> None:
-    from dlam.eval.results_doc import policy_tables
+    from dlam.eval.results import policy_tables
 
     results = {
         "action_only": fake_policy_results(
@@ -438,7 +438,7 @@ def test_committed_results_doc_matches_its_metrics_files(monkeypatch) -> None:
 
 
 def test_policy_cost_rates() -> None:
-    from dlam.eval.results_doc import policy_tables
+    from dlam.eval.results import policy_tables
 
     results = {
         "dlam": fake_policy_results({"reach": (4, 4), "door-open": (2, 4), "basketball": (0, 4)})
@@ -455,7 +455,7 @@ def test_policy_cost_rates() -> None:
 
 
 def test_pretraining_cost_names_each_runs_threads_else_its_sessions() -> None:
-    from dlam.eval.results_doc import Benchmark, SeedRun, cost_table
+    from dlam.eval.results import Benchmark, SeedRun, cost_table
 
     run = {"steps": 100, "batch_size": 8, "wall_s": 200.0}
     seeds = [
@@ -483,7 +483,7 @@ def test_policy_tables_libero_suites() -> None:
     were not evaluated, their average, and the trials in the protocol line."""
     from dlam.eval.libero_protocol import summarize_libero_results
     from dlam.eval.policy_protocol import TaskResult
-    from dlam.eval.results_doc import policy_tables
+    from dlam.eval.results import policy_tables
 
     def results(successes: dict[str, list[bool]]) -> dict:
         summary = summarize_libero_results(
@@ -750,7 +750,7 @@ def test_printouts_section_shows_each_file_under_the_title(tmp_path) -> None:
 
 # --- σ and ρ: moved from their initial values? ---------------------------------------------------
 def test_variance_moved_reads_the_log_variance_spread_where_measured_else_the_dims_spread() -> None:
-    from dlam.eval.results_doc import variance_moved
+    from dlam.eval.results import variance_moved
 
     still = {"sigma_mean": 1.01, "sigma_std_across_dims": 0.02}
     assert variance_moved(still) is False
@@ -767,7 +767,7 @@ def test_variance_moved_reads_the_log_variance_spread_where_measured_else_the_di
 
 
 def test_rho_moved_is_its_magnitude_against_the_tolerance() -> None:
-    from dlam.eval.results_doc import rho_moved
+    from dlam.eval.results import rho_moved
 
     assert rho_moved({"rho": 0.0}) is False
     assert rho_moved({"rho": -0.049}) is False
@@ -798,7 +798,7 @@ def _ablation_benchmark(*, sigma: float, rho: float) -> Benchmark:
 
 
 def test_claims_about_unmoved_variance_or_rho_are_not_testable_here() -> None:
-    from dlam.eval.results_doc import claims, moved
+    from dlam.eval.results import claims, moved
 
     psnr = "Ablation (3k–5k): full DLAM beats {} on cumulative PSNR"
     still = _ablation_benchmark(sigma=1.0, rho=0.001)
@@ -870,7 +870,7 @@ def _store_with_two_benchmarks(root) -> tuple:
 
 
 def test_pages_one_per_experiment_and_a_shared_page(tmp_path) -> None:
-    from dlam.eval.results_doc import Page
+    from dlam.eval.results import Page
     from dlam.experiments import Document
     from dlam.recipes.results import PAGE_MARK, render_pages
 
@@ -976,3 +976,11 @@ def test_variance_table_ranks_sigma_against_a_known_level_only_where_measured() 
     assert dlam.endswith("| +0.500 ± 0.354 | -0.500 ± 0.354 |")
     alam = next(row for row in table if row.startswith("| alam |"))
     assert alam.endswith("| n/a (not measured) | n/a (not measured) |")
+
+
+def test_former_results_doc_path_names_the_package_objects() -> None:
+    import dlam.eval.results as results
+    import dlam.eval.results_doc as former
+
+    assert former.__all__ == results.__all__
+    assert all(getattr(former, name) is getattr(results, name) for name in results.__all__)

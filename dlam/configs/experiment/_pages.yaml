@@ -1,4 +1,4 @@
-# The pages of the results, besides docs/RESULTS.md (read by dlam.eval.results_doc.load_pages):
+# The pages of the results, besides docs/RESULTS.md (read by dlam.eval.results.load_pages):
 # every experiment's section is on a page of its own, docs/results/<name>.md, except the
 # experiments a page below gathers, whose sections it holds in document order (_document.yaml).
 # A page: {title, intro (verbatim under the title), experiments}; each experiment on one page at

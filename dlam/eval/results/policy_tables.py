@@ -1,0 +1,245 @@
+"""A policy experiment's section: success per tier or suite, per task with Wilson intervals,
+per seed, the paired per-task differences from action-only, and the cost."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from dlam.eval.libero_protocol import SUITE_LABELS
+from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
+from dlam.eval.results.cells import seed_cell, threads_cell
+from dlam.eval.results.store import is_finite
+from dlam.eval.tables import fmt, markdown_table
+
+__all__ = ["policy_tables"]
+
+_TIERS = (("easy", "Easy"), ("medium", "Med"), ("hard", "Hard"), ("very_hard", "V-Hard"))
+
+
+def _percent_cell(values: Sequence[float | None]) -> str:
+    return seed_cell([100 * v for v in values if v is not None], 1)
+
+
+def _protocol_line(result: Mapping[str, Any], seeds: Sequence[int]) -> str:
+    """What the evaluation of ``result`` (a results.json) ran, in words, and how the per-task
+    table reads (one seed's outcomes, or several seeds' pooled)."""
+    head = f"Protocol `{result['protocol']}` (env preset `{result['env_preset']}`): "
+    if result.get("benchmark") == "libero":
+        states = result["init_states"]
+        limits = ", ".join(f"{k} {v}" for k, v in result["max_episode_steps"].items())
+        head += (
+            f"{result['trials_per_task']} trials per task from init states {states[0]}-"
+            f"{states[-1]}, at most {limits} steps after a {result['num_steps_wait']}-step "
+            f"wait"
+        )
+    else:
+        head += (
+            f"{result['episodes_per_task']} episodes per task, at most "
+            f"{result['max_episode_steps']} steps"
+        )
+    listed = ", ".join(str(s) for s in seeds)
+    which = f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
+    return (
+        f"{head}, re-planning every {result['replan_every']} steps. Per task ({which}): "
+        "success % [Wilson 95 % interval] (successes/episodes)."
+    )
+
+
+def _task_cell(entry: Mapping[str, Any] | None) -> str:
+    """``success % [Wilson 95 %] (successes/episodes[, n crashed])`` of one task's outcomes."""
+    if entry is None:
+        return "n/a"
+    lo, hi = entry["wilson95"]
+    errors = entry["errors"]
+    crashed = len(errors) if isinstance(errors, list) else int(errors)
+    note = f", {crashed} crashed" if crashed else ""
+    return (
+        f"{100 * entry['success_rate']:.0f} [{100 * lo:.0f}, {100 * hi:.0f}] "
+        f"({entry['successes']}/{entry['episodes']}{note})"
+    )
+
+
+def _seed_tables(
+    seeds: dict[int, dict[str, Any]], policies: list[str]
+) -> tuple[list[str], list[str]]:
+    """With several seeds: each policy's task-mean success per seed and its mean ± sample std;
+    then per-task success pooled over seeds and the paired per-task differences from action_only
+    (:func:`_paired_parts`)."""
+    order = sorted(seeds)
+    per_seed_rows = []
+    pooled: dict[str, dict[str, dict[str, Any]]] = {}
+    for p in policies:
+        means = [
+            seeds[s]["results"][p]["task_mean"] if p in seeds[s]["results"] else None for s in order
+        ]
+        per_seed_rows.append(
+            [p, *(fmt(100 * m, 1) if m is not None else "n/a" for m in means), _percent_cell(means)]
+        )
+        pooled[p] = pool_task_results(
+            [seeds[s]["results"][p]["tasks"] for s in order if p in seeds[s]["results"]]
+        )
+    tasks = list(pooled[policies[0]])
+    by_seed = [
+        "Task-mean success per seed (%):",
+        markdown_table(["policy", *(f"seed {s}" for s in order), "mean ± std"], per_seed_rows),
+    ]
+    task_rows = [[t, *(_task_cell(pooled[p].get(t)) for p in policies)] for t in tasks]
+    parts = [markdown_table(["task"] + policies, task_rows)]
+    return by_seed, parts + _paired_parts(pooled, policies, order)
+
+
+def _paired_parts(
+    pooled: Mapping[str, Mapping[str, Mapping[str, Any]]],
+    policies: Sequence[str],
+    seeds: Sequence[int],
+) -> list[str]:
+    """With action_only and another policy: each other policy's per-task success minus
+    action_only's (pooled over ``seeds``), then per policy the mean of those differences over the
+    tasks both evaluated with its 95 % t-interval over tasks and how many tasks it is above,
+    below and level with action_only; nothing otherwise."""
+    baseline = "action_only"
+    others = [p for p in policies if p != baseline]
+    if baseline not in pooled or not others:
+        return []
+    base = {t: e["success_rate"] for t, e in pooled[baseline].items()}
+    rates = {p: {t: e["success_rate"] for t, e in pooled[p].items()} for p in others}
+    listed = ", ".join(str(s) for s in seeds)
+    which = f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
+
+    def cell(p: str, task: str) -> str:
+        if task not in rates[p] or not (is_finite(rates[p][task]) and is_finite(base[task])):
+            return "n/a"
+        return fmt(100 * (rates[p][task] - base[task]), 1, signed=True)
+
+    task_rows = [[t, *(cell(p, t) for p in others)] for t in base]
+    rows = []
+    for p in others:
+        common = [t for t in base if t in rates[p]]
+        d = paired_task_differences({t: rates[p][t] for t in common}, base)
+        mean, (low, high) = d["mean_difference"], d["t95"]
+        interval = (
+            f"[{fmt(100 * low, 1, signed=True)}, {fmt(100 * high, 1, signed=True)}]"
+            if is_finite(low)
+            else "n/a"
+        )
+        rows.append(
+            [
+                p,
+                str(d["tasks"]),
+                fmt(100 * mean, 1, signed=True) if is_finite(mean) else "n/a",
+                interval,
+                str(d["better"]),
+                str(d["worse"]),
+                str(d["tied"]),
+            ]
+        )
+    return [
+        f"Per-task success minus {baseline}'s ({which}), percentage points:",
+        markdown_table(["task", *(f"{p} − {baseline}" for p in others)], task_rows),
+        f"Paired over tasks: the mean of the per-task differences from {baseline} with its 95 % "
+        "t-interval (tasks as the sample, n − 1 degrees of freedom), and the tasks above, below "
+        f"and level with {baseline}:",
+        markdown_table(
+            ["policy", "tasks", "mean difference", "95 % t-interval", "better", "worse", "tied"],
+            rows,
+        ),
+    ]
+
+
+def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]) -> str:
+    """The paper's Table 1 layout (MetaWorld: success % per tier and their macro average) or
+    Table 2 layout (LIBERO: per suite and their average; suites not evaluated are ``n/a``) for
+    every policy, then per-task success with the Wilson 95 % interval: of the one seed, or with
+    several seeds, pooled over them after a table of each policy's task-mean success per seed
+    (and its mean ± sample std); then, with action_only and another policy, the paired per-task
+    differences from action_only (per task, and their mean over tasks with a 95 % t-interval and
+    the tasks better, worse and level); last the cost of the first seed's runs (named so with
+    several seeds).
+
+    Args:
+        seeds: ``{seed: {"results": {policy: results.json}, "runs": {policy: facts}}}``.
+        collapsed: ``{policy: note}`` on the encoder behind each latent stream.
+    """
+    first = seeds[min(seeds)]
+    # every policy of any seed (a seed may hold some of them: sessions make policies apart)
+    policies = list(dict.fromkeys(p for s in sorted(seeds) for p in seeds[s]["results"]))
+    lowest = {p: seeds[min(s for s in seeds if p in seeds[s]["results"])] for p in policies}
+    r0 = first["results"][next(iter(first["results"]))]
+    if r0.get("benchmark") == "libero":
+        group_key, average = "suites", "Avg"
+        groups = [(suite, SUITE_LABELS.get(suite, suite)) for suite in r0["suites"]]
+    else:
+        group_key, average, groups = "tiers", "Avg (tiers)", list(_TIERS)
+    header = ["policy", "encoder latent"] + [t for _, t in groups] + [average, "task mean"]
+    rows = []
+    for p in policies:
+        per_seed = [s["results"][p] for s in seeds.values() if p in s["results"]]
+        rows.append(
+            [p, collapsed.get(p, "none" if p == "action_only" else "n/a")]
+            + [_percent_cell([r[group_key][key]["mean"] for r in per_seed]) for key, _ in groups]
+            + [
+                _percent_cell([r["average"] for r in per_seed]),
+                _percent_cell([r["task_mean"] for r in per_seed]),
+            ]
+        )
+    by_seed: list[str] = []
+    if len(seeds) > 1:
+        by_seed, per_task = _seed_tables(seeds, policies)
+    else:
+        tasks = list(first["results"][policies[0]]["tasks"])
+        task_rows = [
+            [task, *(_task_cell(first["results"][p]["tasks"].get(task)) for p in policies)]
+            for task in tasks
+        ]
+        per_task = [markdown_table(["task"] + policies, task_rows)]
+        pooled = {p: pool_task_results([first["results"][p]["tasks"]]) for p in policies}
+        per_task += _paired_parts(pooled, policies, sorted(seeds))
+    cost = []
+    costed = {p: lowest[p]["runs"].get(p, {}) for p in policies}
+    with_threads = any("threads" in facts for facts in costed.values())
+    for p, facts in costed.items():
+        train_s, eval_s = facts.get("wall_s"), facts.get("eval_wall_s")
+        samples = facts.get("steps", 0) * facts.get("batch_size", 0)
+        episodes = lowest[p]["results"][p]["tasks"]
+        episodes = sum(entry["episodes"] for entry in episodes.values())
+        threads = facts.get("threads", facts.get("made", {}).get("threads"))
+        cost.append(
+            [
+                p,
+                str(facts.get("steps", "n/a")),
+                str(facts.get("batch_size", "n/a")),
+                *([threads_cell([threads])] if with_threads else []),
+                fmt(train_s / 60, 1) if train_s else "n/a",
+                fmt(samples / train_s, 0) if train_s and samples else "n/a",
+                fmt(eval_s / 60, 1) if eval_s else "n/a",
+                fmt(episodes / (eval_s / 60), 1) if eval_s else "n/a",
+            ]
+        )
+    cost_title = (
+        f"Cost of the seed {min(seeds)} runs:"
+        if all(lowest[p] is first for p in policies)
+        else "Cost of each policy's run of its lowest seed:"
+    )
+    return "\n\n".join(
+        [
+            markdown_table(header, rows),
+            *by_seed,
+            _protocol_line(r0, sorted(seeds)),
+            *per_task,
+            *([cost_title] if len(seeds) > 1 else []),
+            markdown_table(
+                [
+                    "policy",
+                    "steps",
+                    "batch",
+                    *(["training threads"] if with_threads else []),
+                    "training (min)",
+                    "training samples/s",
+                    "evaluation (min)",
+                    "episodes/min",
+                ],
+                cost,
+            ),
+        ]
+    )
