@@ -15,6 +15,7 @@ from collections.abc import Sequence
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
 
 from dlam.keys import ACTION_KEY
 
@@ -114,7 +115,7 @@ class NoisyExpert(TensorDictModuleBase):
         *,
         low: float = -1.0,
         high: float = 1.0,
-        action_key=None,
+        action_key: NestedKey | None = None,
     ) -> None:
         super().__init__()
         self.expert, self.noise = expert, noise
