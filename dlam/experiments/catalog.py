@@ -21,6 +21,9 @@ key                    kind         meaning
 ``vars``               all, opt.    free values the other keys interpolate (``${vars.data}``,
                                     OmegaConf's syntax); read by nothing else
 ``comparison``         pretrain     whether the section shows the paper-style comparison
+``validation``         pretrain,    the pretrain experiment listed before it whose checkpoints
+                       opt.         this one evaluates on a test split: the section sets the two
+                                    side by side (refused unless the checkpoints are the same)
 ``source``             policy       the folder under ``runs/results`` the evaluations come from
 ``encoder_benchmark``  policy, opt. the pretrain experiment whose collapse verdicts label the
                                     latent streams (absent: action-only policies only)
@@ -66,7 +69,10 @@ EXPERIMENT_KINDS: dict[str, tuple[str, ...]] = {
 _COMMON = ("name", "kind", "title", "description")
 _OPTIONAL = ("run", "made_by", "vars")
 #: Keys a kind may give and need not (an action-only policy experiment has no encoders).
-_KIND_OPTIONAL: dict[str, tuple[str, ...]] = {"policy": ("encoder_benchmark",)}
+_KIND_OPTIONAL: dict[str, tuple[str, ...]] = {
+    "policy": ("encoder_benchmark",),
+    "pretrain": ("validation",),
+}
 _DOCUMENT_FILE = "_document.yaml"
 
 
@@ -81,6 +87,7 @@ class Experiment:
     comparison: bool = False
     source: str | None = None
     encoder_benchmark: str | None = None
+    validation: str | None = None
     cpu_kinds: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
     run: RunSpec | None = None
     made_by: str | None = None
@@ -244,8 +251,9 @@ def load_experiments(folder: str | Path | Traversable | None = None) -> tuple[Ex
 
     Raises:
         ValueError: a file is refused by :func:`load_experiment`, the order does not list every
-            file exactly once, a policy experiment's ``encoder_benchmark`` (when given) is not a
-            pretrain experiment before it, or a ``made_by`` names no experiment with a run.
+            file exactly once, a policy experiment's ``encoder_benchmark`` or a pretrain
+            experiment's ``validation`` (when given) is not a pretrain experiment before it, or
+            a ``made_by`` names no experiment with a run.
         FileNotFoundError: ``folder`` has no ``_document.yaml``.
 
     Example::
@@ -267,12 +275,13 @@ def load_experiments(folder: str | Path | Traversable | None = None) -> tuple[Ex
     experiments: list[Experiment] = []
     for name in document.order:
         experiment = load_experiment(name, root)
-        if experiment.kind == "policy" and experiment.encoder_benchmark is not None:
-            earlier = {e.name for e in experiments if e.kind == "pretrain"}
-            if experiment.encoder_benchmark not in earlier:
+        earlier = {e.name for e in experiments if e.kind == "pretrain"}
+        for key in ("encoder_benchmark", "validation"):
+            named = getattr(experiment, key)
+            if named is not None and named not in earlier:
                 raise ValueError(
-                    f"{paths[name]}: encoder_benchmark {experiment.encoder_benchmark!r} is not a "
-                    f"pretrain experiment listed before it in {_DOCUMENT_FILE}"
+                    f"{paths[name]}: {key} {named!r} is not a pretrain experiment listed "
+                    f"before it in {_DOCUMENT_FILE}"
                 )
         experiments.append(experiment)
     with_run = {e.name for e in experiments if e.run is not None}

@@ -56,7 +56,7 @@ from dlam.eval.results import (
     threads_cell,
 )
 from dlam.experiments import Document, Experiment, load_document, load_experiments
-from dlam.training.checkpoint import CHECKPOINTS_DIR
+from dlam.training.checkpoint import CHECKPOINTS_DIR, CheckpointError, weights_file_sha256
 
 __all__ = [
     "PAGE_MARK",
@@ -105,11 +105,18 @@ def _content_digest(path: str, _written_ns: int) -> str:
     return load_dataset(path).content_digest()
 
 
+def _weights_sha256(run_dir: Path) -> str | None:
+    try:
+        return weights_file_sha256(run_dir)
+    except CheckpointError:  # a folder without a finished checkpoint (an older store's run)
+        return None
+
+
 def _run_facts(run_dir: Path) -> dict[str, Any]:
     """Steps, batch, CPU threads (``threads``, when the config sets them), wall time and the |μ|
-    curve of one pretraining folder, and the digest of the dataset it read (``data_sha256``,
-    when its config names one that is still there: a gather runs in the session that made the
-    runs)."""
+    curve of one pretraining folder, the digest of the dataset it read (``data_sha256``, when
+    its config names one that is still there: a gather runs in the session that made the runs)
+    and that of its final weights (``model_sha256``, the latest checkpoint's)."""
     facts: dict[str, Any] = {}
     config = run_dir / ".hydra" / "config.yaml"
     if config.is_file():
@@ -121,6 +128,8 @@ def _run_facts(run_dir: Path) -> dict[str, Any]:
         data_path = OmegaConf.select(cfg, "data.path")
         if isinstance(data_path, str) and (digest := _dataset_digest(data_path)) is not None:
             facts["data_sha256"] = digest
+    if (digest := _weights_sha256(run_dir)) is not None:
+        facts["model_sha256"] = digest
     if (run_dir / "wall_s").is_file():
         facts["wall_s"] = float((run_dir / "wall_s").read_text())
     facts["loc_abs_mean"] = _read_curve(run_dir / "logs" / "scalars" / "train" / "loc_abs_mean.csv")
@@ -555,11 +564,15 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
             )
             continue
         bench = load_benchmark(folder, figures_relative_to=store)
+        validation = None
+        if experiment.validation is not None:
+            validation = load_benchmark(store / experiment.validation)
         sections[experiment.name] = render_benchmark(
             bench,
             title=experiment.title,
             description=experiment.description + preset_notes.get(experiment.name, ""),
             comparison=experiment.comparison,
+            validation=validation,
         )
         encoders[experiment.name] = {
             v: f"collapsed in {c}/{len(bench.seeds)} seeds"

@@ -47,6 +47,7 @@ __all__ = [
     "restore_rng_state",
     "save_checkpoint",
     "weights_digest",
+    "weights_file_sha256",
 ]
 
 #: ``manifest.json["format"]`` of a dlam pretraining checkpoint.
@@ -286,6 +287,20 @@ def read_checkpoint_config(path: str | os.PathLike) -> tuple[Path, dict[str, Any
     manifest = _read_manifest(directory)
     config_path = _verify(directory, CONFIG_FILE, manifest)
     return directory, json.loads(config_path.read_text())
+
+
+def weights_file_sha256(path: str | os.PathLike) -> str:
+    """The sha256 (hex) of the ``model.safetensors`` of the checkpoint ``path`` names, as its
+    manifest records it (what identifies the weights a comparison evaluated).
+
+    Raises:
+        CheckpointError: no dlam checkpoint there, or its manifest lists no weights file.
+    """
+    directory = resolve_checkpoint(path)
+    entry = _read_manifest(directory).get("files", {}).get(WEIGHTS_FILE)
+    if entry is None:
+        raise CheckpointError(f"{directory}/{MANIFEST_FILE} does not list {WEIGHTS_FILE}")
+    return str(entry["sha256"])
 
 
 def load_weights(

@@ -149,17 +149,26 @@ class TestValidation:
         with pytest.raises(ValueError, match=r"_document\.yaml.*\['a'\] more than once"):
             load_experiments(folder)
 
-    def test_policy_needs_an_earlier_pretrain_encoder_benchmark(self, tmp_path: Path) -> None:
-        policy = (
-            "name: p\nkind: policy\ntitle: P\ndescription: Prose.\nsource: p\n"
-            "encoder_benchmark: a\nmade_by: a\n"
+    @pytest.mark.parametrize(
+        ("key", "text"),
+        [
+            (
+                "encoder_benchmark",
+                "name: p\nkind: policy\ntitle: P\ndescription: Prose.\nsource: p\n"
+                "encoder_benchmark: a\nmade_by: a\n",
+            ),
+            ("validation", PRETRAIN.format(name="p") + "validation: a\n"),
+        ],
+    )
+    def test_a_named_pretrain_experiment_must_come_before(
+        self, tmp_path: Path, key: str, text: str
+    ) -> None:
+        (_, experiment) = load_experiments(
+            _folder(tmp_path, {"a": PRETRAIN.format(name="a"), "p": text})
         )
-        (experiment, _) = load_experiments(
-            _folder(tmp_path, {"a": PRETRAIN.format(name="a"), "p": policy})
-        )
-        assert experiment.name == "a"
+        assert getattr(experiment, key) == "a"
         _order(tmp_path, ["p", "a"])
-        with pytest.raises(ValueError, match=r"p\.yaml.*encoder_benchmark 'a'"):
+        with pytest.raises(ValueError, match=rf"p\.yaml.*{key} 'a' is not a pretrain .* before it"):
             load_experiments(tmp_path)
 
     def test_run_and_made_by_are_exclusive(self, tmp_path: Path) -> None:
@@ -369,6 +378,8 @@ class TestHeldOutTestSplit:
 
         train = self.BY_NAME["metaworld_wrist_mt45"].run
         test = self.BY_NAME["metaworld_wrist_mt45_test"].run
+        # the results set the two side by side, after checking the checkpoints are the same
+        assert self.BY_NAME["metaworld_wrist_mt45_test"].validation == "metaworld_wrist_mt45"
         assert tuple(train.runs) == (
             "lam",
             "alam",

@@ -11,7 +11,8 @@ description: >-
   the training tasks' episodes (the validation windows, as in every section above). The next
   section evaluates the same checkpoints once on the test split. Sized for one session on 2 cores
   of an AMX CPU (six 3000-step runs of about 23 minutes at one thread in bf16, two side by side);
-  an AVX2 CPU needs about three times as long. Made by `dlam-experiment metaworld_wrist_mt45`.
+  an AVX2 CPU needs about three times as long (the
+  runs below: two sessions on an AMD EPYC, the cost table). Made by `dlam-experiment metaworld_wrist_mt45`.
 comparison: true
 vars:
   output: "runs/results/metaworld_wrist_mt45"

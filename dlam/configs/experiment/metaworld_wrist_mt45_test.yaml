@@ -12,6 +12,7 @@ description: >-
   transfer to unseen tasks. Run in the session of the section above (its checkpoints do not
   outlive it). Made by `dlam-experiment metaworld_wrist_mt45_test`.
 comparison: true
+validation: metaworld_wrist_mt45
 vars:
   output: "runs/results/metaworld_wrist_mt45_test"
   trained: "runs/results/metaworld_wrist_mt45/seed0"

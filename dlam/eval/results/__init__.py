@@ -6,7 +6,8 @@ Everything this package prints is computed from the files of the results store (
 (:mod:`~dlam.eval.results.claims`). Claims about DLAM's learned variance or ρ read "not testable
 here" when σ or ρ did not move from its initial value (:mod:`~dlam.eval.results.variance_rule`).
 A pretraining benchmark's section is :func:`render_benchmark` (its tables in
-:mod:`~dlam.eval.results.pretrain_tables`), a policy experiment's :func:`policy_tables`.
+:mod:`~dlam.eval.results.pretrain_tables`; a test split's beside its validation windows in
+:mod:`~dlam.eval.results.split_comparison`), a policy experiment's :func:`policy_tables`.
 """
 
 from dlam.eval.results.cells import RECONSTRUCTION_BAND, seed_cell, threads_cell
@@ -21,6 +22,7 @@ from dlam.eval.results.claims import (
 from dlam.eval.results.document import provenance_lines, render_benchmark
 from dlam.eval.results.policy_tables import policy_tables
 from dlam.eval.results.pretrain_tables import cost_table
+from dlam.eval.results.split_comparison import CheckpointMismatch, check_same_checkpoints
 from dlam.eval.results.store import (
     ABLATION_VARIANTS,
     VARIANT_FIELDS,
@@ -43,10 +45,12 @@ __all__ = [
     "VARIANT_FIELDS",
     "VERDICTS",
     "Benchmark",
+    "CheckpointMismatch",
     "Claim",
     "Page",
     "SeedRun",
     "acceptance",
+    "check_same_checkpoints",
     "claim_checks",
     "claims",
     "cost_table",

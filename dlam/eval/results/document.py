@@ -15,6 +15,11 @@ from dlam.eval.results.pretrain_tables import (
     relations_table,
     variance_table,
 )
+from dlam.eval.results.split_comparison import (
+    check_same_checkpoints,
+    split_claims_table,
+    split_table,
+)
 from dlam.eval.results.store import ABLATION_VARIANTS, Benchmark
 from dlam.eval.results.variance_rule import NOT_MOVED_RULE
 from dlam.eval.tables import markdown_table
@@ -47,11 +52,24 @@ def provenance_lines(
 
 
 def render_benchmark(
-    bench: Benchmark, *, title: str, description: str, comparison: bool = True
+    bench: Benchmark,
+    *,
+    title: str,
+    description: str,
+    comparison: bool = True,
+    validation: Benchmark | None = None,
 ) -> str:
     """One benchmark's section: provenance, informativeness, then (with ``comparison``) the
     acceptance check and — only when the latents are informative — the paper-style comparison
-    and the claim checks; last the training cost."""
+    and the claim checks; last the training cost.
+
+    With ``validation`` (the section whose checkpoints ``bench`` evaluates on a test split), the
+    measures and the claims of both come first, side by side, and the training cost is left to
+    that section: the wall time counts this benchmark's own steps only.
+
+    Raises:
+        CheckpointMismatch: ``bench``'s runs are not ``validation``'s checkpoints.
+    """
     info = bench.run_info
     seeds = ", ".join(str(s.seed) for s in bench.seeds)
     settings = info.get("settings", {})
@@ -62,13 +80,18 @@ def render_benchmark(
     provenance += [
         f"- {key}: `{value}`" for key, value in settings.items() if key not in ("variants", "seeds")
     ]
-    total = sum(r.get("wall_s", 0) for s in bench.seeds for r in s.runs.values())
-    total += sum(bench.extra_wall_s.values())
-    extra = ", ".join(f"{k} {v / 60:.1f} min" for k, v in bench.extra_wall_s.items())
-    provenance.append(
-        f"- wall time: {total / 60:.1f} min in all" + (f" (of which {extra})" if extra else "")
-    )
+    provenance.append(_wall_time_line(bench, validation))
     parts = [f"## {title}", description, "\n".join(provenance)]
+    if validation is not None:
+        check_same_checkpoints(bench, validation)
+        parts += [
+            f"### Beside the validation windows (`{validation.name}`: the same checkpoints)",
+            split_table(bench, validation),
+            "Each cell is `validation / test`, measured as in the tables below (the checkpoints' "
+            "weights checked to be the same by their sha256). The copy-source PSNR is the "
+            "baseline of each split's own frames.",
+            split_claims_table(bench, validation),
+        ]
     parts += ["### Informativeness (is the latent used at all?)", informativeness_table(bench)]
     parts.append(
         "Gaps: PSNR of decoding with the true z minus decoding with z = 0 / with another window's "
@@ -90,8 +113,25 @@ def render_benchmark(
     ]
     if comparison:
         parts += _comparison_parts(bench)
-    parts += ["### Cost", cost_table(bench)]
+    if validation is None:
+        parts += ["### Cost", cost_table(bench)]
     return "\n\n".join(p for p in parts if p)
+
+
+def _wall_time_line(bench: Benchmark, validation: Benchmark | None) -> str:
+    """The section's wall time: its runs' training (unless ``validation`` trained them) and its
+    other steps (collection, evaluation)."""
+    extra = ", ".join(f"{k} {v / 60:.1f} min" for k, v in bench.extra_wall_s.items())
+    total = sum(bench.extra_wall_s.values())
+    if validation is not None:
+        trained = f"; the checkpoints' training is counted in `{validation.name}`"
+        return (
+            f"- wall time: {total / 60:.1f} min in all"
+            + (f" ({extra})" if extra else "")
+            + (trained)
+        )
+    total += sum(r.get("wall_s", 0) for s in bench.seeds for r in s.runs.values())
+    return f"- wall time: {total / 60:.1f} min in all" + (f" (of which {extra})" if extra else "")
 
 
 def _comparison_parts(bench: Benchmark) -> list[str]:
