@@ -45,6 +45,7 @@ from omegaconf import OmegaConf
 from dlam.configs.presets import departures_markdown, load_preset, preset_names
 from dlam.eval.headline import HEADLINE_FILE, build_headline, headline_json, render_headline
 from dlam.eval.results import (
+    Benchmark,
     Page,
     load_benchmark,
     load_pages,
@@ -542,6 +543,7 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
     links relative to the store, where the pages are)."""
     sections: dict[str, str] = {}
     encoders: dict[str, dict[str, str]] = {}
+    benches: dict[str, Benchmark] = {}
     preset_notes = _preset_notes()
     for experiment in experiments:
         folder = store / experiment.name
@@ -563,10 +565,16 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
                 folder, collapsed, experiment.title, experiment.description
             )
             continue
-        bench = load_benchmark(folder, figures_relative_to=store)
+        bench = benches[experiment.name] = load_benchmark(folder, figures_relative_to=store)
         validation = None
         if experiment.validation is not None:
-            validation = load_benchmark(store / experiment.validation)
+            if experiment.validation not in benches:
+                raise FileNotFoundError(
+                    f"{experiment.name} is evaluated beside the validation windows of "
+                    f"{experiment.validation}, whose results are not in {store}: gather them "
+                    "first"
+                )
+            validation = benches[experiment.validation]
         sections[experiment.name] = render_benchmark(
             bench,
             title=experiment.title,

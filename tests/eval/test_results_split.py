@@ -16,7 +16,8 @@ from dlam.eval.results.split_comparison import (
     split_claims_table,
     split_table,
 )
-from dlam.recipes.results import gather_benchmark
+from dlam.experiments import Experiment
+from dlam.recipes.results import gather_benchmark, render_pages
 from dlam.training.checkpoint import CheckpointManager, weights_file_sha256
 
 
@@ -114,3 +115,15 @@ def test_a_run_without_a_checkpoint_records_no_weights_digest(tmp_path) -> None:
     write_experiment_seed(source, 0)
     assert gather_benchmark(source, tmp_path / "store" / "exp") == 1
     assert "model_sha256" not in load_benchmark(tmp_path / "store" / "exp").seeds[0].runs["lam"]
+
+
+def test_a_test_split_whose_validation_section_has_no_results_is_refused(tmp_path) -> None:
+    store = tmp_path / "docs" / "results"
+    write_experiment_seed(tmp_path / "runs" / "test_split", 0)
+    assert gather_benchmark(tmp_path / "runs" / "test_split", store / "test_split") == 1
+    experiments = (
+        Experiment("val", "pretrain", "Validation", "The validation windows."),
+        Experiment("test_split", "pretrain", "Test", "The test split.", validation="val"),
+    )
+    with pytest.raises(FileNotFoundError, match=r"test_split .* of val, whose results are not"):
+        render_pages(store, tmp_path / "docs" / "RESULTS.md", experiments=experiments)

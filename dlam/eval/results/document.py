@@ -123,15 +123,14 @@ def _wall_time_line(bench: Benchmark, validation: Benchmark | None) -> str:
     other steps (collection, evaluation)."""
     extra = ", ".join(f"{k} {v / 60:.1f} min" for k, v in bench.extra_wall_s.items())
     total = sum(bench.extra_wall_s.values())
-    if validation is not None:
-        trained = f"; the checkpoints' training is counted in `{validation.name}`"
-        return (
-            f"- wall time: {total / 60:.1f} min in all"
-            + (f" ({extra})" if extra else "")
-            + (trained)
+    if validation is None:
+        total += sum(r.get("wall_s", 0) for s in bench.seeds for r in s.runs.values())
+        detail = f" (of which {extra})" if extra else ""
+    else:
+        detail = (f" ({extra})" if extra else "") + (
+            f"; the checkpoints' training is counted in `{validation.name}`"
         )
-    total += sum(r.get("wall_s", 0) for s in bench.seeds for r in s.runs.values())
-    return f"- wall time: {total / 60:.1f} min in all" + (f" (of which {extra})" if extra else "")
+    return f"- wall time: {total / 60:.1f} min in all{detail}"
 
 
 def _comparison_parts(bench: Benchmark) -> list[str]:

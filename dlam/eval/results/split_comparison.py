@@ -15,8 +15,11 @@ __all__ = ["CheckpointMismatch", "check_same_checkpoints", "split_claims_table",
 #: The run fact that names a checkpoint's weights (the sha256 of its ``model.safetensors``).
 MODEL_DIGEST = "model_sha256"
 
-#: The measures set side by side: ``(column, getter, digits, signed)``.
-SPLIT_MEASURES: tuple[tuple[str, Callable[[Metrics], float], int, bool], ...] = (
+#: One measure set side by side: ``(column, getter, digits, signed)``.
+Measure = tuple[str, Callable[[Metrics], float], int, bool]
+
+#: The measures set side by side.
+SPLIT_MEASURES: tuple[Measure, ...] = (
     ("true z − z=0 (dB)", info_value("gap_zero_db_mean"), 2, True),
     ("true z − other z (dB)", info_value("gap_shuffled_db_mean"), 2, True),
     ("R_comp 3k–5k", band_value("3k-5k", "r_comp"), 3, False),
@@ -63,7 +66,7 @@ def check_same_checkpoints(test: Benchmark, validation: Benchmark) -> None:
                 )
 
 
-def _pair(test: Benchmark, validation: Benchmark, variant: str, measure: tuple) -> str:
+def _pair(test: Benchmark, validation: Benchmark, variant: str, measure: Measure) -> str:
     _, get, digits, signed = measure
     cells = [
         seed_cell(bench.values(variant, get), digits, signed=signed) for bench in (validation, test)
