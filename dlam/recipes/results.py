@@ -57,6 +57,7 @@ from dlam.eval.results import (
     threads_cell,
 )
 from dlam.experiments import Document, Experiment, load_document, load_experiments
+from dlam.experiments.runner import WALL_PARTS, WALL_UNKNOWN
 from dlam.training.checkpoint import CHECKPOINTS_DIR, CheckpointError, weights_file_sha256
 
 __all__ = [
@@ -114,7 +115,8 @@ def _weights_sha256(run_dir: Path) -> str | None:
 
 
 def _run_facts(run_dir: Path) -> dict[str, Any]:
-    """Steps, batch, CPU threads (``threads``, when the config sets them), wall time and the |μ|
+    """Steps, batch, CPU threads (``threads``, when the config sets them), wall time (or, when a
+    launch ended unseen, ``wall_s_at_least``: the seconds of the launches seen) and the |μ|
     curve of one pretraining folder, the digest of the dataset it read (``data_sha256``, when
     its config names one that is still there: a gather runs in the session that made the runs)
     and that of its final weights (``model_sha256``, the latest checkpoint's)."""
@@ -133,6 +135,9 @@ def _run_facts(run_dir: Path) -> dict[str, Any]:
         facts["model_sha256"] = digest
     if (run_dir / "wall_s").is_file():
         facts["wall_s"] = float((run_dir / "wall_s").read_text())
+    elif (run_dir / WALL_UNKNOWN).is_file():  # a launch ended unseen: the seen ones bound it
+        parts = run_dir / WALL_PARTS
+        facts["wall_s_at_least"] = float(parts.read_text()) if parts.is_file() else 0.0
     facts["loc_abs_mean"] = _read_curve(run_dir / "logs" / "scalars" / "train" / "loc_abs_mean.csv")
     return facts
 
@@ -582,6 +587,8 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
             comparison=experiment.comparison,
             validation=validation,
         )
+        if printouts := _printouts(folder):
+            sections[experiment.name] += "\n\n" + "\n\n".join(["### Printouts", *printouts])
         encoders[experiment.name] = {
             v: f"collapsed in {c}/{len(bench.seeds)} seeds"
             for v, c in ((v, bench.collapsed_count(v)) for v in bench.variants)
@@ -719,7 +726,11 @@ def main(argv: list[str] | None = None) -> None:
                     )
             elif (args.runs / name / "run_info.json").is_file():
                 found = gather_benchmark(args.runs / name, args.store / name)
-                print(f"[dlam-results] {name}: {found} seed(s) from {args.runs / name}")
+                printouts = gather_printouts(args.runs / name, args.store / name)
+                print(
+                    f"[dlam-results] {name}: {found} seed(s) and {printouts} printout(s) from "
+                    f"{args.runs / name}"
+                )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     files = render_pages(args.store, args.out)
     for path, text in files.items():

@@ -897,3 +897,39 @@ def test_former_results_doc_path_names_the_package_objects() -> None:
 
     assert former.__all__ == results.__all__
     assert all(getattr(former, name) is getattr(results, name) for name in results.__all__)
+
+
+def test_a_run_whose_wall_time_is_unknown_is_named_and_left_out_of_the_totals(tmp_path) -> None:
+    source = tmp_path / "runs" / "synthetic"
+    write_experiment_seed(source, 0)
+    run = source / "seed0" / "lam"
+    (run / "wall_s").unlink()  # the runner's files after a launch ended unseen
+    (run / "wall_s_unknown").touch()
+    (run / "wall_s_parts").write_text("120\n")
+    store = tmp_path / "docs" / "results"
+    gather_benchmark(source, store / "synthetic")
+    assert load_benchmark(store / "synthetic").seeds[0].runs["lam"]["wall_s_at_least"] == 120.0
+    doc = render_pages(store, tmp_path / "docs" / "RESULTS.md")[store / "synthetic.md"]
+    # only the evaluation's 30 s are known: 0.5 min
+    assert (
+        "wall time: 0.5 min in all (of which evaluation 0.5 min), without the training of lam of "
+        "seed 0 (wall time unknown)"
+    ) in doc
+    assert "| lam | 100 |" not in doc.split("### Cost")[1]
+    assert "not in the table: lam (seed 0, at least 2.0 min)." in doc
+
+
+def test_a_pretrain_experiments_printouts_follow_its_section(tmp_path) -> None:
+    from dlam.recipes.results import gather_printouts
+
+    source = tmp_path / "runs" / "synthetic"
+    write_experiment_seed(source, 0)
+    (source / "compare_other_view.txt").write_text(
+        "python -m dlam.recipes.compare x=1\nlam: +3 dB\n"
+    )
+    store = tmp_path / "docs" / "results"
+    gather_benchmark(source, store / "synthetic")
+    assert gather_printouts(source, store / "synthetic") == 1
+    doc = render_pages(store, tmp_path / "docs" / "RESULTS.md")[store / "synthetic.md"]
+    printouts = doc.split("### Printouts\n\n")[1]
+    assert printouts.startswith("`python -m dlam.recipes.compare x=1`\n\n```text\nlam: +3 dB\n```")

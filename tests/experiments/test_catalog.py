@@ -84,7 +84,13 @@ class TestPackagedExperiments:
         self, experiment: Experiment, monkeypatch
     ) -> None:
         monkeypatch.chdir(REPO)
-        files = render_pages(Path("docs/results"), Path("docs/RESULTS.md"), (experiment,))
+        by_name = {e.name: e for e in EXPERIMENTS}
+        # a test split renders beside its validation section, which comes first
+        rendered = (
+            *([by_name[experiment.validation]] if experiment.validation else []),
+            experiment,
+        )
+        files = render_pages(Path("docs/results"), Path("docs/RESULTS.md"), rendered)
         text = "".join(files.values())
         assert f"## {experiment.title}\n\n{experiment.description}\n" in text
 
@@ -224,7 +230,10 @@ def test_main_gathers_each_experiment_and_renders_the_committed_doc(
     monkeypatch.chdir(tmp_path)
     main([])
     printed = capsys.readouterr().out
-    assert "[dlam-results] synthetic: 0 seed(s) from runs/results/synthetic" in printed
+    assert (
+        "[dlam-results] synthetic: 0 seed(s) and 0 printout(s) from runs/results/synthetic"
+        in printed
+    )
     assert f"[dlam-results] {policy.name}: 0 seed(s) of policies from {policy.source}" in printed
     assert (tmp_path / "docs" / "RESULTS.md").read_text() == (REPO / "docs/RESULTS.md").read_text()
 

@@ -13,6 +13,7 @@ from dlam.eval.results.pretrain_tables import (
     informativeness_table,
     reconstruction_table,
     relations_table,
+    unknown_wall_runs,
     variance_table,
 )
 from dlam.eval.results.split_comparison import (
@@ -126,6 +127,9 @@ def _wall_time_line(bench: Benchmark, validation: Benchmark | None) -> str:
     if validation is None:
         total += sum(r.get("wall_s", 0) for s in bench.seeds for r in s.runs.values())
         detail = f" (of which {extra})" if extra else ""
+        unknown = [f"{v} of seed {seed}" for seed, v, _ in unknown_wall_runs(bench)]
+        if unknown:
+            detail += f", without the training of {', '.join(unknown)} (wall time unknown)"
     else:
         detail = (f" ({extra})" if extra else "") + (
             f"; the checkpoints' training is counted in `{validation.name}`"

@@ -24,6 +24,7 @@ __all__ = [
     "NOT_MEASURED",
     "ablation_table",
     "cost_table",
+    "unknown_wall_runs",
     "gap_by_span_table",
     "informativeness_table",
     "reconstruction_table",
@@ -287,4 +288,24 @@ def cost_table(bench: Benchmark) -> str:
                 _by_count_cell(by_count, lambda r: r["steps"] * r["batch_size"] / r["wall_s"]),
             ]
         )
-    return markdown_table([*header, "wall (min)", "triplets/s"], rows)
+    table = markdown_table([*header, "wall (min)", "triplets/s"], rows)
+    unknown = [
+        f"{v} (seed {seed}, at least {at_least / 60:.1f} min)"
+        for seed, v, at_least in unknown_wall_runs(bench)
+    ]
+    if not unknown:
+        return table
+    return (
+        f"{table}\n\nWall time unknown (a launch ended without its runner seeing it end; the "
+        f"seconds of the launches seen are a lower bound), not in the table: {', '.join(unknown)}."
+    )
+
+
+def unknown_wall_runs(bench: Benchmark) -> list[tuple[int, str, float]]:
+    """``(seed, variant, seconds at least)`` of each run whose wall time is not known."""
+    return [
+        (s.seed, v, run["wall_s_at_least"])
+        for s in bench.seeds
+        for v, run in s.runs.items()
+        if "wall_s" not in run and "wall_s_at_least" in run
+    ]
