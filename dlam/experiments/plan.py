@@ -190,6 +190,7 @@ def _words(spec: RunSpec) -> dict[str, str]:
         "collect": " ".join(spec.collect or ()),
         "pretrain": " ".join(spec.pretrain),
         "compare": " ".join(spec.compare or ()),
+        "policy_label": " ".join(spec.policy_label),
         "policy_train": " ".join(spec.policy_train),
         "policy_evaluate": " ".join(spec.policy_evaluate),
         "links": " ".join(f"{k}={v}" for k, v in spec.links.items()),
@@ -284,6 +285,7 @@ def _policies(spec: RunSpec, threads: int) -> list[Step]:
                     f"checkpoint={pretrained}/seed{encoder_seed}/{policy}",
                     f"data_path={spec.policy_data}",
                     f"labels_path={labels}/latents",
+                    *spec.policy_label,
                     f"num_threads={threads}",
                     "progress=false",
                 )

@@ -59,6 +59,7 @@ key                    meaning
 ``policy_output``      the folder of the policy evaluations (default ``output``)
 ``trained_root``       the folder of the trained policies (default ``policy_output``); one whose
                        policies are done re-evaluates them under other ``policy_evaluate``
+``policy_label``       overrides of ``dlam.recipes.label`` (e.g. ``gap=10``), every labelling
 ``policy_train``       overrides of ``dlam.recipes.train_policy``
 ``policy_evaluate``    overrides of ``dlam.recipes.evaluate_policy``
 ``workers``            ``num_workers`` of the policy evaluations (default 2)
@@ -89,6 +90,7 @@ RUN_INFO_WORDS = (
     "collect",
     "pretrain",
     "compare",
+    "policy_label",
     "policy_train",
     "policy_evaluate",
     "links",
@@ -176,6 +178,7 @@ class RunSpec:
     policy_data: str | None = None
     policy_output: str | None = None
     trained_root: str | None = None
+    policy_label: tuple[str, ...] = ()
     policy_train: tuple[str, ...] = ()
     policy_evaluate: tuple[str, ...] = ()
     workers: int = 2
@@ -224,6 +227,7 @@ class RunSpec:
             "run_overrides",
             "compare_options",
             "policies",
+            "policy_label",
             "policy_train",
             "policy_evaluate",
         ):

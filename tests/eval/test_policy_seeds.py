@@ -162,3 +162,28 @@ def test_mean_t95_by_hand() -> None:
     assert math.isclose(high, 2 + 2.2622 * 2, abs_tol=1e-9)
     assert math.isnan(mean_t95([1.0])[1]) and mean_t95([1.0])[0] == 1.0
     assert all(math.isnan(v) for v in mean_t95([]))
+
+
+def test_the_encoders_at_the_label_gap_are_shown_per_view_across_seeds() -> None:
+    seeds = _seeds()
+    views = {0: ((2.0, 0.5, False), (1.0, 0.0, True)), 1: ((3.0, 1.5, False), (0.0, 0.5, True))}
+    for seed, ((a0, a1, ac), (b0, b1, bc)) in views.items():
+        seeds[seed]["results"]["dlam"]["encoder"] = {
+            "label_gap": 10,
+            "informativeness": {
+                "corner2": {"gap_zero_db": a0, "gap_shuffled_db": a1, "collapsed": ac},
+                "gripperPOV": {"gap_zero_db": b0, "gap_shuffled_db": b1, "collapsed": bc},
+            },
+        }
+    text = policy_tables(seeds, collapsed={})
+    assert (
+        "| policy | label gap | corner2: true z − z=0 | corner2: true z − other z | corner2: "
+        "collapsed | gripperPOV: true z − z=0 | gripperPOV: true z − other z | gripperPOV: "
+        "collapsed |"
+    ) in text
+    # corner2: gaps 2 and 3 (mean 2.5, sample std 0.71), 0.5 and 1.5 (1.0 ± 0.71), collapsed in
+    # neither seed; gripperPOV: 1 and 0 (0.5 ± 0.71), 0 and 0.5 (0.25 ± 0.35), collapsed in both
+    assert (
+        "| dlam | 10 | +2.50 ± 0.71 | +1.00 ± 0.71 | 0/2 | +0.50 ± 0.71 | +0.25 ± 0.35 | 2/2 |"
+    ) in text
+    assert "label gap" not in policy_tables(_seeds(), collapsed={})  # no record: no table

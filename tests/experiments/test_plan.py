@@ -653,3 +653,16 @@ def test_cli_dry_run_counts_of_the_libero_transfer_experiments(capsys) -> None:
     ]
     assert "checkpoint=runs/results/libero_object_encoders/seed1/dlam" in lines[4]
     assert "benchmark=libero protocol=openpi" in lines[-1]
+
+
+def test_policy_label_overrides_reach_every_labelling_and_the_run_info(tmp_path: Path) -> None:
+    text = MULTI_SEED_POLICY.replace(
+        '  policy_train: ["trainer.steps=7"]\n',
+        '  policy_label: ["gap=10"]\n  policy_train: ["trainer.steps=7"]\n'
+        '  run_info:\n    label: "{policy_label}"\n',
+    )
+    steps = plan(_experiment(tmp_path, text, "pols").run, cpu_kind="unused")
+    labels = [s for s in steps if s.part == "label"]
+    assert [s.args[3] for s in labels] == ["gap=10", "gap=10"]  # after labels_path, per seed
+    (info,) = [s for s in steps if isinstance(s, RunInfo)]
+    assert info.settings == {"label": "gap=10"}

@@ -9,8 +9,11 @@ description: >-
   action-only baseline, through the ALAM env preset, corner2 and gripperPOV, 64 px), with the same
   steps and evaluated on the same episodes (ALAM protocol, twenty per task) as that baseline,
   policy seeds 0, 1 and 2; what differs between the rows is the policy. The labels are the
-  posterior means over one frame (the paper's Eq. 14), each labelling recording its encoder's
-  informativeness on both views at that gap. One seed is about 2.5 hours on 2 cores of an AMX
+  posterior means over ten frames, the gap the encoders were trained and measured at (a departure
+  from the paper's Eq. 14, which pairs consecutive frames: labelled over one frame, seed 0's alam
+  encoder was collapsed on both views by the labelling's own measurement and lam's latent barely
+  specific to its pair), each labelling recording its encoder's informativeness on both views at
+  that gap. One seed is about 2.5 hours on 2 cores of an AMX
   CPU (estimated from the bf16 encoder runs and the baseline's policy runs; the encoders alone
   take longer on an AVX2 CPU), so each session makes one seed s: the baseline's collection (its
   experiment with --only collect), seed s of the encoders above (--seeds s --jobs 2; for a seed
@@ -40,12 +43,14 @@ run:
     policies: "{policies}"
     pretrained: "${vars.pretrained}"
     data: "${vars.data}"
+    label: "{policy_label}"
     train_policy: "{policy_train}"
     evaluate_policy: "{policy_evaluate}"
   seeds: [0, 1, 2]
   policies: [action_only, lam, alam, dlam]
   pretrained: "${vars.pretrained}"
   policy_data: "${vars.data}"
+  policy_label: ["gap=10"]
   policy_train: ["data_path=${vars.data}", "split=null", "trainer.steps=${vars.steps}",
     "trainer.batch_size=32", "optim.warmup_steps=100"]
   policy_evaluate: ["protocol=alam", "suite=mt10", "episodes_per_task=20"]

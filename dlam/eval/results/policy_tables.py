@@ -12,7 +12,7 @@ from dlam.eval.results.cells import seed_cell, threads_cell
 from dlam.eval.results.store import is_finite
 from dlam.eval.tables import fmt, markdown_table
 
-__all__ = ["policy_tables"]
+__all__ = ["label_time_table", "policy_tables"]
 
 _TIERS = (("easy", "Easy"), ("medium", "Med"), ("hard", "Hard"), ("very_hard", "V-Hard"))
 
@@ -147,6 +147,54 @@ def _paired_parts(
     ]
 
 
+def label_time_table(seeds: Mapping[int, Mapping[str, Any]], policies: Sequence[str]) -> str:
+    """Per joint policy, its encoder at the label gap: the gap (frames) and, per view, decoding
+    with the true z against z = 0 and against another pair's z (dB, across seeds, from each
+    policy's ``encoder`` record: the labelling's informativeness); ``""`` when no policy's
+    record holds one (labels made before it was measured, or action-only alone)."""
+    records = {
+        p: [r for s in seeds.values() if (r := s["results"].get(p, {}).get("encoder"))]
+        for p in policies
+    }
+    views = list(
+        dict.fromkeys(
+            view for rs in records.values() for r in rs for view in r.get("informativeness") or {}
+        )
+    )
+    if not views:
+        return ""
+
+    def gaps(rs: Sequence[Mapping[str, Any]], view: str, key: str) -> str:
+        values = [((r.get("informativeness") or {}).get(view) or {}).get(key) for r in rs]
+        return seed_cell([v for v in values if v is not None], 2, signed=True)
+
+    def collapsed(rs: Sequence[Mapping[str, Any]], view: str) -> str:
+        flags = [((r.get("informativeness") or {}).get(view) or {}).get("collapsed") for r in rs]
+        known = [f for f in flags if f is not None]
+        return f"{sum(known)}/{len(known)}" if known else "n/a"
+
+    header = ["policy", "label gap"] + [
+        f"{view}: {what}"
+        for view in views
+        for what in ("true z − z=0", "true z − other z", "collapsed")
+    ]
+    rows = [
+        [p, ", ".join(sorted({str(r.get("label_gap", "n/a")) for r in rs}))]
+        + [
+            cell
+            for view in views
+            for cell in (
+                gaps(rs, view, "gap_zero_db"),
+                gaps(rs, view, "gap_shuffled_db"),
+                collapsed(rs, view),
+            )
+        ]
+        for p, rs in records.items()
+        if rs
+    ]
+    return markdown_table(header, rows)
+
+
 def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]) -> str:
     """The paper's Table 1 layout (MetaWorld: success % per tier and their macro average) or
     Table 2 layout (LIBERO: per suite and their average; suites not evaluated are ``n/a``) for
@@ -221,9 +269,20 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
         if all(lowest[p] is first for p in policies)
         else "Cost of each policy's run of its lowest seed:"
     )
+    label_time = label_time_table(seeds, policies)
+    label_parts = (
+        [
+            "The encoders at the label gap (the labelling's own measurement on a seeded subset "
+            "of the labelled pairs, dB; collapsed: seeds whose labelling found the latent unused):",
+            label_time,
+        ]
+        if label_time
+        else []
+    )
     return "\n\n".join(
         [
             markdown_table(header, rows),
+            *label_parts,
             *by_seed,
             _protocol_line(r0, sorted(seeds)),
             *per_task,
