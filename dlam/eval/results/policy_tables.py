@@ -164,13 +164,16 @@ def label_time_table(seeds: Mapping[int, Mapping[str, Any]], policies: Sequence[
     if not views:
         return ""
 
+    def values(rs: Sequence[Mapping[str, Any]], view: str, key: str) -> list[Any]:
+        """``key`` of ``view``'s informativeness in each record that measured it."""
+        entries = (((r.get("informativeness") or {}).get(view) or {}).get(key) for r in rs)
+        return [v for v in entries if v is not None]
+
     def gaps(rs: Sequence[Mapping[str, Any]], view: str, key: str) -> str:
-        values = [((r.get("informativeness") or {}).get(view) or {}).get(key) for r in rs]
-        return seed_cell([v for v in values if v is not None], 2, signed=True)
+        return seed_cell(values(rs, view, key), 2, signed=True)
 
     def collapsed(rs: Sequence[Mapping[str, Any]], view: str) -> str:
-        flags = [((r.get("informativeness") or {}).get(view) or {}).get("collapsed") for r in rs]
-        known = [f for f in flags if f is not None]
+        known = values(rs, view, "collapsed")
         return f"{sum(known)}/{len(known)}" if known else "n/a"
 
     header = ["policy", "label gap"] + [
