@@ -84,6 +84,7 @@ from dlam.eval.results import (
 )
 from dlam.eval.tables import markdown_table
 from dlam.experiments import Experiment, load_experiments
+from dlam.experiments.run_info import merge_made
 from dlam.training.checkpoint import CHECKPOINTS_DIR
 
 __all__ = [
@@ -132,8 +133,13 @@ def departures(experiment: Experiment) -> list[str]:
     return common + [o for o in shared if o.startswith(_MODEL_GROUPS) and o not in common]
 
 
-def _provenance(info: Mapping[str, Any], title: str) -> dict[str, Any]:
-    return {"section": title, "commit": info.get("commit"), "dirty": info.get("dirty")}
+def _provenance(
+    info: Mapping[str, Any], mades: Sequence[Mapping[str, Any] | None], title: str
+) -> dict[str, Any]:
+    """The section and the commits of the runs' code: those of every seed's or policy's
+    ``made`` (one made without it, in an older store, was made by the store's ``info``)."""
+    merged = merge_made([dict(made or info) for made in mades] or [dict(info)])
+    return {"section": title, "commit": merged["commit"], "dirty": merged["dirty"]}
 
 
 def pretrain_block(
@@ -163,7 +169,7 @@ def pretrain_block(
             for c in claims(bench)
         ]
     return {
-        **_provenance(bench.run_info, experiment.title),
+        **_provenance(bench.run_info, [s.made for s in bench.seeds], experiment.title),
         "page": f"{page_of(experiment.name, pages)}.md",
         "seeds": [s.seed for s in bench.seeds],
         "departures": departures(experiment),
@@ -252,7 +258,7 @@ def transfer_block(
     evaluations = [r for s in order for r in seeds[s]["results"].values()]
     facts = [f for s in order for f in seeds[s].get("runs", {}).values()]
     out: dict[str, Any] = {
-        **_provenance(info, experiment.title),
+        **_provenance(info, [f.get("made") for f in facts], experiment.title),
         "page": f"{page_of(experiment.name, pages)}.md",
         "protocol": _common([r.get("protocol") for r in evaluations]),
         "tasks": list(next(iter(first.values()))["tasks"]),

@@ -5,6 +5,11 @@ files changed), ``hardware`` (CPU model and cores, or the GPU), ``threads`` (``O
 of the runs, else torch's thread count), ``torch`` (version), ``precision`` (what
 ``precision=auto``, every recipe's default, chooses on this machine, and why) and ``settings``
 (the run definition's ``run_info``, ``{name: value}``).
+
+The experiment's file is rewritten by every invocation of the runner; each run it launches gets
+its own (:func:`record_launch`, ``<run folder>/run_info.json``), which the results' gather reads
+(:func:`run_made`, :func:`merge_made`) so that a seed or a policy made by an earlier invocation
+keeps its own commit and start.
 """
 
 from __future__ import annotations
@@ -18,7 +23,25 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["collect_run_info", "write_run_info"]
+__all__ = [
+    "PROVENANCE_FIELDS",
+    "RUN_INFO",
+    "MixedPrecision",
+    "collect_run_info",
+    "merge_made",
+    "record_launch",
+    "run_made",
+    "write_run_info",
+]
+
+#: The file name, in an experiment's folder and in each run folder the runner launched.
+RUN_INFO = "run_info.json"
+#: The fields that say how and where something was made (a seed's or a policy's ``made``).
+PROVENANCE_FIELDS = ("commit", "dirty", "started", "hardware", "threads", "torch", "precision")
+
+
+class MixedPrecision(ValueError):
+    """The runs merged into one provenance ran in different precisions."""
 
 
 def _shell(command: str) -> str | None:
@@ -48,7 +71,7 @@ def collect_run_info(
     cuda = torch.cuda.is_available()
     return {
         "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "commit": _shell("git rev-parse --short HEAD"),
+        "commit": _shell("git rev-parse --short HEAD") or None,  # None: not in a checkout
         "dirty": bool(_shell("git status --porcelain --untracked-files=no")),
         "hardware": f"{torch.cuda.get_device_name()}, {cpu}"
         if cuda
@@ -80,3 +103,76 @@ def write_run_info(
             info["started"] = earlier["started"]
     path.write_text(json.dumps(info, indent=2))
     return path
+
+
+def _joined(values: list[Any], sep: str) -> Any:
+    """The distinct ``values`` other than ``None`` (each may already be ``sep``-joined), in order,
+    joined by ``sep``; the value itself when there is one, ``None`` when there is none."""
+    parts: list[Any] = []
+    for value in values:
+        for part in value.split(sep) if isinstance(value, str) else [value]:
+            if part is not None and part not in parts:
+                parts.append(part)
+    if not parts:
+        return None
+    return parts[0] if len(parts) == 1 else sep.join(str(p) for p in parts)
+
+
+def record_launch(
+    directory: str | Path, settings: Mapping[str, str], env: Mapping[str, str] | None = None
+) -> Path:
+    """Write ``<directory>/run_info.json`` for a launch of the run in ``directory``: this
+    invocation's :func:`collect_run_info`, except that a run launched before (a resume) keeps
+    its first ``started``, lists the commits of all its launches (``"a1b2c3d, e4f5a6b"``) and is
+    ``dirty`` when any launch was; returns the file."""
+    path = Path(directory) / RUN_INFO
+    path.parent.mkdir(parents=True, exist_ok=True)
+    info = collect_run_info(settings, env)
+    if path.is_file():
+        earlier = json.loads(path.read_text())
+        info["started"] = earlier.get("started") or info["started"]
+        info["commit"] = _joined([earlier.get("commit"), info["commit"]], ", ")
+        info["dirty"] = bool(earlier.get("dirty")) or info["dirty"]
+    path.write_text(json.dumps(info, indent=2) + "\n")
+    return path
+
+
+def run_made(directory: str | Path) -> dict[str, Any] | None:
+    """The :data:`PROVENANCE_FIELDS` of the run in ``directory`` (``None`` when it has no
+    ``run_info.json``: made before runs recorded their own, or not by the runner)."""
+    path = Path(directory) / RUN_INFO
+    if not path.is_file():
+        return None
+    info = json.loads(path.read_text())
+    return {key: info.get(key) for key in PROVENANCE_FIELDS}
+
+
+def merge_made(mades: list[dict[str, Any]]) -> dict[str, Any]:
+    """One provenance for several runs (a seed's pretraining runs and comparison, a policy's
+    training and evaluation): the earliest start, every distinct commit, hardware, torch and
+    thread count, ``dirty`` when any was.
+
+    Raises:
+        MixedPrecision: the runs ran in different precisions (results of one table may not).
+        ValueError: ``mades`` is empty.
+    """
+    if not mades:
+        raise ValueError("no provenance to merge")
+    precisions = [m.get("precision") for m in mades]
+    if any(p != precisions[0] for p in precisions):
+        names = sorted({str((p or {}).get("precision")) for p in precisions})
+        raise MixedPrecision(f"runs of one result ran in different precisions: {names}")
+    starts = [m["started"] for m in mades if m.get("started")]
+    counts = sorted(
+        {int(t) for m in mades for t in str(m.get("threads")).split(", ") if t.isdigit()}
+    )
+    threads = _joined(counts, ", ")  # one count as an int, several as "1, 2"
+    return {
+        "commit": _joined([m.get("commit") for m in mades], ", "),
+        "dirty": any(bool(m.get("dirty")) for m in mades),
+        "started": min(starts) if starts else None,
+        "hardware": _joined([m.get("hardware") for m in mades], "; "),
+        "threads": threads,
+        "torch": _joined([m.get("torch") for m in mades], "; "),
+        "precision": precisions[0],
+    }

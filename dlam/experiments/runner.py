@@ -1,7 +1,9 @@
 """Run an experiment's steps (:func:`execute`): each recipe in its own process.
 
 A :class:`~dlam.experiments.plan.Command` is skipped when its folder holds ``done``; otherwise its
-folder is created, the recipe runs (``python -m dlam.recipes.<recipe> overrides...``), and on
+folder is created, its own ``run_info.json`` is written
+(:func:`~dlam.experiments.run_info.record_launch`: this invocation's commit and machine, the
+experiment's settings), the recipe runs (``python -m dlam.recipes.<recipe> overrides...``), and on
 success ``wall_s`` (whole seconds) and ``done`` are written. Pretraining and policy training pass
 ``resume=true``, so a killed run continues from its last checkpoint when started again; its
 ``wall_s`` is then the sum of its launches (each launch that ends, by success, failure or an
@@ -19,6 +21,7 @@ step waits for the group to end. A failing run of a group lets the runs already 
 
 from __future__ import annotations
 
+import functools
 import os
 import shlex
 import shutil
@@ -31,7 +34,7 @@ from typing import Any
 
 from dlam.experiments.plan import Command, Link, Printout, Require, RunInfo, Step
 from dlam.experiments.reuse import link_run
-from dlam.experiments.run_info import write_run_info
+from dlam.experiments.run_info import record_launch, write_run_info
 from dlam.experiments.spec import RunSpec
 
 __all__ = [
@@ -91,9 +94,14 @@ def _now() -> int:
     return int(time.time())
 
 
-def _launch(step: Command) -> int:
+#: Records a launch's provenance in the run's folder (:func:`record_launch` with the settings).
+Recorder = Callable[[Path], object]
+
+
+def _launch(step: Command, record: Recorder) -> int:
     """Record a launch of ``step`` in its folder; returns its start."""
     directory = Path(step.directory)
+    record(directory)
     if (directory / LAUNCHED).exists():  # the last launch ended unseen: its length is lost
         (directory / WALL_UNKNOWN).touch()
     start = _now()
@@ -123,11 +131,13 @@ def _failure(step: Command | Printout, command: Sequence[str], returncode: int) 
     return f"{step.name}: {shlex.join(command)} exited with {returncode}"
 
 
-def _run_timed(step: Command, python: str, env: Mapping[str, str], log: Callable) -> None:
+def _run_timed(
+    step: Command, python: str, env: Mapping[str, str], log: Callable, record: Recorder
+) -> None:
     if _finished(step, log):
         return
     command = _command(step, python, log)
-    start = _launch(step)
+    start = _launch(step, record)
     try:
         returncode = subprocess.run(command, env=env, check=False).returncode
     except BaseException:  # interrupted: the launch ends here
@@ -140,7 +150,12 @@ def _run_timed(step: Command, python: str, env: Mapping[str, str], log: Callable
 
 
 def _run_side_by_side(
-    group: Sequence[Command], python: str, env: Mapping[str, str], log: Callable, jobs: int
+    group: Sequence[Command],
+    python: str,
+    env: Mapping[str, str],
+    log: Callable,
+    jobs: int,
+    record: Recorder,
 ) -> None:
     """Run ``group``'s unfinished commands, at most ``jobs`` at a time (see the module doc)."""
     waiting = [step for step in group if not _finished(step, log)]
@@ -153,7 +168,7 @@ def _run_side_by_side(
                 output = Path(step.directory) / OUTPUT_LOG
                 command = _command(step, python, log, where=f" (output: {output})")
                 out = open(output, "a")  # noqa: SIM115 - closed when the process ends
-                start = _launch(step)
+                start = _launch(step, record)
                 process = subprocess.Popen(command, env=env, stdout=out, stderr=subprocess.STDOUT)
                 running.append((process, step, command, start, out))
             time.sleep(0.2)
@@ -242,9 +257,11 @@ def execute(
     if jobs < 1 or threads < 1:
         raise ValueError(f"jobs and threads must be at least 1, got {jobs} and {threads}")
     env = child_environment(spec, base_env, threads=threads)
+    settings = next((s.settings for s in steps if isinstance(s, RunInfo)), {})
+    record = functools.partial(record_launch, settings=settings, env=env)
     for group in _groups(steps, jobs):
         if len(group) > 1:
-            _run_side_by_side(group, python, env, log, jobs)
+            _run_side_by_side(group, python, env, log, jobs, record)
             continue
         (step,) = group
         if isinstance(step, Require):
@@ -276,4 +293,4 @@ def execute(
         elif isinstance(step, Printout):
             _printout(step, python, env, log)
         else:
-            _run_timed(step, python, env, log)
+            _run_timed(step, python, env, log, record)

@@ -8,7 +8,10 @@ started in (the checkout's root).
 The steps, in the order they run:
 
 1. ``run_info``: ``<output>/run_info.json`` (commit, hardware, threads, precision and the
-   ``run_info`` settings), copied to ``<policy_output>`` when that is another folder;
+   ``run_info`` settings), copied to ``<policy_output>`` when that is another folder; each
+   command below, when it launches, also writes its own ``run_info.json`` into its folder (the
+   provenance of that run, which the results' gather reads: the experiment's file is that of
+   the latest invocation);
 2. ``collect``: ``python -m dlam.recipes.collect <collect> progress=false`` into
    ``<output>/collect`` (its ``done`` and ``wall_s``);
 3. per seed of ``seeds``, per run of ``variants`` (a run per variant, named by it) or ``runs``:

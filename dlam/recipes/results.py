@@ -57,6 +57,7 @@ from dlam.eval.results import (
     threads_cell,
 )
 from dlam.experiments import Document, Experiment, load_document, load_experiments
+from dlam.experiments.run_info import PROVENANCE_FIELDS, MixedPrecision, merge_made, run_made
 from dlam.experiments.runner import WALL_PARTS, WALL_UNKNOWN
 from dlam.training.checkpoint import CHECKPOINTS_DIR, CheckpointError, weights_file_sha256
 
@@ -142,8 +143,6 @@ def _run_facts(run_dir: Path) -> dict[str, Any]:
     return facts
 
 
-#: The run_info fields that say how and where one seed was made (kept in its ``seed<s>.json``).
-PROVENANCE_FIELDS = ("commit", "dirty", "started", "hardware", "threads", "torch", "precision")
 #: Settings that may differ between the sessions whose seeds one store holds: the seed list
 #: itself (``seeds``; ``seed`` in the policy experiments), and which runs were linked rather than
 #: trained (a link is checked against the run's saved config before it is used).
@@ -157,6 +156,38 @@ class StoreMismatch(ValueError):
 def _provenance(info: dict[str, Any], evaluation_wall_s: float | None) -> dict[str, Any]:
     made = {key: info.get(key) for key in PROVENANCE_FIELDS}
     return {**made, "evaluation_wall_s": evaluation_wall_s}
+
+
+def _made_by_runs(directories: Iterable[Path], fallback: dict[str, Any], what: str) -> dict:
+    """The provenance of ``what``, made by the runs in ``directories``: each run's own
+    ``run_info.json`` (:func:`~dlam.experiments.run_info.run_made`), merged; the runs without
+    one (launched before runs recorded their own) count as made by ``fallback``.
+
+    Raises:
+        StoreMismatch: the runs ran in different precisions.
+    """
+    mades = [run_made(directory) for directory in directories]
+    known = [made for made in mades if made is not None]
+    if len(known) < len(mades):
+        known.append({key: fallback.get(key) for key in PROVENANCE_FIELDS})
+    try:
+        return merge_made(known)
+    except MixedPrecision as error:
+        raise StoreMismatch(f"{what}: {error}") from None
+
+
+def _same_json(a: Any, b: Any) -> bool:
+    """Equal once written as JSON (``NaN`` equals ``NaN``)."""
+    return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+def _same_weights(stored: dict[str, Any], facts: dict[str, Any]) -> bool:
+    digest = facts.get("model_sha256")
+    return digest is not None and stored.get("model_sha256") == digest
+
+
+def _stored_payloads(store: Path) -> dict[str, dict[str, Any]]:
+    return {p.stem: json.loads(p.read_text()) for p in sorted(store.glob("seed*.json"))}
 
 
 def _threads_of_runs(made: dict[str, Any], runs: Iterable[dict[str, Any]]) -> dict[str, Any]:
@@ -281,6 +312,19 @@ def _write_store(store: Path, info: dict[str, Any], payloads: dict[str, Any]) ->
         (store / f"{name}.json").write_text(json.dumps(payloads[name], indent=1) + "\n")
 
 
+def _stored_made(
+    stored: dict[str, Any] | None, metrics: dict[str, Any], runs: dict[str, dict[str, Any]]
+) -> dict[str, Any] | None:
+    """The provenance the store records for a seed gathered again, when it is the same seed
+    (the same metrics, and every run the same weights): its runs may predate their own
+    ``run_info.json``, and the experiment's is that of the latest invocation."""
+    if not stored or not stored.get("made") or not _same_json(stored.get("metrics"), metrics):
+        return None
+    old_runs = stored.get("runs", {})
+    same = all(_same_weights(old_runs.get(name, {}), facts) for name, facts in runs.items())
+    return stored["made"] if same else None
+
+
 def gather_benchmark(source: Path, store: Path) -> int:
     """Copy one experiment folder's results into the store; returns the number of seeds found.
 
@@ -289,29 +333,38 @@ def gather_benchmark(source: Path, store: Path) -> int:
     the same settings and precision and that each of their runs read the dataset of the same
     digest as that run now, where both were recorded (:class:`StoreMismatch` otherwise). Each
     run's facts carry that digest (``data_sha256``). Each ``seed<s>.json``
-    carries its provenance (``made``: commit, hardware, precision, start, evaluation time); the
-    store's ``run_info.json`` is that of the latest gather with the seed list of the whole store.
-    The figures are those of the lowest seed.
+    carries its provenance (``made``: commit, hardware, precision, start, evaluation time), read
+    from the ``run_info.json`` of its runs and comparison (:func:`_made_by_runs`; for runs older
+    than those, the store's record of the same seed, else the experiment's ``run_info.json``);
+    the store's ``run_info.json`` is that of the latest gather with the seed list of the whole
+    store. The figures are those of the lowest seed.
     """
     info = json.loads((source / "run_info.json").read_text())
     seeds = sorted(source.glob("seed*/compare/comparison.json"), key=lambda p: p.parts[-3])
     if not seeds:
         return 0
+    stored = _stored_payloads(store)
     payloads: dict[str, dict[str, Any]] = {}
     for comparison in seeds:
         seed_dir = comparison.parent.parent
         metrics = json.loads(comparison.read_text())
         overrides = OmegaConf.load(comparison.parent / ".hydra" / "config.yaml")
+        directories = [Path(str(c)) for c in overrides.checkpoints]
         runs = {
-            name: _run_facts(Path(str(checkpoint)))
-            for name, checkpoint in zip(overrides.names, overrides.checkpoints, strict=True)
+            name: _run_facts(directory)
+            for name, directory in zip(overrides.names, directories, strict=True)
         }
         wall = comparison.parent / "wall_s"
         evaluation = float(wall.read_text()) if wall.is_file() else None
+        made = _made_by_runs(
+            [*directories, comparison.parent],
+            _stored_made(stored.get(seed_dir.name), metrics, runs) or info,
+            seed_dir.name,
+        )
         payloads[seed_dir.name] = {
             "metrics": metrics,
             "runs": runs,
-            "made": _threads_of_runs(_provenance(info, evaluation), runs.values()),
+            "made": {**_threads_of_runs(made, runs.values()), "evaluation_wall_s": evaluation},
         }
     kept, old_info = _kept_seeds(store, info, set(payloads))
     _check_same_pretraining_data(store, kept, payloads)
@@ -343,7 +396,8 @@ def gather_policies(source: Path, store: Path) -> int:
     """Copy the policy evaluations (``seed<s>/<policy>/eval/results.json``) into the store,
     with the training facts of the run whose checkpoint each evaluation names (which may live
     under another folder: a re-evaluation of trained policies) and their provenance
-    (``runs[<policy>]["made"]``); returns the number of seeds found.
+    (``runs[<policy>]["made"]``, from the ``run_info.json`` of its training and evaluation
+    folders, as :func:`gather_benchmark` reads a seed's); returns the number of seeds found.
 
     The policies of the store that ``source`` lacks are kept, seed by seed and policy by policy
     (a session trains and evaluates some of them; the run folders of the others may be gone),
@@ -361,18 +415,21 @@ def gather_policies(source: Path, store: Path) -> int:
     if not results:
         return 0
     info = json.loads((source / "run_info.json").read_text())
-    made = _provenance(info, None)
+    stored = _stored_payloads(store)
     by_seed: dict[str, dict[str, Any]] = {}
     for path in results:
         run_dir = path.parent.parent
         seed = by_seed.setdefault(run_dir.parent.name, {"results": {}, "runs": {}})
         result = seed["results"][run_dir.name] = json.loads(path.read_text())
         checkpoint = Path(result["checkpoint"])
-        in_run = checkpoint.parent.name == CHECKPOINTS_DIR
-        facts = _run_facts(checkpoint.parents[1] if in_run else checkpoint)
+        trained = checkpoint.parents[1] if checkpoint.parent.name == CHECKPOINTS_DIR else checkpoint
+        facts = _run_facts(trained)
         facts.pop("loc_abs_mean")
         if (path.parent / "wall_s").is_file():
             facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())
+        name = f"{run_dir.parent.name}/{run_dir.name}"
+        fallback = _stored_policy_made(stored.get(run_dir.parent.name), run_dir.name, result, facts)
+        made = _made_by_runs([trained, path.parent], fallback or info, name)
         seed["runs"][run_dir.name] = {**facts, "made": _threads_of_runs(made, [facts])}
     kept = _kept_policies(store, info, by_seed)
     order = str(info.get("settings", {}).get("policies", "")).split()
@@ -387,6 +444,19 @@ def gather_policies(source: Path, store: Path) -> int:
         every[name] = {part: {p: merged[part][p] for p in listed} for part in ("results", "runs")}
     _write_store(store, _store_info(info, _seed_order(every)), every)
     return len(by_seed)
+
+
+def _stored_policy_made(
+    stored: dict[str, Any] | None, policy: str, result: dict[str, Any], facts: dict[str, Any]
+) -> dict[str, Any] | None:
+    """The provenance the store records for a policy gathered again, when it is the same policy
+    (the same evaluation result and weights): see :func:`_stored_made`."""
+    if not stored or not _same_json(stored.get("results", {}).get(policy), result):
+        return None
+    old_facts = stored.get("runs", {}).get(policy, {})
+    if not _same_weights(old_facts, facts):
+        return None
+    return old_facts.get("made") or stored.get("made")
 
 
 def _kept_policies(

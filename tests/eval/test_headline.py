@@ -286,6 +286,26 @@ def test_headline_nulls_what_the_store_lacks(tmp_path) -> None:
     assert json.loads(headline_json(headline)) == json.loads(json.dumps(headline))
 
 
+def test_a_blocks_commit_is_that_of_its_seeds_and_policies(tmp_path) -> None:
+    """The store's run_info is the latest gather's: a block names the commits that made its
+    seeds (pretraining) or policies (transfer), each once, where they record one."""
+    experiments = fake_store(tmp_path)
+    seed0 = tmp_path / "pre" / "seed0.json"
+    payload = json.loads(seed0.read_text())
+    payload["made"] = {"commit": "ccc3333", "dirty": False}
+    seed0.write_text(json.dumps(payload))
+    seed1 = tmp_path / "pol" / "seed1.json"
+    payload = json.loads(seed1.read_text())
+    payload["runs"]["dlam"]["made"] = {"commit": "ddd4444", "dirty": False}
+    payload["runs"]["action_only"]["made"] = {"commit": "ddd4444", "dirty": False}
+    seed1.write_text(json.dumps(payload))
+    headline = build_headline(tmp_path, experiments)
+    # pre seed 1 records none: the store's run_info made it
+    assert headline["pretrain"]["pre"]["commit"] == "ccc3333, aaa1111"
+    assert headline["transfer"]["pol"]["commit"] == "bbb2222, ddd4444"  # seed 0's, then seed 1's
+    assert headline["transfer"]["pol"]["dirty"] is True  # seed 0's policies: the store's
+
+
 def test_demos_per_task_needs_every_episode_in_training(tmp_path) -> None:
     """A policy trained on a split of the episodes reports no demonstrations per task."""
     pre, pol, _ = fake_store(tmp_path)

@@ -236,6 +236,66 @@ def test_gather_remakes_a_seed_it_finds_again(tmp_path) -> None:
     assert seed.made["commit"] == "bbbbbb2"
 
 
+def save_weights(run, step: int, value: float) -> None:
+    """A checkpoint of a one-weight model in the run folder ``run`` (its digest: the run's)."""
+    import torch
+
+    from dlam.training.checkpoint import CHECKPOINTS_DIR, LATEST_FILE, save_checkpoint
+
+    model = torch.nn.Linear(1, 1, bias=False)
+    torch.nn.init.constant_(model.weight, value)
+    name = f"step_{step:08d}"
+    directory = run / CHECKPOINTS_DIR / name
+    save_checkpoint(directory, model=model, trainer_state={}, config={}, step=step, variant="lam")
+    (run / CHECKPOINTS_DIR / LATEST_FILE).write_text(name + "\n")
+
+
+def test_gather_gives_each_seed_the_provenance_of_its_own_runs(tmp_path) -> None:
+    """An invocation for seed 1 rewrites the experiment's run_info: seed 0, gathered again from
+    the same folder, keeps its own (the store's record of the same weights, its runs being older
+    than their run_info files), and a seed whose runs record theirs reads them."""
+    source, store = tmp_path / "runs" / "synthetic", tmp_path / "store"
+    write_experiment_seed(source, 0, info=session_info("aaaaaa1", "0"))
+    save_weights(source / "seed0" / "lam", 100, 1.0)
+    gather_benchmark(source, store)
+
+    write_experiment_seed(source, 1, info=session_info("bbbbbb2", "1"))
+    for run in ("lam", "compare"):
+        record = session_info("ccccccc3" if run == "lam" else "bbbbbb2", "1")
+        (source / "seed1" / run / "run_info.json").write_text(json.dumps(record))
+    gather_benchmark(source, store)
+    made = {s.seed: s.made for s in load_benchmark(store).seeds}
+    assert made[0]["commit"] == "aaaaaa1"
+    assert made[1]["commit"] == "ccccccc3, bbbbbb2"  # the pretraining's, then the comparison's
+    assert made[1]["started"] == "2026-12-22T10:00:00Z"  # session_info's for bbbbbb2, earlier
+    assert made[1]["evaluation_wall_s"] == 30.0
+
+    save_weights(source / "seed0" / "lam", 200, 2.0)  # seed 0 trained on: other weights
+    gather_benchmark(source, store)
+    assert load_benchmark(store).seeds[0].made["commit"] == "bbbbbb2"  # the experiment's
+
+
+def test_provenance_of_seeds_made_alike_is_theirs_not_the_latest_gathers() -> None:
+    from dlam.eval.results import provenance_lines
+
+    latest, made = session_info("bbbbbb2", "1"), session_info("aaaaaa1", "0")
+    assert provenance_lines(latest, {0: made}) == [
+        "- hardware: AMD EPYC, 2 cores, no GPU, 1 thread(s) per run, torch 2.13.0+cpu; "
+        "commit `aaaaaa1`; started 2026-12-21T10:00:00Z"
+    ]
+    assert provenance_lines(latest, {0: None}) == provenance_lines(latest, {0: latest})
+
+
+def test_gather_refuses_a_seed_whose_runs_ran_in_other_precisions(tmp_path) -> None:
+    source = tmp_path / "runs" / "synthetic"
+    write_experiment_seed(source, 0, info=session_info("aaaaaa1", "0"))
+    for run, precision in (("lam", "bf16"), ("compare", "fp32")):
+        record = session_info("aaaaaa1", "0", precision=precision)
+        (source / "seed0" / run / "run_info.json").write_text(json.dumps(record))
+    with pytest.raises(StoreMismatch, match=r"seed0: .*different precisions: \['bf16', 'fp32'\]"):
+        gather_benchmark(source, tmp_path / "store")
+
+
 def write_tiny_dataset(path, value: int):
     """A one-episode, one-camera dataset whose frames are all ``value``."""
     import torch
@@ -449,6 +509,9 @@ def test_gather_policies_reads_training_facts_from_the_named_checkpoint(tmp_path
     result["checkpoint"] = str(trained / "checkpoints" / "step_00000300")
     (evaluation / "results.json").write_text(json.dumps(result))
     (evaluation / "wall_s").write_text("90\n")
+    # trained at one commit and evaluated at another (the experiment's run_info names neither)
+    (trained / "run_info.json").write_text(json.dumps(session_info("aaaaaa1", "0")))
+    (evaluation / "run_info.json").write_text(json.dumps(session_info("bbbbbb2", "0")))
 
     assert gather_policies(source, tmp_path / "store") == 1
     stored = json.loads((tmp_path / "store" / "seed0.json").read_text())
@@ -459,7 +522,9 @@ def test_gather_policies_reads_training_facts_from_the_named_checkpoint(tmp_path
         "wall_s": 120.0,
         "eval_wall_s": 90.0,
     }
-    assert made["evaluation_wall_s"] is None and set(made) >= {"commit", "hardware", "precision"}
+    assert made["commit"] == "aaaaaa1, bbbbbb2"
+    assert made["started"] == "2026-12-21T10:00:00Z"  # the training's, the earlier
+    assert made["precision"] == {"precision": "fp32"}
     assert stored["results"]["dlam"]["tasks"]["reach"]["successes"] == 1
 
 

@@ -217,6 +217,34 @@ def test_threads_reach_every_command_and_the_run_info(tiny) -> None:
     assert json.loads(Path("out/run_info.json").read_text())["threads"] == 2
 
 
+def test_each_launched_run_records_its_own_provenance(tiny, monkeypatch) -> None:
+    """Every command's folder gets this invocation's run_info; a resumed run keeps its first
+    start and lists the commits of all its launches; a finished one is not touched."""
+    from dlam.experiments import run_info
+
+    spec, steps, python, _ = tiny
+    lam, dlam = Path("out/seed0/lam"), Path("out/seed0/dlam")
+    lam.mkdir(parents=True)
+    earlier = {"started": "then", "commit": "aaaaaa1", "dirty": True, "settings": {}}
+    (lam / "run_info.json").write_text(json.dumps(earlier))  # a launch killed at another commit
+    dlam.mkdir(parents=True)
+    (dlam / "done").touch()  # finished by an earlier invocation: skipped, no record written
+    monkeypatch.setattr(run_info, "_shell", lambda c: "bbbbbb2" if "rev-parse" in c else "")
+    execute(spec, steps, python=python, log=lambda line: None)
+    resumed = json.loads((lam / "run_info.json").read_text())
+    assert (resumed["commit"], resumed["started"], resumed["dirty"]) == (
+        "aaaaaa1, bbbbbb2",
+        "then",
+        True,
+    )
+    assert resumed["settings"] == {"steps": "3", "variants": "lam dlam"}
+    for directory in ("out/collect", "out/seed0/compare"):
+        fresh = json.loads((Path(directory) / "run_info.json").read_text())
+        assert (fresh["commit"], fresh["dirty"], fresh["threads"]) == ("bbbbbb2", False, 1)
+        assert fresh["started"] != "then"
+    assert not (dlam / "run_info.json").exists()
+
+
 def test_an_experiment_continued_in_parts_keeps_its_start(tiny) -> None:
     spec, steps, python, _ = tiny
     info = Path("out/run_info.json")

@@ -43,12 +43,13 @@ def provenance_lines(
     made_by_seed: dict[int | str, dict[str, Any]],
     line: Callable[[dict[str, Any]], str] = _made_line,
 ) -> list[str]:
-    """The provenance of a page's seeds: one ``- hardware:`` line from ``info`` (the store's
-    run_info) when every seed was made alike, else one ``- seed <s>:`` line per seed (seeds made
-    in different sessions); a seed without ``made`` (an older store) was made by ``info``."""
+    """The provenance of a page's seeds: one ``- hardware:`` line when every seed was made
+    alike, else one ``- seed <s>:`` line per seed (seeds made in different sessions); a seed
+    without ``made`` (an older store) was made by ``info`` (the store's run_info, that of the
+    latest gather)."""
     lines = {seed: line(made or info) for seed, made in made_by_seed.items()}
     if len(set(lines.values())) <= 1:
-        return [f"- hardware: {line(info)}"]
+        return [f"- hardware: {next(iter(lines.values()), line(info))}"]
     return [f"- seed {seed}: {text}" for seed, text in lines.items()]
 
 

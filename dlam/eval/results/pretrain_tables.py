@@ -24,11 +24,11 @@ __all__ = [
     "NOT_MEASURED",
     "ablation_table",
     "cost_table",
-    "unknown_wall_runs",
     "gap_by_span_table",
     "informativeness_table",
     "reconstruction_table",
     "relations_table",
+    "unknown_wall_runs",
     "variance_table",
 ]
 
