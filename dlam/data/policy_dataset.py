@@ -24,7 +24,8 @@ Precomputed labels (``python -m dlam.recipes.label``) live next to the dataset::
     <dataset>.latents/
         labels.json                    format, version, dataset, views, K, d, encoder (path,
                                        variant, step), number of frames, gap, departures (from
-                                       the paper's protocol), informativeness (per view), stats
+                                       the paper's protocol), informativeness (per view),
+                                       action_probe (per view), stats
                                        (what stats.safetensors was computed on)
         latents/                       a memory-mapped TensorDict, batch [N]
             latent_target/<view>.memmap  float32 [N, K, d]   row T = μ(T → min(T+gap, last))
@@ -76,6 +77,7 @@ from dlam.modules.normalization import (
 __all__ = [
     "FRAME_WINDOW_KEY",
     "LABELS_FORMAT",
+    "LABELS_META",
     "LatentLabels",
     "PolicyChunkSampler",
     "default_labels_path",
@@ -86,7 +88,8 @@ __all__ = [
 #: ``labels.json["format"]`` of a latent-label directory.
 LABELS_FORMAT = "dlam-latent-labels"
 LABELS_VERSION = 1
-_LABELS_META = "labels.json"
+#: The metadata file of a latent-label directory (what marks one).
+LABELS_META = "labels.json"
 _LABELS_DATA = "latents"
 _LABELS_STATS = "stats.safetensors"
 VALID_KEY = "valid"
@@ -156,10 +159,10 @@ class LatentLabels:
             DatasetFormatError: not a label directory, or an unknown version.
         """
         path = Path(path)
-        meta_path = path / _LABELS_META
+        meta_path = path / LABELS_META
         if not meta_path.is_file():
             raise DatasetFormatError(
-                f"{path} holds no latent labels ({_LABELS_META} missing); write them with "
+                f"{path} holds no latent labels ({LABELS_META} missing); write them with "
                 "python -m dlam.recipes.label checkpoint=... data_path=..."
             )
         meta = json.loads(meta_path.read_text())
@@ -194,7 +197,7 @@ class LatentLabels:
         if stats is not None:
             save_stats(path / _LABELS_STATS, stats)
         write_json_atomic(
-            path / _LABELS_META,
+            path / LABELS_META,
             {
                 **dict(meta),
                 "format": LABELS_FORMAT,

@@ -23,6 +23,12 @@ from tqdm.auto import tqdm
 
 from dlam.data import EpisodeDataset
 from dlam.data.policy_dataset import LatentLabels, default_labels_path
+from dlam.eval.label_probe import (
+    action_probe_lines,
+    full_gap_rows,
+    labels_action_probe,
+    pooled_frames,
+)
 from dlam.eval.model import EvalModel
 from dlam.eval.spans import COPY_SOURCE
 from dlam.eval.suite import EvalSettings, evaluate
@@ -57,14 +63,7 @@ def full_gap_pairs(
     Returns:
         ``(rows, episode ids)``, int64 ``[W]`` each: source frame rows (sorted) and their episodes.
     """
-    if gap < 1:
-        raise ValueError(f"gap must be >= 1, got {gap}")
-    rows, ids = [], []
-    for record in episodes:
-        t = torch.arange(record.start, max(record.start, record.stop - gap))
-        rows.append(t)
-        ids.append(torch.full_like(t, record.id))
-    rows_all, ids_all = torch.cat(rows), torch.cat(ids)
+    rows_all, ids_all = full_gap_rows(episodes, gap)
     generator = torch.Generator().manual_seed(seed)
     pick = torch.randperm(rows_all.numel(), generator=generator)[:num_pairs].sort().values
     return rows_all[pick], ids_all[pick]
@@ -244,6 +243,14 @@ def label_dataset(
             "frames (gap 1)"
         ],
         "informativeness": informativeness,
+        "action_probe": labels_action_probe(
+            latents,
+            dataset.actions,
+            dataset.episodes,
+            gap,
+            pooled={view: pooled_frames(dataset.frames(view)) for view in views},
+            seed=seed,
+        ),
         "stats": {
             "file": "stats.safetensors",
             "rows": "valid rows of the train split" if (valid & train).any() else "valid rows",
@@ -290,11 +297,14 @@ def _informativeness(
 
 
 def informativeness_lines(meta: dict[str, Any]) -> list[str]:
-    """One printed line per view of ``labels.json["informativeness"]``."""
+    """One printed line per view of ``labels.json["informativeness"]``, then the action
+    probe's (:func:`~dlam.eval.label_probe.action_probe_lines`)."""
     info = meta.get("informativeness", {})
+    probe = action_probe_lines(meta)
     if info.get("status") != "ok":
-        return [f"informativeness: {info.get('status', 'not measured')} ({info.get('note', '')})"]
-    return [
+        note = f"({info.get('note', '')})"
+        return [f"informativeness: {info.get('status', 'not measured')} {note}", *probe]
+    decodes = [
         f"{view} (gap {info['gap']}, {v['num_pairs']} pairs): PSNR true z "
         f"{v['psnr_true_z']:.2f} dB, z=0 {v['psnr_zero_z']:.2f} dB "
         f"(gap {v['gap_zero_db']:+.2f} dB), other pair's z "
@@ -302,3 +312,4 @@ def informativeness_lines(meta: dict[str, Any]) -> list[str]:
         f"{v['psnr_copy_source']:.2f} dB" + (" — COLLAPSED" if v["collapsed"] else "")
         for view, v in info["views"].items()
     ]
+    return decodes + probe

@@ -15,8 +15,10 @@ paper's Eq. 14 is gap 1), the target frame clamped to the episode's last frame; 
 every episode has no pair and is marked invalid. Labelling also writes each view's latent
 statistics (``stats.safetensors``, on the training split: the policy's normalisation) and measures
 the encoder's informativeness on a seeded subset of full-gap pairs (decoder PSNR with the true z
-against z = 0 and another pair's z, :func:`dlam.eval.labelling.label_informativeness`),
-recorded in ``labels.json`` and printed. See :mod:`dlam.data.policy_dataset` for the layout and
+against z = 0 and another pair's z, :func:`dlam.eval.labelling.label_informativeness`) and
+how much of the summed action between each pair's frames its label predicts (a ridge probe on
+held-out episodes, beside pixel controls: :mod:`dlam.eval.label_probe`), both recorded in
+``labels.json`` and printed. See :mod:`dlam.data.policy_dataset` for the layout and
 for how training reads it.
 """
 

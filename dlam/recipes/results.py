@@ -304,9 +304,14 @@ def _store_info(info: dict[str, Any], order: list[str]) -> dict[str, Any]:
 
 
 def _write_store(store: Path, info: dict[str, Any], payloads: dict[str, Any]) -> None:
+    """Rewrite the store's run_info and seeds; its printouts (``*.txt``) stay until a gather
+    of printouts replaces them (their run folder may be gone)."""
+    printouts = {p.name: p.read_bytes() for p in store.glob("*.txt")}
     if store.exists():
         shutil.rmtree(store)
     store.mkdir(parents=True)
+    for name, data in printouts.items():
+        (store / name).write_bytes(data)
     (store / "run_info.json").write_text(json.dumps(info, indent=2) + "\n")
     for name in _seed_order(payloads):
         (store / f"{name}.json").write_text(json.dumps(payloads[name], indent=1) + "\n")
@@ -579,6 +584,12 @@ def _printouts(folder: Path) -> list[str]:
     return blocks
 
 
+def _printouts_part(folder: Path) -> str:
+    """An experiment section's ``### Printouts`` (empty when ``folder`` holds none)."""
+    printouts = _printouts(folder)
+    return "\n\n" + "\n\n".join(["### Printouts", *printouts]) if printouts else ""
+
+
 def _bench_section(folder: Path, experiment: Experiment) -> str:
     """The printouts of ``folder`` (``<cpu kind>/<name>.txt``), one subsection per kind of CPU,
     named by the experiment's ``cpu_kinds``."""
@@ -638,7 +649,7 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
             collapsed = encoders.get(str(experiment.encoder_benchmark), {})
             sections[experiment.name] = _policy_section(
                 folder, collapsed, experiment.title, experiment.description
-            )
+            ) + _printouts_part(folder)
             continue
         bench = benches[experiment.name] = load_benchmark(folder, figures_relative_to=store)
         validation = None
@@ -657,8 +668,7 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
             comparison=experiment.comparison,
             validation=validation,
         )
-        if printouts := _printouts(folder):
-            sections[experiment.name] += "\n\n" + "\n\n".join(["### Printouts", *printouts])
+        sections[experiment.name] += _printouts_part(folder)
         encoders[experiment.name] = {
             v: f"collapsed in {c}/{len(bench.seeds)} seeds"
             for v, c in ((v, bench.collapsed_count(v)) for v in bench.variants)
@@ -790,9 +800,10 @@ def main(argv: list[str] | None = None) -> None:
                 source = args.runs / str(experiment.source)
                 if (source / "run_info.json").is_file():
                     found = gather_policies(source, args.store / name)
+                    printouts = gather_printouts(source, args.store / name)
                     print(
-                        f"[dlam-results] {name}: {found} seed(s) of policies from "
-                        f"{experiment.source}"
+                        f"[dlam-results] {name}: {found} seed(s) of policies and {printouts} "
+                        f"printout(s) from {experiment.source}"
                     )
             elif (args.runs / name / "run_info.json").is_file():
                 found = gather_benchmark(args.runs / name, args.store / name)

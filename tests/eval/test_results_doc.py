@@ -998,3 +998,23 @@ def test_a_pretrain_experiments_printouts_follow_its_section(tmp_path) -> None:
     doc = render_pages(store, tmp_path / "docs" / "RESULTS.md")[store / "synthetic.md"]
     printouts = doc.split("### Printouts\n\n")[1]
     assert printouts.startswith("`python -m dlam.recipes.compare x=1`\n\n```text\nlam: +3 dB\n```")
+
+
+def test_a_policy_experiments_printouts_follow_its_section_and_outlive_its_run_folder(
+    tmp_path,
+) -> None:
+    from dlam.experiments import Experiment
+    from dlam.recipes.results import _sections, gather_policies, gather_printouts
+
+    store = tmp_path / "store" / "mt10"
+    source = policy_session(tmp_path, "aaaaaa1", {(0, "lam"): 1})
+    (source / "label_probe.txt").write_text("python -m dlam.eval.label_probe x\nR² 0.5\n")
+    gather_policies(source, store)
+    assert gather_printouts(source, store) == 1
+    later = policy_session(tmp_path, "bbbbbb2", {(1, "lam"): 2})  # no printout in its folder
+    gather_policies(later, store)
+    assert gather_printouts(later, store) == 0
+    experiment = Experiment(name="mt10", kind="policy", title="T", description="D", source="mt10")
+    section = _sections(store.parent, (experiment,))["mt10"]
+    printouts = section.split("### Printouts\n\n")[1]
+    assert printouts == "`python -m dlam.eval.label_probe x`\n\n```text\nR² 0.5\n```"

@@ -234,7 +234,10 @@ def test_main_gathers_each_experiment_and_renders_the_committed_doc(
         "[dlam-results] synthetic: 0 seed(s) and 0 printout(s) from runs/results/synthetic"
         in printed
     )
-    assert f"[dlam-results] {policy.name}: 0 seed(s) of policies from {policy.source}" in printed
+    assert (
+        f"[dlam-results] {policy.name}: 0 seed(s) of policies and 0 printout(s) from "
+        f"{policy.source}"
+    ) in printed
     assert (tmp_path / "docs" / "RESULTS.md").read_text() == (REPO / "docs/RESULTS.md").read_text()
 
 

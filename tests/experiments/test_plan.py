@@ -621,7 +621,8 @@ def test_cli_dry_run_counts_of_the_transfer_experiments(capsys) -> None:
     main(["metaworld_mt10_transfer", "--dry-run", "--seeds", "1"])
     lines = capsys.readouterr().out.splitlines()
     # run_info, one labelling per latent variant by the seed-1 encoders, then the 4 policies
-    # trained (consecutive: --jobs runs them side by side), then evaluated; nothing linked
+    # trained (consecutive: --jobs runs them side by side), then evaluated, then the labels'
+    # action probe over every labelling made so far; nothing linked
     names = [line.split("]")[0][1:] for line in lines]
     policies = ("action_only", "lam", "alam", "dlam")
     assert names == [
@@ -629,6 +630,7 @@ def test_cli_dry_run_counts_of_the_transfer_experiments(capsys) -> None:
         *[f"labels/seed1/{p}" for p in policies[1:]],
         *[f"seed1/{p}/train" for p in policies],
         *[f"seed1/{p}/eval" for p in policies],
+        "label_probe",
     ]
     assert "checkpoint=runs/results/metaworld_mt10_encoders/seed1/lam" in lines[1]
     assert not any(" link " in line or "] reuse " in line for line in lines)

@@ -128,10 +128,13 @@ def test_cli_writes_to_labels_path_and_prints_the_gaps(
     labels = LatentLabels.load(out)
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[-1] == str(out)
-    for view, line in zip(VIEWS, lines[:-1], strict=True):
+    decodes, probes = lines[: len(VIEWS)], lines[len(VIEWS) : -1]
+    for view, line, probe in zip(VIEWS, decodes, probes, strict=True):
         record = labels.meta["informativeness"]["views"][view]
         assert line.startswith(f"{view} (gap 3, 4 pairs)")
         assert f"(gap {record['gap_zero_db']:+.2f} dB)" in line
+        r2 = labels.meta["action_probe"]["views"][view]["r2_mean"]
+        assert probe.startswith(f"{view} (gap 3): action probe R² {r2:.3f}")
 
 
 def test_encoder_source_latent_stats_weight_rows_by_chunk_steps(
@@ -161,3 +164,20 @@ def test_encoder_source_latent_stats_weight_rows_by_chunk_steps(
         got = actor.normalizer.unnormalize(latent_feature(view), torch.zeros(2, 4)).flatten()
         np.testing.assert_allclose(got.numpy(), mean, rtol=1e-3, atol=1e-5)
     assert sum(LENGTHS) == tiny_dataset.num_frames
+
+
+def test_probe_cli_finds_labels_below_a_folder_and_reprints_the_recorded_probe(
+    tiny_dataset, pretrained_path, capsys
+):
+    from dlam.eval.label_probe import action_probe_lines
+    from dlam.eval.label_probe import main as probe_main
+
+    labels = write_labels(pretrained_path, tiny_dataset, gap=GAP)
+    recorded = labels.meta["action_probe"]
+    assert recorded["status"] == "ok" and set(recorded["views"]) == set(VIEWS)
+    probe_main([str(labels.path.parent)])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].startswith(f"{labels.path}: dlam encoder ")
+    assert [line.strip() for line in lines[1:]] == action_probe_lines(labels.meta)
+    with pytest.raises(SystemExit):
+        probe_main([str(tiny_dataset.path)])  # no labels there

@@ -13,7 +13,12 @@ description: >-
   from the paper's Eq. 14, which pairs consecutive frames: labelled over one frame, seed 0's alam
   encoder was collapsed on both views by the labelling's own measurement and lam's latent barely
   specific to its pair), each labelling recording its encoder's informativeness on both views at
-  that gap. One seed is about 2.5 hours on 2 cores of an AMX
+  that gap. The printout `label_probe` asks what the decode gaps cannot where the labelled pairs
+  barely move (a clean demonstration's frames ten steps apart are closer to each other than any
+  decoder's reconstruction of one from the other): how much of the summed action between a
+  pair's frames a ridge probe reads from its label on held-out episodes, beside the same probe
+  from the 8×8-pooled source frame, from the pooled frame difference and from the source frame
+  with the label (what the label adds to what the policy sees). One seed is about 2.5 hours on 2 cores of an AMX
   CPU (estimated from the bf16 encoder runs and the baseline's policy runs; the encoders alone
   take longer on an AVX2 CPU), so each session makes one seed s: the baseline's collection (its
   experiment with --only collect), seed s of the encoders above (--seeds s --jobs 2; for a seed
@@ -54,3 +59,5 @@ run:
   policy_train: ["data_path=${vars.data}", "split=null", "trainer.steps=${vars.steps}",
     "trainer.batch_size=32", "optim.warmup_steps=100"]
   policy_evaluate: ["protocol=alam", "suite=mt10", "episodes_per_task=20"]
+  printouts:
+    label_probe: "dlam.eval.label_probe ${vars.output}/labels"
