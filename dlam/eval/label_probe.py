@@ -11,8 +11,8 @@ took frame ``T`` to frame ``T + gap``, fit on half of the episodes and scored (R
 dimension) on the others. R² near 0 means the label predicts the action no better than its mean.
 
 ``python -m dlam.eval.label_probe LABELS [LABELS ...]`` prints the probe of each view of
-written labels (``labels.json``'s dataset must still be there); :func:`label_dataset` records it
-in ``labels.json`` (``action_probe``).
+written labels (``labels.json``'s dataset must still be there);
+:func:`~dlam.eval.labelling.label_dataset` records it in ``labels.json`` (``action_probe``).
 """
 
 from __future__ import annotations
