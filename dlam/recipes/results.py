@@ -176,16 +176,6 @@ def _made_by_runs(directories: Iterable[Path], fallback: dict[str, Any], what: s
         raise StoreMismatch(f"{what}: {error}") from None
 
 
-def _same_json(a: Any, b: Any) -> bool:
-    """Equal once written as JSON (``NaN`` equals ``NaN``)."""
-    return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
-
-
-def _same_weights(stored: dict[str, Any], facts: dict[str, Any]) -> bool:
-    digest = facts.get("model_sha256")
-    return digest is not None and stored.get("model_sha256") == digest
-
-
 def _stored_payloads(store: Path) -> dict[str, dict[str, Any]]:
     return {p.stem: json.loads(p.read_text()) for p in sorted(store.glob("seed*.json"))}
 
@@ -317,17 +307,24 @@ def _write_store(store: Path, info: dict[str, Any], payloads: dict[str, Any]) ->
         (store / f"{name}.json").write_text(json.dumps(payloads[name], indent=1) + "\n")
 
 
-def _stored_made(
-    stored: dict[str, Any] | None, metrics: dict[str, Any], runs: dict[str, dict[str, Any]]
+def _made_if_unchanged(
+    made: dict[str, Any] | None,
+    old_result: Any,
+    result: Any,
+    old_runs: dict[str, dict[str, Any]],
+    runs: dict[str, dict[str, Any]],
 ) -> dict[str, Any] | None:
-    """The provenance the store records for a seed gathered again, when it is the same seed
-    (the same metrics, and every run the same weights): its runs may predate their own
-    ``run_info.json``, and the experiment's is that of the latest invocation."""
-    if not stored or not stored.get("made") or not _same_json(stored.get("metrics"), metrics):
+    """``made``, the provenance the store records for a result gathered again, when it is the
+    same result (equal once written as JSON: ``NaN`` equals ``NaN``) of the same weights (every
+    run's ``model_sha256`` recorded and equal); else ``None``. Such a result's runs may predate
+    their own ``run_info.json``, and the experiment's is that of the latest invocation."""
+    if not made or json.dumps(old_result, sort_keys=True) != json.dumps(result, sort_keys=True):
         return None
-    old_runs = stored.get("runs", {})
-    same = all(_same_weights(old_runs.get(name, {}), facts) for name, facts in runs.items())
-    return stored["made"] if same else None
+    for name, facts in runs.items():
+        digest = facts.get("model_sha256")
+        if digest is None or old_runs.get(name, {}).get("model_sha256") != digest:
+            return None
+    return made
 
 
 def gather_benchmark(source: Path, store: Path) -> int:
@@ -361,9 +358,13 @@ def gather_benchmark(source: Path, store: Path) -> int:
         }
         wall = comparison.parent / "wall_s"
         evaluation = float(wall.read_text()) if wall.is_file() else None
+        old = stored.get(seed_dir.name, {})
         made = _made_by_runs(
             [*directories, comparison.parent],
-            _stored_made(stored.get(seed_dir.name), metrics, runs) or info,
+            _made_if_unchanged(
+                old.get("made"), old.get("metrics"), metrics, old.get("runs", {}), runs
+            )
+            or info,
             seed_dir.name,
         )
         payloads[seed_dir.name] = {
@@ -433,8 +434,16 @@ def gather_policies(source: Path, store: Path) -> int:
         if (path.parent / "wall_s").is_file():
             facts["eval_wall_s"] = float((path.parent / "wall_s").read_text())
         name = f"{run_dir.parent.name}/{run_dir.name}"
-        fallback = _stored_policy_made(stored.get(run_dir.parent.name), run_dir.name, result, facts)
-        made = _made_by_runs([trained, path.parent], fallback or info, name)
+        old = stored.get(run_dir.parent.name, {})
+        old_facts = old.get("runs", {}).get(run_dir.name, {})
+        recorded = _made_if_unchanged(
+            old_facts.get("made") or old.get("made"),
+            old.get("results", {}).get(run_dir.name),
+            result,
+            {run_dir.name: old_facts},
+            {run_dir.name: facts},
+        )
+        made = _made_by_runs([trained, path.parent], recorded or info, name)
         seed["runs"][run_dir.name] = {**facts, "made": _threads_of_runs(made, [facts])}
     kept = _kept_policies(store, info, by_seed)
     order = str(info.get("settings", {}).get("policies", "")).split()
@@ -449,19 +458,6 @@ def gather_policies(source: Path, store: Path) -> int:
         every[name] = {part: {p: merged[part][p] for p in listed} for part in ("results", "runs")}
     _write_store(store, _store_info(info, _seed_order(every)), every)
     return len(by_seed)
-
-
-def _stored_policy_made(
-    stored: dict[str, Any] | None, policy: str, result: dict[str, Any], facts: dict[str, Any]
-) -> dict[str, Any] | None:
-    """The provenance the store records for a policy gathered again, when it is the same policy
-    (the same evaluation result and weights): see :func:`_stored_made`."""
-    if not stored or not _same_json(stored.get("results", {}).get(policy), result):
-        return None
-    old_facts = stored.get("runs", {}).get(policy, {})
-    if not _same_weights(old_facts, facts):
-        return None
-    return old_facts.get("made") or stored.get("made")
 
 
 def _kept_policies(
