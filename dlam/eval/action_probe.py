@@ -32,20 +32,31 @@ PROBE_TARGET_KEYS: tuple[str, ...] = ("action_sum", "displacement")
 
 
 def ridge_path(
-    x: torch.Tensor, y: torch.Tensor, ridges: list[float] | tuple[float, ...]
+    x: torch.Tensor,
+    y: torch.Tensor,
+    ridges: list[float] | tuple[float, ...],
+    *,
+    standardize: bool | torch.Tensor = True,
 ) -> list[tuple[torch.Tensor, torch.Tensor]]:
     """Closed-form ridge regressions on standardized features, one per λ, from one eigensolve.
 
-    Features are centred and scaled by their std; targets are centred; the intercept is not
-    penalized. The smaller Gram matrix (``X Xᵀ`` when N ≤ F, else ``Xᵀ X``) is diagonalized once,
-    ``G = Q Λ Qᵀ``, and every λ reuses it: ``W(λ) = Xᵀ Q (Λ + λ)⁻¹ Qᵀ Y`` (or
-    ``Q (Λ + λ)⁻¹ Qᵀ Xᵀ Y``), the solution of ``(XᵀX + λ I) W = Xᵀ Y`` in float64 (the
-    minimum-norm least-squares one at λ = 0).
+    Features are centred and those ``standardize`` selects are scaled by their std; targets are
+    centred; the intercept is not penalized. The smaller Gram matrix (``X Xᵀ`` when N ≤ F, else
+    ``Xᵀ X``) is diagonalized once, ``G = Q Λ Qᵀ``, and every λ reuses it:
+    ``W(λ) = Xᵀ Q (Λ + λ)⁻¹ Qᵀ Y`` (or ``Q (Λ + λ)⁻¹ Qᵀ Xᵀ Y``), the solution of
+    ``(XᵀX + λ I) W = Xᵀ Y`` in float64 (the minimum-norm least-squares one at λ = 0).
 
     Args:
         x: features ``[N, F]``.
         y: targets ``[N, A]``.
         ridges: λ ≥ 0 values on the standardized features.
+
+    Keyword Args:
+        standardize: scale every feature (``True``), none (``False``) or those of a bool mask
+            ``[F]``. Leave features of one common unit unscaled (pixels): scaled by its std, a
+            feature that barely varies on the fit rows (a pixel that changes in a few pairs) is
+            magnified without bound and its weight, fit to noise, explodes on rows where it
+            does vary. Defaults to ``True``.
 
     Returns:
         ``(weight [F, A], bias [A])`` per λ, in the original feature units:
@@ -57,7 +68,11 @@ def ridge_path(
         raise ValueError(f"ridge values must be non-negative, got {list(ridges)}")
     x, y = x.double(), y.double()
     x_mean, y_mean = x.mean(0), y.mean(0)
-    scale = x.std(0, unbiased=False).clamp_min(1e-8)
+    scale = torch.where(
+        torch.as_tensor(standardize, dtype=torch.bool).expand(x.shape[1]),
+        x.std(0, unbiased=False).clamp_min(1e-8),
+        1.0,
+    )
     xs, yc = (x - x_mean) / scale, y - y_mean
     dual = xs.shape[0] <= xs.shape[1]
     evals, q = torch.linalg.eigh(xs @ xs.T if dual else xs.T @ xs)
@@ -73,7 +88,7 @@ def ridge_path(
 
 
 def fit_ridge(
-    x: torch.Tensor, y: torch.Tensor, *, ridge: float = 1.0
+    x: torch.Tensor, y: torch.Tensor, *, ridge: float = 1.0, standardize: bool | torch.Tensor = True
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """One ridge regression (see :func:`ridge_path`).
 
@@ -83,11 +98,12 @@ def fit_ridge(
 
     Keyword Args:
         ridge: λ ≥ 0 on standardized features. Defaults to 1.
+        standardize: which features are scaled by their std (see :func:`ridge_path`).
 
     Returns:
         ``(weight [F, A], bias [A])``: ``y ≈ x @ weight + bias``.
     """
-    return ridge_path(x, y, [ridge])[0]
+    return ridge_path(x, y, [ridge], standardize=standardize)[0]
 
 
 def r2_score(pred: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
@@ -144,6 +160,7 @@ def select_ridge(
     *,
     grid: tuple[float, ...] = RIDGE_GRID,
     folds: int = 4,
+    standardize: bool | torch.Tensor = True,
 ) -> float:
     """λ with the best mean R² under episode-grouped K-fold cross-validation.
 
@@ -153,6 +170,7 @@ def select_ridge(
     Keyword Args:
         grid: candidate λ values.
         folds: number of folds (capped by the number of episodes).
+        standardize: which features are scaled by their std (see :func:`ridge_path`).
 
     Returns:
         The chosen λ (the largest candidate when fewer than 2 episodes leave no fold).
@@ -166,7 +184,9 @@ def select_ridge(
     scores = torch.zeros(len(grid), dtype=torch.float64)
     for f in range(folds):
         held = fold == f
-        for i, (weight, bias) in enumerate(ridge_path(features[~held], targets[~held], grid)):
+        for i, (weight, bias) in enumerate(
+            ridge_path(features[~held], targets[~held], grid, standardize=standardize)
+        ):
             r2 = r2_score(features[held].double() @ weight + bias, targets[held])
             scores[i] += r2.nanmean() if (~r2.isnan()).any() else -torch.inf
     return grid[int(scores.argmax())]
@@ -180,6 +200,7 @@ def linear_probe(
     ridge: float | None = None,
     train_fraction: float = 0.5,
     seed: int = 0,
+    standardize: bool | torch.Tensor = True,
 ) -> dict[str, Any]:
     """Fit a ridge probe on some episodes and score R² on the others.
 
@@ -192,6 +213,7 @@ def linear_probe(
         ridge: λ (see :func:`fit_ridge`); ``None`` picks it by episode-grouped cross-validation
             on the fit episodes only (:func:`select_ridge`). Defaults to ``None``.
         train_fraction, seed: see :func:`episode_split`.
+        standardize: which features are scaled by their std (see :func:`ridge_path`).
 
     Returns:
         ``r2_per_dim`` (list of A), ``r2_mean`` (over non-constant dims), ``num_train``,
@@ -201,8 +223,10 @@ def linear_probe(
     train = episode_split(groups, train_fraction=train_fraction, seed=seed)
     selected = ridge is None
     if selected:
-        ridge = select_ridge(features[train], targets[train], groups[train])
-    weight, bias = fit_ridge(features[train], targets[train], ridge=ridge)
+        ridge = select_ridge(
+            features[train], targets[train], groups[train], standardize=standardize
+        )
+    weight, bias = fit_ridge(features[train], targets[train], ridge=ridge, standardize=standardize)
     r2 = r2_score(features[~train].double() @ weight + bias, targets[~train])
     return {
         "r2_per_dim": r2.tolist(),

@@ -45,7 +45,9 @@ PROBE_TARGET = "summed action over each labelled pair's gap (a_T + … + a_{T+ga
 CONTROL_SIZE = 8
 #: The controls, probes of the same target from other features: the source frame alone (how
 #: much of the action the scene predicts), the difference of the pair's frames, and the source
-#: frame with the label (what the label adds to what the policy sees).
+#: frame with the label (what the label adds to what the policy sees). Their pixels enter the
+#: ridge unscaled (one unit for all; a pixel that barely changes on the fit episodes is not
+#: magnified), the label's features scaled by their std as in the label's own probe.
 CONTROLS = ("source_frame", "frame_difference", "source_frame_and_label")
 
 
@@ -78,6 +80,7 @@ def label_action_probe(
     gap: int,
     *,
     seed: int = 0,
+    standardize: bool | torch.Tensor = True,
 ) -> dict[str, Any]:
     """Ridge probe from one feature vector per full-gap pair to the actions between its frames.
 
@@ -91,6 +94,8 @@ def label_action_probe(
 
     Keyword Args:
         seed: seed of the episode split.
+        standardize: which (flattened) features the ridge scales by their std (see
+            :func:`~dlam.eval.action_probe.ridge_path`): all for a label, none for pixels.
 
     Returns:
         :func:`~dlam.eval.action_probe.linear_probe`'s fields (``r2_mean``, ``r2_per_dim``,
@@ -107,7 +112,7 @@ def label_action_probe(
         [actions.new_zeros(1, actions.shape[1]).double(), actions.double().cumsum(0)]
     )
     targets = summed[rows + gap] - summed[rows]
-    return linear_probe(features.flatten(1), targets, episodes, seed=seed)
+    return linear_probe(features.flatten(1), targets, episodes, seed=seed, standardize=standardize)
 
 
 def pooled_frames(
@@ -158,21 +163,26 @@ def labels_action_probe(
         note = "full-gap pairs in fewer than 2 episodes: no episode split possible"
         return {**out, "status": "skipped", "note": note}
 
-    def probe(features: torch.Tensor) -> dict[str, Any]:
-        return label_action_probe(features, actions, rows, episodes, gap, seed=seed)
+    def probe(features: torch.Tensor, standardize: bool | torch.Tensor = True) -> dict[str, Any]:
+        return label_action_probe(
+            features, actions, rows, episodes, gap, seed=seed, standardize=standardize
+        )
 
     views = {}
     for view, z in latents.items():
-        views[view] = probe(z[rows])
+        label = z[rows].flatten(1)
+        views[view] = probe(label)
         if pooled is not None:
             pixels = pooled[view]
+            # pixels keep their common unit (see ridge_path), the label's features are scaled
+            mixed = torch.cat([torch.zeros(pixels.shape[1]), torch.ones(label.shape[1])]).bool()
             controls = {
-                "source_frame": pixels[rows],
-                "frame_difference": pixels[rows + gap] - pixels[rows],
-                "source_frame_and_label": torch.cat([pixels[rows], z[rows].flatten(1)], 1),
+                "source_frame": (pixels[rows], False),
+                "frame_difference": (pixels[rows + gap] - pixels[rows], False),
+                "source_frame_and_label": (torch.cat([pixels[rows], label], 1), mixed),
             }
             views[view]["controls"] = {
-                name: {k: v for k, v in probe(x).items() if k in ("r2_mean", "r2_per_dim")}
+                name: {k: v for k, v in probe(*x).items() if k in ("r2_mean", "r2_per_dim")}
                 for name, x in controls.items()
             }
     return {**out, "status": "ok", "views": views}

@@ -77,3 +77,35 @@ def test_ridge_path_matches_the_normal_equations(num_samples):
             xs.T @ xs + ridge * torch.eye(60, dtype=xs.dtype), xs.T @ (y - y.mean(0))
         )
         torch.testing.assert_close(weight * x.std(0, unbiased=False)[:, None], w)
+
+
+@pytest.mark.parametrize("standardize", [False, torch.tensor([True, False, True, False])])
+def test_ridge_path_scales_only_the_features_it_is_told_to(standardize):
+    """Unscaled features enter the normal equations as they are (centred); masked ones divided by
+    their std, the weights returned in the original units either way."""
+    x = torch.randn(200, 4).double() * torch.tensor([1.0, 10.0, 0.1, 3.0]).double()
+    y = torch.randn(200, 2).double()
+    scale = torch.where(torch.as_tensor(standardize), x.std(0, unbiased=False), 1.0)
+    xs = (x - x.mean(0)) / scale
+    ((weight, bias),) = ridge_path(x, y, [2.0], standardize=standardize)
+    w = torch.linalg.solve(xs.T @ xs + 2.0 * torch.eye(4, dtype=xs.dtype), xs.T @ (y - y.mean(0)))
+    torch.testing.assert_close(weight * scale[:, None], w)
+    torch.testing.assert_close(x @ weight + bias, xs @ w + y.mean(0))
+
+
+def test_a_feature_still_on_the_fit_episodes_is_not_magnified_when_unscaled():
+    """A feature that barely varies on the fit episodes (std 1e-4) and varies at full scale on the
+    held-out ones: scaled by its std, it is magnified 10⁴× and its weight, fit to the target's
+    noise, wrecks the held-out R²; left unscaled (or masked out of the scaling), the ridge keeps
+    its weight small and the probe reads the signal."""
+    g = torch.Generator().manual_seed(0)
+    groups = torch.arange(400) // 20
+    fit = episode_split(groups, seed=0)
+    signal = torch.randn(400, 3, generator=g)
+    still = torch.randn(400, 1, generator=g) * torch.where(fit, 1e-4, 1.0)[:, None]
+    y = signal @ torch.randn(3, 2, generator=g) + 0.1 * torch.randn(400, 2, generator=g)
+    x = torch.cat([signal, still], 1)
+    assert linear_probe(x, y, groups, seed=0)["r2_mean"] < 0.0
+    assert linear_probe(x, y, groups, seed=0, standardize=False)["r2_mean"] > 0.95
+    mask = torch.tensor([True, True, True, False])
+    assert linear_probe(x, y, groups, seed=0, standardize=mask)["r2_mean"] > 0.95

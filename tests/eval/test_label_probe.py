@@ -7,6 +7,7 @@ from types import SimpleNamespace
 import pytest
 import torch
 
+from dlam.eval.action_probe import episode_split, linear_probe
 from dlam.eval.label_probe import (
     CONTROLS,
     action_probe_lines,
@@ -86,3 +87,40 @@ def test_controls_read_pixels_and_the_probe_needs_actions() -> None:
     skipped = labels_action_probe(latents, None, episodes, gap)
     assert skipped["status"] == "skipped" and "no actions" in skipped["note"]
     assert action_probe_lines({})[0].startswith("action probe: not measured")
+
+
+def test_the_controls_probe_pixels_unscaled_and_the_label_scaled() -> None:
+    """A pooled corner that is still on the fit episodes but for one level of flicker, and
+    random on the held-out ones: each control is the unscaled ridge of its pixels (the label's
+    features scaled in the mixed one), computed here through linear_probe directly; the scaled
+    ridge, which magnifies the still corner, differs from it by orders of magnitude."""
+    g = torch.Generator().manual_seed(1)
+    episodes, gap = records([40] * 10), 5
+    n = episodes[-1].stop
+    actions = torch.rand(n, 1, generator=g)
+    rows, ids = full_gap_rows(episodes, gap)
+    fit = torch.isin(torch.arange(n) // 40, ids[episode_split(ids, seed=0)])
+    frames = torch.randint(0, 256, (n, 3, 16, 16), generator=g, dtype=torch.uint8)
+    corner = torch.where(fit, 100, torch.randint(0, 256, (n,), generator=g))
+    corner[int(fit.nonzero()[7])] = 101
+    frames[:, :, :2, :2] = corner.to(torch.uint8)[:, None, None, None]
+    z = torch.randn(n, 2, 2, generator=g)
+    pixels = pooled_frames(frames)
+    probe = labels_action_probe({"cam": z}, actions, episodes, gap, pooled={"cam": pixels})
+    target = summed_by_loop(actions, rows, gap)
+    label = z[rows].flatten(1)
+    mixed = torch.tensor([False] * pixels.shape[1] + [True] * label.shape[1])
+    features = {
+        "source_frame": (pixels[rows], False),
+        "frame_difference": (pixels[rows + gap] - pixels[rows], False),
+        "source_frame_and_label": (torch.cat([pixels[rows], label], 1), mixed),
+    }
+    controls = probe["views"]["cam"]["controls"]
+    for name, (x, standardize) in features.items():
+        expected = linear_probe(x, target, ids, standardize=standardize)["r2_mean"]
+        assert controls[name]["r2_mean"] == pytest.approx(expected, rel=1e-9), name
+    scaled = linear_probe(features["frame_difference"][0], target, ids)["r2_mean"]
+    assert scaled < 10 * min(controls["frame_difference"]["r2_mean"], -1.0)
+    assert probe["views"]["cam"]["r2_mean"] == pytest.approx(
+        linear_probe(label, target, ids)["r2_mean"], rel=1e-9
+    )
