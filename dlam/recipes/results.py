@@ -533,7 +533,27 @@ def _check_same_inputs(
             )
 
 
-def _policy_section(folder: Path, encoders: dict[str, str], title: str, description: str) -> str:
+def _encoder_notes(
+    collapsed: dict[str, dict[int, bool]], seeds: dict[int, dict[str, Any]]
+) -> dict[str, str]:
+    """``{policy: note}``: in how many of a latent policy's seeds the encoder benchmark flagged
+    its encoder's latent collapsed (policy seed ``s`` is labelled by encoder seed ``s``; seeds
+    of the benchmark without that policy do not count)."""
+    notes = {}
+    for variant, by_seed in collapsed.items():
+        policy_seeds = [s for s, payload in seeds.items() if variant in payload["results"]]
+        flags = [by_seed[s] for s in policy_seeds if s in by_seed]
+        if not policy_seeds:
+            continue
+        note = f"collapsed in {sum(flags)}/{len(flags)} seeds"
+        missing = len(policy_seeds) - len(flags)
+        notes[variant] = note + (f" ({missing} not in the encoder benchmark)" if missing else "")
+    return notes
+
+
+def _policy_section(
+    folder: Path, encoders: dict[str, dict[int, bool]], title: str, description: str
+) -> str:
     info, seeds = load_policy_store(folder)
     settings = "\n".join(f"- {k}: `{v}`" for k, v in info.get("settings", {}).items())
 
@@ -555,7 +575,7 @@ def _policy_section(folder: Path, encoders: dict[str, str], title: str, descript
             f"## {title}",
             description,
             f"{provenance}\n{settings}",
-            policy_tables(seeds, collapsed=encoders),
+            policy_tables(seeds, collapsed=_encoder_notes(encoders, seeds)),
         ]
     )
 
@@ -624,7 +644,7 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
     """Every experiment's section that the store has results for, in document order (figure
     links relative to the store, where the pages are)."""
     sections: dict[str, str] = {}
-    encoders: dict[str, dict[str, str]] = {}
+    encoders: dict[str, dict[str, dict[int, bool]]] = {}  # {benchmark: {variant: {seed: ...}}}
     benches: dict[str, Benchmark] = {}
     preset_notes = _preset_notes()
     for experiment in experiments:
@@ -666,8 +686,8 @@ def _sections(store: Path, experiments: tuple[Experiment, ...]) -> dict[str, str
         )
         sections[experiment.name] += _printouts_part(folder)
         encoders[experiment.name] = {
-            v: f"collapsed in {c}/{len(bench.seeds)} seeds"
-            for v, c in ((v, bench.collapsed_count(v)) for v in bench.variants)
+            v: {s.seed: bool(s.metrics[v]["informativeness"]["collapsed"]) for s in bench.seeds}
+            for v in bench.variants
         }
     return sections
 

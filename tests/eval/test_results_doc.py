@@ -1018,3 +1018,18 @@ def test_a_policy_experiments_printouts_follow_its_section_and_outlive_its_run_f
     section = _sections(store.parent, (experiment,))["mt10"]
     printouts = section.split("### Printouts\n\n")[1]
     assert printouts == "`python -m dlam.eval.label_probe x`\n\n```text\nR² 0.5\n```"
+
+
+def test_policy_page_counts_collapsed_encoders_over_the_policys_own_seeds(tmp_path) -> None:
+    """Policy seed s is labelled by encoder seed s: an encoder seed without that policy (seed 2
+    here, trained before its policies) does not count, a policy seed without its encoder says so."""
+    from dlam.recipes.results import _policy_section, gather_policies
+
+    store = tmp_path / "store"
+    made = {(0, "action_only"): 1, (0, "lam"): 2, (1, "lam"): 3, (0, "alam"): 1, (1, "alam"): 0}
+    gather_policies(policy_session(tmp_path, "aaaaaa1", made), store)
+    collapsed = {"lam": {0: False, 1: True, 2: True}, "alam": {0: True}}
+    text = _policy_section(store, collapsed, "MT10", "encoders")
+    assert "| lam | collapsed in 1/2 seeds |" in text
+    assert "| alam | collapsed in 1/1 seeds (1 not in the encoder benchmark) |" in text
+    assert "| action_only | none |" in text
