@@ -118,13 +118,34 @@ def _joined(values: list[Any], sep: str) -> Any:
     return parts[0] if len(parts) == 1 else sep.join(str(p) for p in parts)
 
 
+def _thread_counts(values: list[Any]) -> Any:
+    """The distinct thread counts of ``values`` (ints or ``"1, 2"`` strings), ascending: one as
+    an int, several as ``"1, 2"``, none as ``None``."""
+    counts = sorted({int(t) for v in values for t in str(v).split(", ") if t.isdigit()})
+    return _joined(counts, ", ")
+
+
+def _precisions(made: Mapping[str, Any]) -> list[Any]:
+    """A record's precision descriptions (a run resumed in another precision holds a list)."""
+    precision = made.get("precision")
+    return list(precision) if isinstance(precision, list) else [precision]
+
+
+def _precision_name(description: Mapping[str, Any] | None) -> str:
+    """What a precision description says the passes ran in (``"fp32"``, ``"bf16"``; ``"None"``
+    when not recorded): two machines may give different reasons for the same precision."""
+    return str((description or {}).get("precision"))
+
+
 def record_launch(
     directory: str | Path, settings: Mapping[str, str], env: Mapping[str, str] | None = None
 ) -> Path:
     """Write ``<directory>/run_info.json`` for a launch of the run in ``directory``: this
     invocation's :func:`collect_run_info`, except that a run launched before (a resume) keeps
-    its first ``started``, lists the commits of all its launches (``"a1b2c3d, e4f5a6b"``) and is
-    ``dirty`` when any launch was; returns the file."""
+    its first ``started``, lists the commits (``"a1b2c3d, e4f5a6b"``), thread counts, hardware
+    and torch versions of all its launches, is ``dirty`` when any launch was, and holds the list
+    of its launches' precisions when they differ (which :func:`merge_made` refuses); returns the
+    file."""
     path = Path(directory) / RUN_INFO
     path.parent.mkdir(parents=True, exist_ok=True)
     info = collect_run_info(settings, env)
@@ -133,6 +154,14 @@ def record_launch(
         info["started"] = earlier.get("started") or info["started"]
         info["commit"] = _joined([earlier.get("commit"), info["commit"]], ", ")
         info["dirty"] = bool(earlier.get("dirty")) or info["dirty"]
+        info["threads"] = _thread_counts([earlier.get("threads"), info["threads"]])
+        for key in ("hardware", "torch"):
+            info[key] = _joined([earlier.get(key), info[key]], "; ")
+        precisions = _precisions(earlier)
+        if _precision_name(info["precision"]) not in map(_precision_name, precisions):
+            info["precision"] = [*precisions, info["precision"]]
+        elif len(precisions) > 1:
+            info["precision"] = precisions
     path.write_text(json.dumps(info, indent=2) + "\n")
     return path
 
@@ -158,15 +187,12 @@ def merge_made(mades: list[dict[str, Any]]) -> dict[str, Any]:
     """
     if not mades:
         raise ValueError("no provenance to merge")
-    precisions = [m.get("precision") for m in mades]
-    if any(p != precisions[0] for p in precisions):
-        names = sorted({str((p or {}).get("precision")) for p in precisions})
+    precisions = [p for m in mades for p in _precisions(m)]
+    names = sorted({_precision_name(p) for p in precisions})
+    if len(names) > 1:
         raise MixedPrecision(f"runs of one result ran in different precisions: {names}")
     starts = [m["started"] for m in mades if m.get("started")]
-    counts = sorted(
-        {int(t) for m in mades for t in str(m.get("threads")).split(", ") if t.isdigit()}
-    )
-    threads = _joined(counts, ", ")  # one count as an int, several as "1, 2"
+    threads = _thread_counts([m.get("threads") for m in mades])
     return {
         "commit": _joined([m.get("commit") for m in mades], ", "),
         "dirty": any(bool(m.get("dirty")) for m in mades),
