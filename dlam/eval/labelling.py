@@ -207,10 +207,11 @@ def label_dataset(
     targets = torch.minimum(rows + gap, last[rows])
     stat_rows = valid & train if (valid & train).any() else valid
     k, d = pretrained.model_config.num_latents, pretrained.model_config.latent_dim
-    latents = {}
+    latents, pooled = {}, {}
     bar = tqdm(total=len(views) * rows.numel(), unit="pair", disable=not progress, desc="label")
     for view in views:
         frames = dataset.frames(view)
+        pooled[view] = pooled_frames(frames)  # the action probe's controls, from this one read
         z = torch.zeros(n, k, d)
         for start in range(0, rows.numel(), batch_size):
             t = rows[start : start + batch_size]
@@ -248,7 +249,7 @@ def label_dataset(
             dataset.actions,
             dataset.episodes,
             gap,
-            pooled={view: pooled_frames(dataset.frames(view)) for view in views},
+            pooled=pooled,
             seed=seed,
         ),
         "stats": {
