@@ -542,9 +542,9 @@ def _encoder_notes(
     notes = {}
     for variant, by_seed in collapsed.items():
         policy_seeds = [s for s, payload in seeds.items() if variant in payload["results"]]
-        flags = [by_seed[s] for s in policy_seeds if s in by_seed]
         if not policy_seeds:
             continue
+        flags = [by_seed[s] for s in policy_seeds if s in by_seed]
         note = f"collapsed in {sum(flags)}/{len(flags)} seeds"
         missing = len(policy_seeds) - len(flags)
         notes[variant] = note + (f" ({missing} not in the encoder benchmark)" if missing else "")
