@@ -29,6 +29,7 @@ __all__ = [
     "MixedPrecision",
     "collect_run_info",
     "merge_made",
+    "precision_name",
     "record_launch",
     "run_made",
     "write_run_info",
@@ -131,7 +132,7 @@ def _precisions(made: Mapping[str, Any]) -> list[Any]:
     return list(precision) if isinstance(precision, list) else [precision]
 
 
-def _precision_name(description: Mapping[str, Any] | None) -> str:
+def precision_name(description: Mapping[str, Any] | None) -> str:
     """What a precision description says the passes ran in (``"fp32"``, ``"bf16"``; ``"None"``
     when not recorded): two machines may give different reasons for the same precision."""
     return str((description or {}).get("precision"))
@@ -158,7 +159,7 @@ def record_launch(
         for key in ("hardware", "torch"):
             info[key] = _joined([earlier.get(key), info[key]], "; ")
         precisions = _precisions(earlier)
-        if _precision_name(info["precision"]) not in map(_precision_name, precisions):
+        if precision_name(info["precision"]) not in map(precision_name, precisions):
             info["precision"] = [*precisions, info["precision"]]
         elif len(precisions) > 1:
             info["precision"] = precisions
@@ -188,7 +189,7 @@ def merge_made(mades: list[dict[str, Any]]) -> dict[str, Any]:
     if not mades:
         raise ValueError("no provenance to merge")
     precisions = [p for m in mades for p in _precisions(m)]
-    names = sorted({_precision_name(p) for p in precisions})
+    names = sorted({precision_name(p) for p in precisions})
     if len(names) > 1:
         raise MixedPrecision(f"runs of one result ran in different precisions: {names}")
     starts = [m["started"] for m in mades if m.get("started")]

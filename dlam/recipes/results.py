@@ -57,7 +57,13 @@ from dlam.eval.results import (
     threads_cell,
 )
 from dlam.experiments import Document, Experiment, load_document, load_experiments
-from dlam.experiments.run_info import PROVENANCE_FIELDS, MixedPrecision, merge_made, run_made
+from dlam.experiments.run_info import (
+    PROVENANCE_FIELDS,
+    MixedPrecision,
+    merge_made,
+    precision_name,
+    run_made,
+)
 from dlam.experiments.runner import WALL_PARTS, WALL_UNKNOWN
 from dlam.training.checkpoint import CHECKPOINTS_DIR, CheckpointError, weights_file_sha256
 
@@ -195,10 +201,6 @@ def _compared_settings(info: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in settings.items() if k not in _SESSION_SETTINGS}
 
 
-def _precision(made: dict[str, Any]) -> str | None:
-    return (made.get("precision") or {}).get("precision")
-
-
 def _check_made_alike(
     store: Path, old_info: dict[str, Any], info: dict[str, Any], made: dict[str, dict]
 ) -> None:
@@ -218,8 +220,8 @@ def _check_made_alike(
             "results gathered now; rerun them under the current settings or delete their files "
             "from the store"
         )
-    precisions = {name: _precision(m) for name, m in made.items()}
-    now = _precision(info)
+    precisions = {name: precision_name(m.get("precision")) for name, m in made.items()}
+    now = precision_name(info.get("precision"))
     if any(p != now for p in precisions.values()):
         raise StoreMismatch(
             f"{store}: {names} ran in {precisions} but the results gathered now in {now}; "

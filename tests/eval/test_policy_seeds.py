@@ -106,14 +106,47 @@ def test_policy_tables_across_seeds() -> None:
     assert "| task | dlam − action_only |" in text
     assert "| reach | +12.5 |\n| door-open | -12.5 |\n| basketball | +25.0 |" in text
     assert "| dlam | 3 | +8.3 | [-39.1, +55.8] | 2 | 1 | 0 |" in text
-    assert "Cost of the seed 0 runs:" in text
+    assert "Cost per run over the seeds" in text
+    # no run facts: every cost cell is n/a, each policy held by both seeds
+    assert "| action_only | 2 | n/a | n/a | n/a | n/a | n/a | n/a |" in text
+
+
+def _facts(wall_s: float, eval_wall_s: float, threads: int) -> dict:
+    return {
+        "steps": 6000,
+        "batch_size": 32,
+        "threads": threads,
+        "wall_s": wall_s,
+        "eval_wall_s": eval_wall_s,
+    }
+
+
+def test_policy_cost_table_over_seeds() -> None:
+    seeds = _seeds()
+    seeds[0]["runs"] = {"action_only": _facts(1200, 600, 1), "dlam": _facts(1200, 600, 1)}
+    seeds[1]["runs"] = {"action_only": _facts(1800, 900, 1), "dlam": _facts(900, 450, 2)}
+    text = policy_tables(seeds, collapsed={})
+    assert "| policy | seeds | steps | batch | training threads | training (min) |" in text
+    # action_only: training 20 and 30 min → 25.0 ± 7.1 (sample std 10 / √2); samples/s
+    # 192000 / 1200 = 160 and / 1800 = 106.7 → 133 ± 38; evaluation 10 and 15 min → 12.5 ± 3.5;
+    # 12 episodes each → 1.2 and 0.8 per minute → 1.0 ± 0.3
+    assert (
+        "| action_only | 2 | 6000 | 32 | 1 | 25.0 ± 7.1 | 133 ± 38 | 12.5 ± 3.5 | 1.0 ± 0.3 |"
+        in (text)
+    )
+    # dlam: one run at each thread count, never averaged together (20 min at 1, 15 at 2); its
+    # evaluations (one worker setting) are: 10 and 7.5 min → 8.8 ± 1.8, 1.2 and 1.6 → 1.4 ± 0.3
+    assert (
+        "| dlam | 2 | 6000 | 32 | 1, 2 | 20.0 at 1; 15.0 at 2 | 160 at 1; 213 at 2 | 8.8 ± 1.8 "
+        "| 1.4 ± 0.3 |" in text
+    )
 
 
 def test_policy_tables_one_seed_show_no_seed_tables() -> None:
     seeds = _seeds()
     text = policy_tables({0: seeds[0]}, collapsed={})
     assert "seed 0 |" not in text
-    assert "Cost of" not in text
+    assert "Cost per run" not in text
     assert "Per task (seed 0)" in text
     assert "| reach | 100 [51, 100] (4/4) | 75 [30, 95] (3/4) |" in text
     # the paired comparison of the one seed: reach 3/4 − 4/4 = −25, door-open 3/4 − 2/4 = +25,

@@ -419,12 +419,12 @@ def test_policy_cost_rates() -> None:
     runs = {"dlam": {"steps": 300, "batch_size": 32, "wall_s": 120.0, "eval_wall_s": 90.0}}
     text = policy_tables({0: {"results": results, "runs": runs}}, collapsed={})
     # 300 · 32 samples in 120 s = 80 /s; 12 episodes in 1.5 min = 8.0 /min
-    assert "| dlam | 300 | 32 | 2.0 | 80 | 1.5 | 8.0 |" in text
+    assert "| dlam | 1 | 300 | 32 | 2.0 | 80 | 1.5 | 8.0 |" in text
     assert "threads" not in text  # no run records its threads: no column
     runs["dlam"]["threads"] = 2
     text = policy_tables({0: {"results": results, "runs": runs}}, collapsed={})
-    assert "| policy | steps | batch | training threads | training (min) |" in text
-    assert "| dlam | 300 | 32 | 2 | 2.0 | 80 | 1.5 | 8.0 |" in text
+    assert "| policy | seeds | steps | batch | training threads | training (min) |" in text
+    assert "| dlam | 1 | 300 | 32 | 2 | 2.0 | 80 | 1.5 | 8.0 |" in text
 
 
 def test_pretraining_cost_names_each_runs_threads_else_its_sessions() -> None:
@@ -665,7 +665,7 @@ def test_policy_page_names_each_policys_session_and_fills_missing_seeds(tmp_path
     # task means: action_only 1/12 in seed 0 only; lam 2/12 and 3/12
     assert "| action_only | 8.3 | n/a | 8.3 |" in text
     assert "| lam | 16.7 | 25.0 | 20.8 ± 5.9 |" in text
-    assert "Cost of the seed 0 runs:" in text
+    assert "Cost per run over the seeds" in text
 
 
 def test_gap_by_span_shows_the_gap_and_the_zero_z_psnr_per_span() -> None:

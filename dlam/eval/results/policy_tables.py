@@ -8,7 +8,12 @@ from typing import Any
 
 from dlam.eval.libero_protocol import SUITE_LABELS
 from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
-from dlam.eval.results.cells import seed_cell, threads_cell
+from dlam.eval.results.cells import (
+    by_thread_count,
+    seed_cell,
+    thread_count_cell,
+    threads_cell,
+)
 from dlam.eval.results.store import is_finite
 from dlam.eval.tables import fmt, markdown_table
 
@@ -198,6 +203,66 @@ def label_time_table(seeds: Mapping[int, Mapping[str, Any]], policies: Sequence[
     return markdown_table(header, rows)
 
 
+_COST_TITLE = (
+    "Cost per run over the seeds (mean ± std over the runs timed; runs at different thread "
+    "counts apart):"
+)
+
+
+def _cost_table(
+    seeds: Mapping[int, Mapping[str, Any]], policies: Sequence[str]
+) -> tuple[list[str], list[list[str]]]:
+    """The header and rows of the cost table: per policy, the training's wall time and samples/s
+    (runs at different thread counts apart, :func:`~dlam.eval.results.cells.thread_count_cell`)
+    and the evaluation's wall time and episodes/min, each ``mean ± std`` over the seeds that
+    timed it; ``seeds`` counts the seeds holding the policy."""
+    with_threads = any("threads" in facts for s in seeds.values() for facts in s["runs"].values())
+    rows = []
+    for p in policies:
+        held = [seeds[s] for s in sorted(seeds) if p in seeds[s]["results"]]
+        runs = [s["runs"].get(p, {}) for s in held]
+        trained = [facts for facts in runs if facts.get("wall_s")]
+        threads = [f.get("threads", f.get("made", {}).get("threads")) for f in trained]
+        by_count = by_thread_count(trained, threads)
+        evaluated = [
+            (
+                facts["eval_wall_s"] / 60,
+                sum(t["episodes"] for t in s["results"][p]["tasks"].values()),
+            )
+            for s, facts in zip(held, runs, strict=True)
+            if facts.get("eval_wall_s")
+        ]
+        steps = {str(f["steps"]) for f in runs if "steps" in f}
+        batches = {str(f["batch_size"]) for f in runs if "batch_size" in f}
+        rows.append(
+            [
+                p,
+                str(len(held)),
+                ", ".join(sorted(steps)) or "n/a",
+                ", ".join(sorted(batches)) or "n/a",
+                *([threads_cell(threads)] if with_threads else []),
+                thread_count_cell(by_count, lambda f: f["wall_s"] / 60),
+                thread_count_cell(
+                    by_count, lambda f: f["steps"] * f["batch_size"] / f["wall_s"], 0
+                ),
+                seed_cell([minutes for minutes, _ in evaluated], 1),
+                seed_cell([episodes / minutes for minutes, episodes in evaluated], 1),
+            ]
+        )
+    header = [
+        "policy",
+        "seeds",
+        "steps",
+        "batch",
+        *(["training threads"] if with_threads else []),
+        "training (min)",
+        "training samples/s",
+        "evaluation (min)",
+        "episodes/min",
+    ]
+    return header, rows
+
+
 def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]) -> str:
     """The paper's Table 1 layout (MetaWorld: success % per tier and their macro average) or
     Table 2 layout (LIBERO: per suite and their average; suites not evaluated are ``n/a``) for
@@ -205,8 +270,7 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
     several seeds, pooled over them after a table of each policy's task-mean success per seed
     (and its mean ± sample std); then, with action_only and another policy, the paired per-task
     differences from action_only (per task, and their mean over tasks with a 95 % t-interval and
-    the tasks better, worse and level); last the cost of the first seed's runs (named so with
-    several seeds).
+    the tasks better, worse and level); last the cost of each policy's runs (:func:`_cost_table`).
 
     Args:
         seeds: ``{seed: {"results": {policy: results.json}, "runs": {policy: facts}}}``.
@@ -215,7 +279,6 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
     first = seeds[min(seeds)]
     # every policy of any seed (a seed may hold some of them: sessions make policies apart)
     policies = list(dict.fromkeys(p for s in sorted(seeds) for p in seeds[s]["results"]))
-    lowest = {p: seeds[min(s for s in seeds if p in seeds[s]["results"])] for p in policies}
     r0 = first["results"][next(iter(first["results"]))]
     if r0.get("benchmark") == "libero":
         group_key, average = "suites", "Avg"
@@ -246,32 +309,7 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
         per_task = [markdown_table(["task"] + policies, task_rows)]
         pooled = {p: pool_task_results([first["results"][p]["tasks"]]) for p in policies}
         per_task += _paired_parts(pooled, policies, sorted(seeds))
-    cost = []
-    costed = {p: lowest[p]["runs"].get(p, {}) for p in policies}
-    with_threads = any("threads" in facts for facts in costed.values())
-    for p, facts in costed.items():
-        train_s, eval_s = facts.get("wall_s"), facts.get("eval_wall_s")
-        samples = facts.get("steps", 0) * facts.get("batch_size", 0)
-        episodes = lowest[p]["results"][p]["tasks"]
-        episodes = sum(entry["episodes"] for entry in episodes.values())
-        threads = facts.get("threads", facts.get("made", {}).get("threads"))
-        cost.append(
-            [
-                p,
-                str(facts.get("steps", "n/a")),
-                str(facts.get("batch_size", "n/a")),
-                *([threads_cell([threads])] if with_threads else []),
-                fmt(train_s / 60, 1) if train_s else "n/a",
-                fmt(samples / train_s, 0) if train_s and samples else "n/a",
-                fmt(eval_s / 60, 1) if eval_s else "n/a",
-                fmt(episodes / (eval_s / 60), 1) if eval_s else "n/a",
-            ]
-        )
-    cost_title = (
-        f"Cost of the seed {min(seeds)} runs:"
-        if all(lowest[p] is first for p in policies)
-        else "Cost of each policy's run of its lowest seed:"
-    )
+    cost_header, cost = _cost_table(seeds, policies)
     label_time = label_time_table(seeds, policies)
     label_parts = (
         [
@@ -289,19 +327,7 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
             *by_seed,
             _protocol_line(r0, sorted(seeds)),
             *per_task,
-            *([cost_title] if len(seeds) > 1 else []),
-            markdown_table(
-                [
-                    "policy",
-                    "steps",
-                    "batch",
-                    *(["training threads"] if with_threads else []),
-                    "training (min)",
-                    "training samples/s",
-                    "evaluation (min)",
-                    "episodes/min",
-                ],
-                cost,
-            ),
+            *([_COST_TITLE] if len(seeds) > 1 else []),
+            markdown_table(cost_header, cost),
         ]
     )

@@ -5,14 +5,16 @@ from __future__ import annotations
 
 import math
 import statistics
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable
 from typing import Any
 
 from dlam.eval.results.cells import (
     RECONSTRUCTION_BAND,
     band_value,
+    by_thread_count,
     info_value,
     seed_cell,
+    thread_count_cell,
     threads_cell,
 )
 from dlam.eval.results.store import ABLATION_VARIANTS, VARIANT_FIELDS, Benchmark, Metrics
@@ -250,17 +252,6 @@ def ablation_table(bench: Benchmark, band: str = RECONSTRUCTION_BAND) -> str:
     return markdown_table(header, rows)
 
 
-def _by_count_cell(
-    by_count: Mapping[Any, Sequence[dict[str, Any]]], get: Callable[[dict[str, Any]], float]
-) -> str:
-    """:func:`seed_cell` of ``get`` over runs grouped by thread count: ``"3.3 at 1; 1.7 at 2"``
-    where there are several counts."""
-    parts = {count: seed_cell([get(r) for r in runs], 1) for count, runs in by_count.items()}
-    if len(parts) == 1:
-        return next(iter(parts.values()))
-    return "; ".join(f"{text} at {threads_cell([count])}" for count, text in parts.items())
-
-
 def cost_table(bench: Benchmark) -> str:
     """Training wall time and throughput per variant (whole process: start-up and checkpoints);
     with a ``threads`` column where a run records its thread count (a seed's other runs then
@@ -274,18 +265,15 @@ def cost_table(bench: Benchmark) -> str:
             continue
         runs = [s.runs[v] for s in seeds]
         threads = [s.runs[v].get("threads", s.made.get("threads")) for s in seeds]
-        # runs at different thread counts are not averaged together: one cell part per count
-        by_count: dict[Any, list[dict[str, Any]]] = {}
-        for run, count in zip(runs, threads, strict=True):
-            by_count.setdefault(count, []).append(run)
+        by_count = by_thread_count(runs, threads)
         rows.append(
             [
                 v,
                 str(runs[0]["steps"]),
                 str(runs[0]["batch_size"]),
                 *([threads_cell(threads)] if with_threads else []),
-                _by_count_cell(by_count, lambda r: r["wall_s"] / 60),
-                _by_count_cell(by_count, lambda r: r["steps"] * r["batch_size"] / r["wall_s"]),
+                thread_count_cell(by_count, lambda r: r["wall_s"] / 60),
+                thread_count_cell(by_count, lambda r: r["steps"] * r["batch_size"] / r["wall_s"]),
             ]
         )
     table = markdown_table([*header, "wall (min)", "triplets/s"], rows)
