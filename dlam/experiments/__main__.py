@@ -8,6 +8,7 @@ Examples::
     dlam-experiment metaworld_gripper_noisy_norm_3000_rel001 --only alam   # one run's jobs
     dlam-experiment metaworld_gripper_probes --only dlam_6000 dlam_3000    # a subset, no compare
     dlam-experiment synthetic_uncertainty_study --jobs 2   # two pretraining runs side by side
+    dlam-experiment metaworld_mt10_transfer --seeds 2 --jobs 2   # one seed packed on 2 cores
     dlam-experiment metaworld_mt10_encoders --only dlam compare --threads 2   # one run, 2 threads
 
 Run it from the checkout's root (the experiments' folders are relative to it); then
@@ -55,8 +56,10 @@ def main(argv: list[str] | None = None) -> None:
         "--jobs",
         type=int,
         default=1,
-        help="pretraining or policy-training runs side by side (default 1; each run's output "
-        "goes to output.log in its folder)",
+        help="runs side by side at --threads each (pretraining, labelling, policy training and "
+        "evaluation, sharing --jobs times --threads cores: an evaluation takes its workers', a "
+        "run waits for the runs it reads; default 1; each run's output goes to output.log in "
+        "its folder)",
     )
     parser.add_argument(
         "--threads",

@@ -12,11 +12,15 @@ end (the runner itself killed, the machine gone) leaves ``launched`` behind; the
 marks the run's wall time unknown (``wall_s_unknown``, and no ``wall_s`` is written). A failing
 command stops the experiment.
 
-With ``jobs`` > 1, consecutive commands of a recipe in :data:`SIDE_BY_SIDE` (independent runs:
-each writes its own folder and reads only what the steps before the group made) run up to
-``jobs`` at a time, each with its output in ``<folder>/output.log``; any other
-step waits for the group to end. A failing run of a group lets the runs already started finish
-(their work is kept), starts no more, and then stops the experiment.
+With ``jobs`` > 1, consecutive commands of the recipes in :data:`SIDE_BY_SIDE` form a group that
+runs side by side on ``jobs × threads`` CPU cores, each command with its output in
+``<folder>/output.log``; any other step (a collection, a comparison, a printout, a link) waits for
+the group to end and the group for it. Inside a group a command waits for the earlier commands
+whose folders its arguments name (a training for the labels it reads, an evaluation for the
+checkpoint it evaluates) and for its cores: ``threads``, or an evaluation's ``num_workers`` (at
+most all of them); commands start in plan order, none passing a ready one that waits for cores.
+A failing run of a group lets the runs already started finish (their work is kept), starts no
+more, and then stops the experiment.
 """
 
 from __future__ import annotations
@@ -47,8 +51,16 @@ __all__ = [
     "execute",
 ]
 
-#: The recipes whose consecutive commands may run side by side (``execute(..., jobs=N)``).
-SIDE_BY_SIDE = frozenset({"dlam.recipes.pretrain", "dlam.recipes.train_policy"})
+#: The recipes whose consecutive commands may run side by side (``execute(..., jobs=N)``): each
+#: writes only its own folder and reads the folders of earlier steps through its arguments.
+SIDE_BY_SIDE = frozenset(
+    {
+        "dlam.recipes.pretrain",
+        "dlam.recipes.train_policy",
+        "dlam.recipes.label",
+        "dlam.recipes.evaluate_policy",
+    }
+)
 #: Where a command run side by side writes its stdout and stderr, inside its folder.
 OUTPUT_LOG = "output.log"
 #: In a command's folder: the seconds of its earlier launches that ended (see the module doc).
@@ -149,42 +161,83 @@ def _run_timed(
     _mark_done(step, start)
 
 
+def _argument_paths(step: Command) -> list[str]:
+    """The values of ``step``'s ``key=value`` arguments, a list value (``[a,b]``) split."""
+    values = []
+    for arg in step.args:
+        value = arg.partition("=")[2].strip("[]'\"")
+        values += [v for v in value.split(",") if v]
+    return values
+
+
+def _needs(step: Command, earlier: Sequence[Command]) -> set[str]:
+    """The names of the ``earlier`` commands whose folder ``step`` reads: an argument's value is
+    the folder or a path inside it."""
+    paths = _argument_paths(step)
+    return {
+        e.name
+        for e in earlier
+        if any(p == e.directory or p.startswith(f"{e.directory}/") for p in paths)
+    }
+
+
+def _cores(step: Command, threads: int, cores: int) -> int:
+    """The CPU cores ``step`` keeps busy: its ``num_workers`` (a policy evaluation's processes,
+    one thread each), else ``threads``; at most ``cores``."""
+    for arg in step.args:
+        key, _, value = arg.partition("=")
+        if key == "num_workers":
+            return min(max(int(value), 1), cores)
+    return min(threads, cores)
+
+
 def _run_side_by_side(
     group: Sequence[Command],
     python: str,
     env: Mapping[str, str],
     log: Callable,
-    jobs: int,
+    cores: int,
+    threads: int,
     record: Recorder,
 ) -> None:
-    """Run ``group``'s unfinished commands, at most ``jobs`` at a time (see the module doc)."""
+    """Run ``group``'s unfinished commands on ``cores`` CPU cores (see the module doc)."""
+    needs = {step.name: _needs(step, group[:i]) for i, step in enumerate(group)}
     waiting = [step for step in group if not _finished(step, log)]
-    running: list[tuple[subprocess.Popen, Command, list[str], int, Any]] = []
+    unfinished = {step.name for step in waiting}
+    running: list[tuple[subprocess.Popen, Command, list[str], int, Any, int]] = []
     failures: list[str] = []
     try:
         while running or (waiting and not failures):
-            while waiting and len(running) < jobs and not failures:
-                step = waiting.pop(0)
+            busy = sum(entry[-1] for entry in running)
+            for step in [] if failures else list(waiting):
+                if needs[step.name] & unfinished:
+                    continue  # an earlier run it reads has not finished
+                want = _cores(step, threads, cores)
+                if busy + want > cores:
+                    break  # the first ready command waits for its cores; no later one passes it
+                waiting.remove(step)
                 output = Path(step.directory) / OUTPUT_LOG
                 command = _command(step, python, log, where=f" (output: {output})")
                 out = open(output, "a")  # noqa: SIM115 - closed when the process ends
                 start = _launch(step, record)
                 process = subprocess.Popen(command, env=env, stdout=out, stderr=subprocess.STDOUT)
-                running.append((process, step, command, start, out))
+                running.append((process, step, command, start, out, want))
+                busy += want
             time.sleep(0.2)
             for entry in [entry for entry in running if entry[0].poll() is not None]:
-                process, step, command, start, out = entry
+                process, step, command, start, out, _ = entry
                 running.remove(entry)
                 out.close()
                 if process.returncode == 0:
                     _mark_done(step, start)
+                    unfinished.discard(step.name)
                     log(f"[dlam-experiment] {step.name}: finished")
                 else:
                     _end_launch(step, start)
                     failures.append(_failure(step, command, process.returncode))
                     log(f"[dlam-experiment] {failures[-1]}; no further run of the group starts")
     finally:
-        for process, step, _, start, out in running:  # interrupted: they resume when rerun
+        for process, step, _, start, out, _ in running:  # interrupted: they resume when rerun
             process.terminate()
             process.wait()
             _end_launch(step, start)
@@ -194,7 +247,7 @@ def _run_side_by_side(
 
 
 def _groups(steps: Sequence[Step], jobs: int) -> list[list[Step]]:
-    """``steps`` in order, consecutive commands of one :data:`SIDE_BY_SIDE` recipe together."""
+    """``steps`` in order, consecutive commands of :data:`SIDE_BY_SIDE` recipes together."""
     groups: list[list[Step]] = []
     for step in steps:
         previous = groups[-1][-1] if groups else None
@@ -202,8 +255,8 @@ def _groups(steps: Sequence[Step], jobs: int) -> list[list[Step]]:
             jobs > 1
             and isinstance(step, Command)
             and isinstance(previous, Command)
-            and step.module == previous.module
             and step.module in SIDE_BY_SIDE
+            and previous.module in SIDE_BY_SIDE
         ):
             groups[-1].append(step)
         else:
@@ -245,8 +298,9 @@ def execute(
         python (str): the interpreter of the recipes (default: this one).
         base_env (mapping, optional): the environment to start from (default: this process's).
         log (callable): receives one line per step.
-        jobs (int): how many commands of a :data:`SIDE_BY_SIDE` recipe may run at once
-            (default 1: one step at a time, its output on this process's).
+        jobs (int): how many commands of the :data:`SIDE_BY_SIDE` recipes may run at once at
+            ``threads`` each: their group shares ``jobs × threads`` cores (default 1: one step at
+            a time, its output on this process's).
         threads (int): ``OMP_NUM_THREADS`` of every command (default 1); the steps' own thread
             options come from :func:`~dlam.experiments.plan`'s ``threads``, which should match.
 
@@ -261,7 +315,7 @@ def execute(
     record = functools.partial(record_launch, settings=settings, env=env)
     for group in _groups(steps, jobs):
         if len(group) > 1:
-            _run_side_by_side(group, python, env, log, jobs, record)
+            _run_side_by_side(group, python, env, log, jobs * threads, threads, record)
             continue
         (step,) = group
         if isinstance(step, Require):

@@ -26,7 +26,9 @@ config tree (value overrides nested by their dots, group choices under ``groups`
 $FAKE_FAIL is one of the arguments; with $FAKE_SLEEP set, writes its pid to that file and sleeps
 a minute. With $FAKE_MEET set, a pretraining call marks its start in that folder and waits (at
 most $FAKE_MEET_TIMEOUT s, then exits 4) until two calls have started: it succeeds only when run
-side by side with another."""
+side by side with another. With $FAKE_SPAN set, a labelling, policy training or evaluation sleeps
+$FAKE_SPAN_S seconds (default 0.3) and appends its argv, start and end (epoch seconds) to that
+file."""
 import json, os, sys, time
 
 args = sys.argv[1:]
@@ -47,6 +49,13 @@ if args[-2:] == ["--cfg", "job"]:
     print(json.dumps(tree))
 elif os.environ.get("FAKE_FAIL") in args:
     sys.exit(3)
+elif os.environ.get("FAKE_SPAN") and args[1] in (
+    "dlam.recipes.label", "dlam.recipes.train_policy", "dlam.recipes.evaluate_policy"
+):
+    start = time.time()
+    time.sleep(float(os.environ.get("FAKE_SPAN_S", "0.3")))
+    with open(os.environ["FAKE_SPAN"], "a") as spans:
+        spans.write(json.dumps({{"argv": args, "start": start, "end": time.time()}}) + "\\n")
 elif os.environ.get("FAKE_SLEEP"):
     with open(os.environ["FAKE_SLEEP"], "w") as pid:
         pid.write(str(os.getpid()))

@@ -380,3 +380,90 @@ def test_a_linked_policy_is_linked_and_its_evaluation_reused_after_both_checks(
         "[dlam-experiment] seed0/action_only/eval: base/seed0/action_only/eval reused, its config "
         "checked",
     ]
+
+
+TRANSFER = """\
+name: transfer
+kind: policy
+title: T
+description: D
+source: transfer
+encoder_benchmark: small
+run:
+  output: out
+  run_info: {policies: "{policies}"}
+  policies: [action_only, lam, dlam]
+  pretrained: enc
+  policy_data: data
+  policy_train: ["data_path=data", "trainer.steps=7"]
+  policy_evaluate: ["protocol=alam", "suite=mt10"]
+  workers: 2
+"""
+
+
+def _spans(path: Path) -> dict[str, tuple[float, float]]:
+    """``{folder: (start, end)}`` of the fake's timed calls (a labelling's labels, a training's or
+    evaluation's output folder)."""
+    spans = {}
+    for line in path.read_text().splitlines():
+        call = json.loads(line)
+        values = dict(arg.partition("=")[::2] for arg in call["argv"][2:])
+        spans[values.get("output_dir") or values["labels_path"]] = (call["start"], call["end"])
+    return spans
+
+
+def _transfer(
+    tmp_path: Path, monkeypatch, jobs: int, seconds: float
+) -> dict[str, tuple[float, float]]:
+    """Run the transfer experiment with the fake, each timed call lasting ``seconds``."""
+    (tmp_path / "configs").mkdir()
+    (tmp_path / "configs" / "transfer.yaml").write_text(TRANSFER)
+    python, log = fake_python(tmp_path)
+    monkeypatch.setenv("FAKE_LOG", str(log))
+    monkeypatch.setenv("FAKE_SPAN", str(tmp_path / "spans.jsonl"))
+    monkeypatch.setenv("FAKE_SPAN_S", str(seconds))
+    monkeypatch.chdir(tmp_path)
+    spec = load_experiment("transfer", tmp_path / "configs").run
+    execute(spec, plan(spec, cpu_kind="unused"), python=python, log=lambda line: None, jobs=jobs)
+    return _spans(tmp_path / "spans.jsonl")
+
+
+def _overlap(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    return a[0] < b[1] and b[0] < a[1]
+
+
+def test_jobs_pack_labels_trainings_and_evaluations_on_the_cores(tmp_path, monkeypatch) -> None:
+    # a second per call: far longer than a process start, so the overlaps below are not luck
+    spans = _transfer(tmp_path, monkeypatch, jobs=2, seconds=1.0)
+    label = {p: spans[f"out/labels/{p}/latents"] for p in ("lam", "dlam")}
+    train = {p: spans[f"out/seed0/{p}"] for p in ("action_only", "lam", "dlam")}
+    evaluate = {p: spans[f"out/seed0/{p}/eval"] for p in ("action_only", "lam", "dlam")}
+    assert len(spans) == 8
+    # the two labellings side by side, each training after the labels it reads
+    assert _overlap(label["lam"], label["dlam"])
+    assert train["lam"][0] >= label["lam"][1] and train["dlam"][0] >= label["dlam"][1]
+    # every evaluation after its training; with two workers it takes both cores: nothing beside it
+    for p, span in evaluate.items():
+        assert span[0] >= train[p][1]
+        assert not any(_overlap(span, other) for other in spans.values() if other != span)
+    # never more than two one-core commands at a time: at each start, at most one other runs
+    for span in spans.values():
+        assert sum(other[0] <= span[0] < other[1] for other in spans.values()) <= 2
+    # two trainings ran side by side (the action-only one beside a latent one)
+    assert _overlap(train["action_only"], train["lam"])
+
+
+def test_one_job_runs_every_command_alone_in_plan_order(tmp_path, monkeypatch) -> None:
+    spans = _transfer(tmp_path, monkeypatch, jobs=1, seconds=0.1)
+    ordered = sorted(spans.values())
+    assert all(a[1] <= b[0] for a, b in zip(ordered, ordered[1:], strict=False))
+    assert [folder for folder, _ in sorted(spans.items(), key=lambda kv: kv[1])] == [
+        "out/labels/lam/latents",
+        "out/labels/dlam/latents",
+        "out/seed0/action_only",
+        "out/seed0/lam",
+        "out/seed0/dlam",
+        "out/seed0/action_only/eval",
+        "out/seed0/lam/eval",
+        "out/seed0/dlam/eval",
+    ]
