@@ -51,8 +51,9 @@ How each value is read:
   and ``encoder_gap_db_at_label_gap`` the label-time gap over z = 0 of the encoder record
   (``labels.json["informativeness"]``, mean over views, then over seeds; ``null`` for labels
   written before labelling measured it); with an ``action_only`` policy, every other policy's
-  ``vs_action_only``: ``tasks`` (both evaluated), ``mean_difference`` (the mean over those tasks
-  of its success minus action_only's, each pooled over seeds), ``t95`` (that mean's 95 %
+  ``vs_action_only``: ``seeds`` (those holding both policies: the comparison's), ``tasks`` (both
+  evaluated), ``mean_difference`` (the mean over those tasks of its success minus action_only's,
+  each pooled over those seeds alone), ``t95`` (that mean's 95 %
   t-interval over tasks, ``null`` bounds below two tasks) and the tasks ``better``, ``worse`` and
   ``tied``.
 """
@@ -65,7 +66,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
+from dlam.eval.policy_protocol import paired_task_differences, pool_common_seeds
 from dlam.eval.results import (
     VARIANT_FIELDS,
     VERDICTS,
@@ -285,19 +286,17 @@ def transfer_block(
             "episodes": sum(t["episodes"] for r in results if r for t in r["tasks"].values()),
         }
     if "action_only" in policies:
-        pooled = {
-            p: pool_task_results(
-                [seeds[s]["results"][p]["tasks"] for s in order if p in seeds[s]["results"]]
-            )
-            for p in policies
-        }
-        base = {t: e["success_rate"] for t, e in pooled["action_only"].items()}
+        results = {s: seeds[s]["results"] for s in order}
         for p in policies:
             if p == "action_only":
                 continue
-            rates = {t: e["success_rate"] for t, e in pooled[p].items() if t in base}
-            paired = paired_task_differences(rates, base)
+            common, pooled, base = pool_common_seeds(results, p)
+            paired = paired_task_differences(
+                {t: e["success_rate"] for t, e in pooled.items()},
+                {t: e["success_rate"] for t, e in base.items()},
+            )
             out["policies"][p]["vs_action_only"] = {
+                "seeds": common,
                 "tasks": paired["tasks"],
                 "mean_difference": paired["mean_difference"],
                 "t95": list(paired["t95"]),

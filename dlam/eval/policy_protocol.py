@@ -23,6 +23,7 @@ __all__ = [
     "TaskResult",
     "get_protocol",
     "paired_task_differences",
+    "pool_common_seeds",
     "pool_task_results",
     "render_policy_table",
     "render_success_table",
@@ -253,6 +254,33 @@ def pool_task_results(
             "seeds": len(entries),
         }
     return pooled
+
+
+def pool_common_seeds(
+    results: Mapping[int, Mapping[str, Mapping[str, Any]]],
+    policy: str,
+    baseline: str = "action_only",
+) -> tuple[list[int], dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
+    """The seeds holding both ``policy`` and ``baseline``, and the two policies' per-task outcomes
+    pooled over those seeds alone (:func:`pool_task_results`): a paired comparison compares the
+    same seeds, never one policy's three with another's two.
+
+    Args:
+        results: ``{seed: {policy: results.json}}``.
+        policy: the policy compared.
+        baseline: the policy it is compared with. Defaults to ``"action_only"``.
+
+    Returns:
+        ``(seeds, pooled policy, pooled baseline)``, the seeds sorted (none: two empty pools).
+    """
+    common = sorted(
+        s for s, by_policy in results.items() if policy in by_policy and baseline in by_policy
+    )
+    return (
+        common,
+        pool_task_results([results[s][policy]["tasks"] for s in common]),
+        pool_task_results([results[s][baseline]["tasks"] for s in common]),
+    )
 
 
 def paired_task_differences(

@@ -253,6 +253,7 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
                         # pooled over seeds: reach 7/8 − 6/8, push 3/8 − 2/8, both +0.125 (no
                         # spread, so the t-interval is the point)
                         "vs_action_only": {
+                            "seeds": [0, 1],
                             "tasks": 2,
                             "mean_difference": 0.125,
                             "t95": [0.125, 0.125],
@@ -266,6 +267,26 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
         },
     }
     assert _rounded(build_headline(tmp_path, experiments)) == expected
+
+
+def test_headline_pairs_each_policy_with_action_only_on_the_seeds_both_hold(tmp_path) -> None:
+    """A seed holding action_only alone joins its success, not dlam's paired comparison."""
+    experiments = fake_store(tmp_path)
+    payload = {"results": {"action_only": _policy({"reach": 0, "push": 0}, None)}, "runs": {}}
+    (tmp_path / "pol" / "seed2.json").write_text(json.dumps(payload))
+    policies = _rounded(build_headline(tmp_path, experiments))["transfer"]["pol"]["policies"]
+    assert policies["action_only"]["success_per_seed"] == [0.625, 0.375, 0.0]
+    # seeds 0 and 1 alone, as without seed 2: reach 7/8 − 6/8, push 3/8 − 2/8 (pooled with seed
+    # 2's 0/4 and 0/4, action_only would read 6/12 and 2/12: +0.375 and +0.208)
+    assert policies["dlam"]["vs_action_only"] == {
+        "seeds": [0, 1],
+        "tasks": 2,
+        "mean_difference": 0.125,
+        "t95": [0.125, 0.125],
+        "better": 2,
+        "worse": 0,
+        "tied": 0,
+    }
 
 
 def test_headline_nulls_what_the_store_lacks(tmp_path) -> None:

@@ -105,7 +105,7 @@ def test_policy_tables_across_seeds() -> None:
     assert "Per-task success minus action_only's (seeds 0, 1, pooled), percentage points:" in text
     assert "| task | dlam − action_only |" in text
     assert "| reach | +12.5 |\n| door-open | -12.5 |\n| basketball | +25.0 |" in text
-    assert "| dlam | 3 | +8.3 | [-39.1, +55.8] | 2 | 1 | 0 |" in text
+    assert "| dlam | 0, 1 | 3 | +8.3 | [-39.1, +55.8] | 2 | 1 | 0 |" in text
     assert "Cost per run over the seeds" in text
     # no run facts: every cost cell is n/a, each policy held by both seeds
     assert "| action_only | 2 | n/a | n/a | n/a | n/a | n/a | n/a |" in text
@@ -154,7 +154,29 @@ def test_policy_tables_one_seed_show_no_seed_tables() -> None:
     # 28.868, standard error 16.667, half-width 4.3027 · 16.667 = 71.71 → [−63.4, +80.0]
     assert "Per-task success minus action_only's (seed 0), percentage points:" in text
     assert "| reach | -25.0 |\n| door-open | +25.0 |\n| basketball | +25.0 |" in text
-    assert "| dlam | 3 | +8.3 | [-63.4, +80.0] | 2 | 1 | 0 |" in text
+    assert "| dlam | 0 | 3 | +8.3 | [-63.4, +80.0] | 2 | 1 | 0 |" in text
+
+
+def test_paired_tables_compare_the_seeds_both_policies_hold() -> None:
+    seeds = _seeds()
+    # a third seed of action_only alone (0/4 on every task) and a lam of seed 0 alone
+    seeds[2] = {"results": {"action_only": _results({t: (0, 4) for t in OUTCOMES[0]["dlam"]})}}
+    seeds[2]["runs"] = {}
+    seeds[0]["results"]["lam"] = _results(
+        {"reach": (4, 4), "door-open": (4, 4), "basketball": (0, 4)}
+    )
+    text = policy_tables(seeds, collapsed={})
+    # dlam against action_only on seeds 0 and 1 only: the same as without seed 2 (above)
+    assert "| dlam | 0, 1 | 3 | +8.3 | [-39.1, +55.8] | 2 | 1 | 0 |" in text
+    # lam against seed 0's action_only: reach 4/4 − 4/4, door-open 4/4 − 2/4, basketball 0/4 − 0/4
+    # → 0, +50, 0: mean +16.7, sample std 28.868, half-width 4.3027 · 16.667 = 71.7
+    assert "| lam | 0 | 3 | +16.7 | [-55.0, +88.4] | 1 | 0 | 2 |" in text
+    assert (
+        "(each policy and action_only pooled over the seeds both hold: dlam seeds 0, 1, pooled; "
+        "lam seed 0)" in text
+    )
+    # the per-task differences likewise: door-open dlam 3/8 − 4/8, lam 4/4 − 2/4
+    assert "| door-open | -12.5 | +50.0 |" in text
 
 
 def test_no_paired_tables_without_action_only_and_another_policy() -> None:

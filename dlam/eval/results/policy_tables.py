@@ -7,7 +7,11 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from dlam.eval.libero_protocol import SUITE_LABELS
-from dlam.eval.policy_protocol import paired_task_differences, pool_task_results
+from dlam.eval.policy_protocol import (
+    paired_task_differences,
+    pool_common_seeds,
+    pool_task_results,
+)
 from dlam.eval.results.cells import (
     by_thread_count,
     seed_cell,
@@ -91,37 +95,61 @@ def _seed_tables(
     ]
     task_rows = [[t, *(_task_cell(pooled[p].get(t)) for p in policies)] for t in tasks]
     parts = [markdown_table(["task"] + policies, task_rows)]
-    return by_seed, parts + _paired_parts(pooled, policies, order)
+    results = {s: seeds[s]["results"] for s in order}
+    return by_seed, parts + _paired_parts(results, policies)
+
+
+def _seeds_text(seeds: Sequence[int]) -> str:
+    listed = ", ".join(str(s) for s in seeds)
+    return f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
 
 
 def _paired_parts(
-    pooled: Mapping[str, Mapping[str, Mapping[str, Any]]],
-    policies: Sequence[str],
-    seeds: Sequence[int],
+    results: Mapping[int, Mapping[str, Mapping[str, Any]]], policies: Sequence[str]
 ) -> list[str]:
     """With action_only and another policy: each other policy's per-task success minus
-    action_only's (pooled over ``seeds``), then per policy the mean of those differences over the
-    tasks both evaluated with its 95 % t-interval over tasks and how many tasks it is above,
-    below and level with action_only; nothing otherwise."""
+    action_only's, both pooled over the seeds that hold the two
+    (:func:`~dlam.eval.policy_protocol.pool_common_seeds`), then per policy the mean of those
+    differences over the tasks both evaluated with its 95 % t-interval over tasks and how many
+    tasks it is above, below and level with action_only; nothing otherwise.
+
+    Args:
+        results: ``{seed: {policy: results.json}}``.
+        policies: the policies, in table order.
+    """
     baseline = "action_only"
     others = [p for p in policies if p != baseline]
-    if baseline not in pooled or not others:
+    if not others or not any(baseline in by_policy for by_policy in results.values()):
         return []
-    base = {t: e["success_rate"] for t, e in pooled[baseline].items()}
-    rates = {p: {t: e["success_rate"] for t, e in pooled[p].items()} for p in others}
-    listed = ", ".join(str(s) for s in seeds)
-    which = f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
+    compared = {p: pool_common_seeds(results, p, baseline) for p in others}
+    rates = {
+        p: {t: e["success_rate"] for t, e in pooled.items()}
+        for p, (_, pooled, _) in compared.items()
+    }
+    base = {
+        p: {t: e["success_rate"] for t, e in pooled.items()}
+        for p, (_, _, pooled) in compared.items()
+    }
+    seed_sets = {tuple(common) for common, _, _ in compared.values()}
+    if len(seed_sets) == 1:
+        which = _seeds_text(next(iter(seed_sets)))
+    else:
+        which = "each policy and action_only pooled over the seeds both hold: " + "; ".join(
+            f"{p} {_seeds_text(common) if common else 'no seed'}"
+            for p, (common, _, _) in compared.items()
+        )
 
     def cell(p: str, task: str) -> str:
-        if task not in rates[p] or not (is_finite(rates[p][task]) and is_finite(base[task])):
+        rate, reference = rates[p].get(task), base[p].get(task)
+        if rate is None or reference is None or not (is_finite(rate) and is_finite(reference)):
             return "n/a"
-        return fmt(100 * (rates[p][task] - base[task]), 1, signed=True)
+        return fmt(100 * (rate - reference), 1, signed=True)
 
-    task_rows = [[t, *(cell(p, t) for p in others)] for t in base]
+    tasks = list(dict.fromkeys(t for pooled in base.values() for t in pooled))
+    task_rows = [[t, *(cell(p, t) for p in others)] for t in tasks]
     rows = []
     for p in others:
-        common = [t for t in base if t in rates[p]]
-        d = paired_task_differences({t: rates[p][t] for t in common}, base)
+        d = paired_task_differences(rates[p], base[p])
         mean, (low, high) = d["mean_difference"], d["t95"]
         interval = (
             f"[{fmt(100 * low, 1, signed=True)}, {fmt(100 * high, 1, signed=True)}]"
@@ -131,6 +159,7 @@ def _paired_parts(
         rows.append(
             [
                 p,
+                ", ".join(str(s) for s in compared[p][0]) or "none",
                 str(d["tasks"]),
                 fmt(100 * mean, 1, signed=True) if is_finite(mean) else "n/a",
                 interval,
@@ -144,9 +173,18 @@ def _paired_parts(
         markdown_table(["task", *(f"{p} − {baseline}" for p in others)], task_rows),
         f"Paired over tasks: the mean of the per-task differences from {baseline} with its 95 % "
         "t-interval (tasks as the sample, n − 1 degrees of freedom), and the tasks above, below "
-        f"and level with {baseline}:",
+        f"and level with {baseline}, on the seeds both hold:",
         markdown_table(
-            ["policy", "tasks", "mean difference", "95 % t-interval", "better", "worse", "tied"],
+            [
+                "policy",
+                "seeds",
+                "tasks",
+                "mean difference",
+                "95 % t-interval",
+                "better",
+                "worse",
+                "tied",
+            ],
             rows,
         ),
     ]
@@ -307,8 +345,7 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
             for task in tasks
         ]
         per_task = [markdown_table(["task"] + policies, task_rows)]
-        pooled = {p: pool_task_results([first["results"][p]["tasks"]]) for p in policies}
-        per_task += _paired_parts(pooled, policies, sorted(seeds))
+        per_task += _paired_parts({s: seeds[s]["results"] for s in seeds}, policies)
     cost_header, cost = _cost_table(seeds, policies)
     label_time = label_time_table(seeds, policies)
     label_parts = (
