@@ -89,6 +89,19 @@ def _policy_experiment(split: str) -> Experiment:
     )
 
 
+#: The fake store's dlam against action_only over seeds 0 and 1: reach 7/8 − 6/8 and push
+#: 3/8 − 2/8 pooled, both +0.125 (no spread, so the t-interval is the point).
+DLAM_VS_ACTION_ONLY = {
+    "seeds": [0, 1],
+    "tasks": 2,
+    "mean_difference": 0.125,
+    "t95": [0.125, 0.125],
+    "better": 2,
+    "worse": 0,
+    "tied": 0,
+}
+
+
 def fake_store(store: Path) -> tuple[Experiment, ...]:
     """Two seeds of a pretrain experiment (``pre``: lam and dlam; seed 1 lacks dlam's
     operator residual) and two seeds of a policy experiment (``pol``: action_only and dlam on
@@ -250,17 +263,7 @@ def test_headline_of_a_fake_store(tmp_path) -> None:
                         "success": 0.625,
                         "success_per_seed": [0.75, 0.5],
                         "episodes": 16,
-                        # pooled over seeds: reach 7/8 − 6/8, push 3/8 − 2/8, both +0.125 (no
-                        # spread, so the t-interval is the point)
-                        "vs_action_only": {
-                            "seeds": [0, 1],
-                            "tasks": 2,
-                            "mean_difference": 0.125,
-                            "t95": [0.125, 0.125],
-                            "better": 2,
-                            "worse": 0,
-                            "tied": 0,
-                        },
+                        "vs_action_only": DLAM_VS_ACTION_ONLY,
                     },
                 },
             }
@@ -276,17 +279,9 @@ def test_headline_pairs_each_policy_with_action_only_on_the_seeds_both_hold(tmp_
     (tmp_path / "pol" / "seed2.json").write_text(json.dumps(payload))
     policies = _rounded(build_headline(tmp_path, experiments))["transfer"]["pol"]["policies"]
     assert policies["action_only"]["success_per_seed"] == [0.625, 0.375, 0.0]
-    # seeds 0 and 1 alone, as without seed 2: reach 7/8 − 6/8, push 3/8 − 2/8 (pooled with seed
-    # 2's 0/4 and 0/4, action_only would read 6/12 and 2/12: +0.375 and +0.208)
-    assert policies["dlam"]["vs_action_only"] == {
-        "seeds": [0, 1],
-        "tasks": 2,
-        "mean_difference": 0.125,
-        "t95": [0.125, 0.125],
-        "better": 2,
-        "worse": 0,
-        "tied": 0,
-    }
+    # seeds 0 and 1 alone, as without seed 2 (pooled with seed 2's 0/4 and 0/4, action_only
+    # would read 6/12 and 2/12: +0.375 and +0.208)
+    assert policies["dlam"]["vs_action_only"] == DLAM_VS_ACTION_ONLY
 
 
 def test_headline_nulls_what_the_store_lacks(tmp_path) -> None:
