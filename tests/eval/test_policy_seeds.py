@@ -177,6 +177,11 @@ def test_paired_tables_compare_the_seeds_both_policies_hold() -> None:
     )
     # the per-task differences likewise: door-open dlam 3/8 − 4/8, lam 4/4 − 2/4
     assert "| door-open | -12.5 | +50.0 |" in text
+    # the pooled per-task table says which seeds each policy pools
+    assert (
+        "Per task (seeds 0, 1, 2, pooled over the seeds holding each policy: action_only 0, 1, 2; "
+        "dlam 0, 1; lam 0)" in text
+    )
 
 
 def test_no_paired_tables_without_action_only_and_another_policy() -> None:

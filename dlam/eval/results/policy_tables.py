@@ -30,9 +30,17 @@ def _percent_cell(values: Sequence[float | None]) -> str:
     return seed_cell([100 * v for v in values if v is not None], 1)
 
 
-def _protocol_line(result: Mapping[str, Any], seeds: Sequence[int]) -> str:
+def _seeds_text(seeds: Sequence[int]) -> str:
+    listed = ", ".join(str(s) for s in seeds)
+    return f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
+
+
+def _protocol_line(
+    result: Mapping[str, Any], seeds: Sequence[int], held: Mapping[str, Sequence[int]]
+) -> str:
     """What the evaluation of ``result`` (a results.json) ran, in words, and how the per-task
-    table reads (one seed's outcomes, or several seeds' pooled)."""
+    table reads (one seed's outcomes, or several seeds' pooled: each policy over the seeds that
+    hold it, ``held``, named where they differ)."""
     head = f"Protocol `{result['protocol']}` (env preset `{result['env_preset']}`): "
     if result.get("benchmark") == "libero":
         states = result["init_states"]
@@ -47,8 +55,11 @@ def _protocol_line(result: Mapping[str, Any], seeds: Sequence[int]) -> str:
             f"{result['episodes_per_task']} episodes per task, at most "
             f"{result['max_episode_steps']} steps"
         )
-    listed = ", ".join(str(s) for s in seeds)
-    which = f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
+    which = _seeds_text(seeds)
+    if any(list(h) != list(seeds) for h in held.values()):
+        which += " over the seeds holding each policy: " + "; ".join(
+            f"{p} {', '.join(str(s) for s in h)}" for p, h in held.items()
+        )
     return (
         f"{head}, re-planning every {result['replan_every']} steps. Per task ({which}): "
         "success % [Wilson 95 % interval] (successes/episodes)."
@@ -97,11 +108,6 @@ def _seed_tables(
     parts = [markdown_table(["task"] + policies, task_rows)]
     results = {s: seeds[s]["results"] for s in order}
     return by_seed, parts + _paired_parts(results, policies)
-
-
-def _seeds_text(seeds: Sequence[int]) -> str:
-    listed = ", ".join(str(s) for s in seeds)
-    return f"seed {listed}" if len(seeds) == 1 else f"seeds {listed}, pooled"
 
 
 def _paired_parts(
@@ -362,7 +368,11 @@ def policy_tables(seeds: dict[int, dict[str, Any]], *, collapsed: dict[str, str]
             markdown_table(header, rows),
             *label_parts,
             *by_seed,
-            _protocol_line(r0, sorted(seeds)),
+            _protocol_line(
+                r0,
+                sorted(seeds),
+                {p: [s for s in sorted(seeds) if p in seeds[s]["results"]] for p in policies},
+            ),
             *per_task,
             *([_COST_TITLE] if len(seeds) > 1 else []),
             markdown_table(cost_header, cost),
