@@ -52,6 +52,9 @@ class Command:
         module (str): the module run with ``python -m``.
         args (tuple of str): its command-line arguments.
         directory (str): the folder of its ``done`` and ``wall_s`` files.
+        requires (tuple of str): folders of runs it reads that another experiment makes, each
+            of which must hold ``done`` when it launches (a labelling's encoder: a run still
+            training would label from whatever checkpoint it had reached).
     """
 
     part: str
@@ -60,6 +63,7 @@ class Command:
     module: str
     args: tuple[str, ...]
     directory: str
+    requires: tuple[str, ...] = ()
 
     def describe(self) -> str:
         """The command line, as a dry run prints it."""
@@ -292,7 +296,12 @@ def _policies(spec: RunSpec, threads: int) -> list[Step]:
                 name = labels.removeprefix(f"{trained_root}/")
                 if labels not in labelled:
                     labelled.add(labels)
-                    steps.append(Command("label", name, policy, f"{_RECIPES}.label", args, labels))
+                    encoder = f"{pretrained}/seed{encoder_seed}/{policy}"
+                    steps.append(
+                        Command(
+                            "label", name, policy, f"{_RECIPES}.label", args, labels, (encoder,)
+                        )
+                    )
                 latent = ("policy=dlam", f"policy.name={policy}", f"labels_path={labels}/latents")
             args = (
                 *latent,

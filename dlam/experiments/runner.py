@@ -10,7 +10,8 @@ success ``wall_s`` (whole seconds) and ``done`` are written. Pretraining and pol
 interrupted runner, adds its seconds to ``wall_s_parts``). A launch that the runner could not see
 end (the runner itself killed, the machine gone) leaves ``launched`` behind; the next launch then
 marks the run's wall time unknown (``wall_s_unknown``, and no ``wall_s`` is written). A failing
-command stops the experiment.
+command stops the experiment, and so does a command whose required runs (``Command.requires``: a
+labelling's encoder, made by another experiment) lack ``done``: it is not launched.
 
 With ``jobs`` > 1, consecutive commands of the recipes in :data:`SIDE_BY_SIDE` form a group that
 runs side by side on ``jobs × threads`` CPU cores, each command with its output in
@@ -95,6 +96,17 @@ def _finished(step: Command, log: Callable) -> bool:
     return False
 
 
+def _unfinished_requirements(step: Command) -> str | None:
+    """Why ``step`` may not launch (a run it requires lacks ``done``), or ``None``."""
+    missing = [d for d in step.requires if not (Path(d) / "done").is_file()]
+    if not missing:
+        return None
+    return (
+        f"{step.name}: {', '.join(missing)} not a finished run (no done): run the experiment "
+        "that makes it to its end first"
+    )
+
+
 def _command(step: Command, python: str, log: Callable, *, where: str = "") -> list[str]:
     Path(step.directory).mkdir(parents=True, exist_ok=True)
     command = [python, "-m", step.module, *step.args]
@@ -148,6 +160,8 @@ def _run_timed(
 ) -> None:
     if _finished(step, log):
         return
+    if (refusal := _unfinished_requirements(step)) is not None:
+        raise StepFailed(refusal)
     command = _command(step, python, log)
     start = _launch(step, record)
     try:
@@ -216,6 +230,10 @@ def _run_side_by_side(
                 if busy + want > cores:
                     break  # the first ready command waits for its cores; no later one passes it
                 waiting.remove(step)
+                if (refusal := _unfinished_requirements(step)) is not None:
+                    failures.append(refusal)
+                    log(f"[dlam-experiment] {refusal}; no further run of the group starts")
+                    break
                 output = Path(step.directory) / OUTPUT_LOG
                 command = _command(step, python, log, where=f" (output: {output})")
                 out = open(output, "a")  # noqa: SIM115 - closed when the process ends

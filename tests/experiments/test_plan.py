@@ -225,6 +225,7 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
                 "progress=false",
             ),
             "runs/trained/labels/dlam",
+            ("runs/small/seed0/dlam",),
         ),
         Command(
             "train_policy",
@@ -480,6 +481,7 @@ def _label(trained_root: str, folder: str, encoder_seed: int) -> Command:
             "progress=false",
         ),
         f"{trained_root}/{folder}",
+        (f"runs/small/seed{encoder_seed}/dlam",),
     )
 
 

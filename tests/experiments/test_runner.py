@@ -413,9 +413,14 @@ def _spans(path: Path) -> dict[str, tuple[float, float]]:
 
 
 def _transfer(
-    tmp_path: Path, monkeypatch, jobs: int, seconds: float
+    tmp_path: Path,
+    monkeypatch,
+    jobs: int,
+    seconds: float = 0.1,
+    finished: tuple[str, ...] = ("lam", "dlam"),
 ) -> dict[str, tuple[float, float]]:
-    """Run the transfer experiment with the fake, each timed call lasting ``seconds``."""
+    """Run the transfer experiment with the fake, each timed call lasting ``seconds``, the
+    encoders ``finished`` done."""
     (tmp_path / "configs").mkdir()
     (tmp_path / "configs" / "transfer.yaml").write_text(TRANSFER)
     python, log = fake_python(tmp_path)
@@ -423,6 +428,10 @@ def _transfer(
     monkeypatch.setenv("FAKE_SPAN", str(tmp_path / "spans.jsonl"))
     monkeypatch.setenv("FAKE_SPAN_S", str(seconds))
     monkeypatch.chdir(tmp_path)
+    for encoder in ("lam", "dlam"):  # the encoder runs the labellings read
+        (tmp_path / "enc" / "seed0" / encoder).mkdir(parents=True)
+        if encoder in finished:
+            (tmp_path / "enc" / "seed0" / encoder / "done").touch()
     spec = load_experiment("transfer", tmp_path / "configs").run
     execute(spec, plan(spec, cpu_kind="unused"), python=python, log=lambda line: None, jobs=jobs)
     return _spans(tmp_path / "spans.jsonl")
@@ -467,3 +476,14 @@ def test_one_job_runs_every_command_alone_in_plan_order(tmp_path, monkeypatch) -
         "out/seed0/lam/eval",
         "out/seed0/dlam/eval",
     ]
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_labelling_refuses_an_encoder_still_training(tmp_path, monkeypatch, jobs) -> None:
+    """An encoder run without done (still training, or stopped at a checkpoint) is not labelled:
+    the labelling would read whatever checkpoint the run had reached."""
+    with pytest.raises(StepFailed, match=r"labels/lam: enc/seed0/lam not a finished run"):
+        _transfer(tmp_path, monkeypatch, jobs=jobs, finished=("dlam",))
+    # labels/lam comes first in the plan: its refusal stops the experiment before any launch
+    assert calls(tmp_path / "calls.jsonl") == []
+    assert not (tmp_path / "out" / "labels" / "lam").exists()
