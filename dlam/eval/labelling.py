@@ -11,6 +11,7 @@ one-segment windows, its ``"informativeness"`` entry), measured on the label's o
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
 from collections.abc import Sequence
@@ -45,6 +46,8 @@ __all__ = [
     "label_informativeness",
     "pair_windows",
 ]
+
+logger = logging.getLogger(__name__)
 
 
 def full_gap_pairs(
@@ -187,6 +190,15 @@ def label_dataset(
             raise FileExistsError(f"{out} already exists; pass overwrite=true to replace it")
         shutil.rmtree(out)
     pretrained = load_pretrained(checkpoint, device=device)
+    planned = (pretrained.config.get("trainer") or {}).get("steps")
+    if isinstance(planned, int) and pretrained.step < planned:
+        logger.warning(
+            "labelling with %s at step %d of the %d its run was to train: an unfinished encoder "
+            "(point checkpoint at a finished run, or at the step meant)",
+            pretrained.path,
+            pretrained.step,
+            planned,
+        )
     resolved = resolve_precision(precision, device)
     size = pretrained.model_config.image_size
     if tuple(dataset.resolution) != (size, size):

@@ -106,16 +106,19 @@ def write_tiny_dataset(path: Path) -> EpisodeDataset:
     return EpisodeDataset.load(path)
 
 
-def save_pretrained(root: Path, variant: str = "dlam") -> Path:
-    """A randomly initialised tiny model saved as a pretraining checkpoint; returns its dir."""
+def save_pretrained(
+    root: Path, variant: str = "dlam", *, step: int = 1, run_config: dict | None = None
+) -> Path:
+    """A randomly initialised tiny model saved as a pretraining checkpoint at ``step`` of a run
+    whose config is ``run_config`` (default: empty); returns its dir."""
     config = tiny_model_config()
     loss = make_loss(config, variant)
     return CheckpointManager(root / "checkpoints").save(
-        1,
+        step,
         model=loss,
         trainer_state={},
         config=checkpoint_description(
-            variant=variant, model_config=config, loss_options={}, config={}
+            variant=variant, model_config=config, loss_options={}, config=run_config or {}
         ),
         variant=variant,
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from policy_helpers import LENGTHS, VIEWS
+from policy_helpers import LENGTHS, VIEWS, save_pretrained, write_labels
 
 from dlam.data.policy_dataset import LatentLabels, PolicyChunkSampler, frame_window_key
 from dlam.envs import LatentTargetTransform
@@ -108,3 +108,17 @@ class TestLabels:
             assert (batch[latent_target_key(v)][~valid] == 0).all()
         with pytest.raises(FileExistsError, match="overwrite"):
             label_dataset(pretrained_path, tiny_dataset.path, precision="fp32", progress=False)
+
+
+@pytest.mark.parametrize(("step", "warned"), [(2, True), (4, False)])
+def test_labelling_warns_of_an_unfinished_encoder(
+    tiny_dataset, tmp_path, caplog, step, warned
+) -> None:
+    """A checkpoint short of its run's trainer.steps is labelled, with a warning naming both."""
+    checkpoint = save_pretrained(
+        tmp_path / "pretrain", step=step, run_config={"trainer": {"steps": 4}}
+    )
+    with caplog.at_level("WARNING", logger="dlam.eval.labelling"):
+        labels = write_labels(checkpoint, tiny_dataset, views=[VIEWS[0]])
+    assert labels.meta["encoder"]["step"] == step
+    assert ("at step 2 of the 4 its run was to train" in caplog.text) is warned
