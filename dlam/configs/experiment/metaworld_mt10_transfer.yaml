@@ -18,17 +18,19 @@ description: >-
   decoder's reconstruction of one from the other): how much of the summed action between a
   pair's frames a ridge probe reads from its label on held-out episodes, beside the same probe
   from the 8×8-pooled source frame, from the pooled frame difference and from the source frame
-  with the label (what the label adds to what the policy sees). One seed is about 2.5 hours on 2 cores of an AMX
-  CPU (estimated from the bf16 encoder runs and the baseline's policy runs; the encoders alone
-  take longer on an AVX2 CPU), so each session makes one seed s: the baseline's collection (its
-  experiment with --only collect), seed s of the encoders above (--seeds s --jobs 2; for a seed
-  other than 0 with --only collect pretrain compare, the gripperPOV printout being seed 0's), this
-  experiment with --seeds s --jobs 2, then the results' gather, which keeps the seeds of earlier
-  sessions only when their settings, precision and training data (the dataset's digest, recorded
-  by every policy) are those of the seeds gathered now. On an AVX2 CPU a seed takes two sessions,
-  the second needing the run folders of the first: the encoders in one (--seeds s --only collect
-  lam alam --jobs 2, then --seeds s --only dlam compare --threads 2, about 2.2 hours), the
-  baseline's collection and this experiment in the next. Made by `dlam-experiment
+  with the label (what the label adds to what the policy sees). A seed is about five hours of two
+  AVX2 cores in fp32 (AMD EPYC, one thread per run: the encoders' and the baseline's collections
+  11 and 26 min, the three encoders 70 to 88 min each, the labellings 7 to 9 min each, the four
+  trainings 24 to 49 min and the four evaluations 17 to 30 min with two workers), so it takes two
+  sessions, the second needing the run folders of the first: in the first, both collections
+  (each experiment with --only collect), seed s of the encoders above (--seeds s --only pretrain
+  compare --jobs 2, the gripperPOV printout being seed 0's) and this experiment's action-only
+  policy, which reads no encoder (--seeds s --only action_only); in the second the rest of this
+  experiment (--seeds s --jobs 2 packs the labellings, trainings and evaluations on the two
+  cores; a labelling refuses an encoder run that has not finished). The results' gather keeps
+  the seeds of earlier sessions only when their settings, precision and training data (the
+  dataset's digest, recorded by every policy) are those of the seeds gathered now, and a paired
+  comparison pools only the seeds that hold both of its policies. Made by `dlam-experiment
   metaworld_mt10_transfer`.
 source: metaworld_mt10_transfer
 encoder_benchmark: metaworld_mt10_encoders
