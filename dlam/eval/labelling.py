@@ -193,8 +193,8 @@ def label_dataset(
     planned = (pretrained.config.get("trainer") or {}).get("steps")
     if isinstance(planned, int) and pretrained.step < planned:
         logger.warning(
-            "labelling with %s at step %d of the %d its run was to train: an unfinished encoder "
-            "(point checkpoint at a finished run, or at the step meant)",
+            "labelling with %s at step %d of its run's %d: the encoder has not finished "
+            "training (point checkpoint at a finished run, or at the step meant)",
             pretrained.path,
             pretrained.step,
             planned,

@@ -121,4 +121,4 @@ def test_labelling_warns_of_an_unfinished_encoder(
     with caplog.at_level("WARNING", logger="dlam.eval.labelling"):
         labels = write_labels(checkpoint, tiny_dataset, views=[VIEWS[0]])
     assert labels.meta["encoder"]["step"] == step
-    assert ("at step 2 of the 4 its run was to train" in caplog.text) is warned
+    assert ("at step 2 of its run's 4" in caplog.text) is warned
