@@ -66,7 +66,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from dlam.eval.policy_protocol import paired_task_differences, pool_common_seeds
+from dlam.eval.policy_protocol import paired_comparison
 from dlam.eval.results import (
     VARIANT_FIELDS,
     VERDICTS,
@@ -290,13 +290,9 @@ def transfer_block(
         for p in policies:
             if p == "action_only":
                 continue
-            common, pooled, base = pool_common_seeds(results, p)
-            paired = paired_task_differences(
-                {t: e["success_rate"] for t, e in pooled.items()},
-                {t: e["success_rate"] for t, e in base.items()},
-            )
+            paired = paired_comparison(results, p)
             out["policies"][p]["vs_action_only"] = {
-                "seeds": common,
+                "seeds": paired["seeds"],
                 "tasks": paired["tasks"],
                 "mean_difference": paired["mean_difference"],
                 "t95": list(paired["t95"]),

@@ -22,6 +22,7 @@ __all__ = [
     "PolicyProtocol",
     "TaskResult",
     "get_protocol",
+    "paired_comparison",
     "paired_task_differences",
     "pool_common_seeds",
     "pool_task_results",
@@ -308,4 +309,33 @@ def paired_task_differences(
         "better": sum(d > 0 for d in diffs),
         "worse": sum(d < 0 for d in diffs),
         "tied": sum(d == 0 for d in diffs),
+    }
+
+
+def paired_comparison(
+    results: Mapping[int, Mapping[str, Mapping[str, Any]]],
+    policy: str,
+    baseline: str = "action_only",
+) -> dict[str, Any]:
+    """``policy`` against ``baseline`` on the seeds holding both: their per-task success rates
+    pooled over those seeds (:func:`pool_common_seeds`) and the paired differences over the tasks
+    both evaluated (:func:`paired_task_differences`).
+
+    Args:
+        results: ``{seed: {policy: results.json}}``.
+        policy: the policy compared.
+        baseline: the policy it is compared with. Defaults to ``"action_only"``.
+
+    Returns:
+        The keys of :func:`paired_task_differences` and ``"seeds"`` (the common seeds, sorted),
+        ``"rates"`` and ``"baseline_rates"`` (task → pooled success rate of each).
+    """
+    seeds, pooled, base = pool_common_seeds(results, policy, baseline)
+    rates = {t: e["success_rate"] for t, e in pooled.items()}
+    baseline_rates = {t: e["success_rate"] for t, e in base.items()}
+    return {
+        "seeds": seeds,
+        "rates": rates,
+        "baseline_rates": baseline_rates,
+        **paired_task_differences(rates, baseline_rates),
     }

@@ -9,6 +9,7 @@ import pytest
 
 from dlam.eval.policy_protocol import (
     TaskResult,
+    paired_comparison,
     paired_task_differences,
     pool_task_results,
     summarize_policy_results,
@@ -83,6 +84,22 @@ def test_paired_task_differences() -> None:
     assert t95 == (pytest.approx(-half), pytest.approx(half))
     assert d == {"tasks": 3, "mean_difference": 0.0, "better": 1, "worse": 1, "tied": 1}
     assert math.isnan(paired_task_differences({"a": 1.0}, {})["mean_difference"])
+
+
+def test_paired_comparison_pools_the_seeds_both_policies_hold() -> None:
+    results = {s: seed["results"] for s, seed in _seeds().items()}
+    results[2] = {"dlam": _results({"reach": (0, 4), "door-open": (0, 4), "basketball": (0, 4)})}
+    c = paired_comparison(results, "dlam")
+    # seed 2 lacks action_only and is left out: dlam reach (3 + 4) / 8, door-open 3 / 8,
+    # basketball 3 / 8; action_only 6 / 8, 4 / 8, 1 / 8
+    assert c["seeds"] == [0, 1]
+    assert c["rates"] == {"reach": 0.875, "door-open": 0.375, "basketball": 0.375}
+    assert c["baseline_rates"] == {"reach": 0.75, "door-open": 0.5, "basketball": 0.125}
+    # differences +1/8, −1/8, +2/8 → mean 1/12
+    assert c["mean_difference"] == pytest.approx(1 / 12)
+    assert (c["tasks"], c["better"], c["worse"], c["tied"]) == (3, 2, 1, 0)
+    none = paired_comparison(results, "dlam", baseline="lam")
+    assert (none["seeds"], none["rates"], none["tasks"]) == ([], {}, 0)
 
 
 def test_policy_tables_across_seeds() -> None:

@@ -7,11 +7,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from dlam.eval.libero_protocol import SUITE_LABELS
-from dlam.eval.policy_protocol import (
-    paired_task_differences,
-    pool_common_seeds,
-    pool_task_results,
-)
+from dlam.eval.policy_protocol import paired_comparison, pool_task_results
 from dlam.eval.results.cells import (
     by_thread_count,
     seed_cell,
@@ -115,7 +111,7 @@ def _paired_parts(
 ) -> list[str]:
     """With action_only and another policy: each other policy's per-task success minus
     action_only's, both pooled over the seeds that hold the two
-    (:func:`~dlam.eval.policy_protocol.pool_common_seeds`), then per policy the mean of those
+    (:func:`~dlam.eval.policy_protocol.paired_comparison`), then per policy the mean of those
     differences over the tasks both evaluated with its 95 % t-interval over tasks and how many
     tasks it is above, below and level with action_only; nothing otherwise.
 
@@ -127,35 +123,27 @@ def _paired_parts(
     others = [p for p in policies if p != baseline]
     if not others or not any(baseline in by_policy for by_policy in results.values()):
         return []
-    compared = {p: pool_common_seeds(results, p, baseline) for p in others}
-    rates = {
-        p: {t: e["success_rate"] for t, e in pooled.items()}
-        for p, (_, pooled, _) in compared.items()
-    }
-    base = {
-        p: {t: e["success_rate"] for t, e in pooled.items()}
-        for p, (_, _, pooled) in compared.items()
-    }
-    seed_sets = {tuple(common) for common, _, _ in compared.values()}
+    compared = {p: paired_comparison(results, p, baseline) for p in others}
+    seed_sets = {tuple(c["seeds"]) for c in compared.values()}
     if len(seed_sets) == 1:
         which = _seeds_text(next(iter(seed_sets)))
     else:
         which = "each policy and action_only pooled over the seeds both hold: " + "; ".join(
-            f"{p} {_seeds_text(common) if common else 'no seed'}"
-            for p, (common, _, _) in compared.items()
+            f"{p} {_seeds_text(c['seeds']) if c['seeds'] else 'no seed'}"
+            for p, c in compared.items()
         )
 
     def cell(p: str, task: str) -> str:
-        rate, reference = rates[p].get(task), base[p].get(task)
+        rate = compared[p]["rates"].get(task)
+        reference = compared[p]["baseline_rates"].get(task)
         if rate is None or reference is None or not (is_finite(rate) and is_finite(reference)):
             return "n/a"
         return fmt(100 * (rate - reference), 1, signed=True)
 
-    tasks = list(dict.fromkeys(t for pooled in base.values() for t in pooled))
+    tasks = list(dict.fromkeys(t for c in compared.values() for t in c["baseline_rates"]))
     task_rows = [[t, *(cell(p, t) for p in others)] for t in tasks]
     rows = []
-    for p in others:
-        d = paired_task_differences(rates[p], base[p])
+    for p, d in compared.items():
         mean, (low, high) = d["mean_difference"], d["t95"]
         interval = (
             f"[{fmt(100 * low, 1, signed=True)}, {fmt(100 * high, 1, signed=True)}]"
@@ -165,7 +153,7 @@ def _paired_parts(
         rows.append(
             [
                 p,
-                ", ".join(str(s) for s in compared[p][0]) or "none",
+                ", ".join(str(s) for s in d["seeds"]) or "none",
                 str(d["tasks"]),
                 fmt(100 * mean, 1, signed=True) if is_finite(mean) else "n/a",
                 interval,
