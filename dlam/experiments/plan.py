@@ -55,6 +55,11 @@ class Command:
         requires (tuple of str): folders of runs it reads that another experiment makes, each
             of which must hold ``done`` when it launches (a labelling's encoder: a run still
             training would label from whatever checkpoint it had reached).
+        reads (tuple of str): folders of runs it reads (a labelling its encoder, a training its
+            labels, an evaluation its checkpoint, a comparison its runs): run side by side with
+            the steps making them, it waits for them.
+        cores (int): the CPU cores it keeps busy: its threads, or an evaluation's workers (one
+            thread each). Defaults to 1.
     """
 
     part: str
@@ -64,6 +69,8 @@ class Command:
     args: tuple[str, ...]
     directory: str
     requires: tuple[str, ...] = ()
+    reads: tuple[str, ...] = ()
+    cores: int = 1
 
     def describe(self) -> str:
         """The command line, as a dry run prints it."""
@@ -235,9 +242,8 @@ def _pretraining(spec: RunSpec, threads: int) -> list[Step]:
             if key in spec.links:
                 steps.append(Link(key, name, directory, spec.links[key], args))
             else:
-                steps.append(
-                    Command("pretrain", key, name, f"{_RECIPES}.pretrain", args, directory)
-                )
+                module = f"{_RECIPES}.pretrain"
+                steps.append(Command("pretrain", key, name, module, args, directory, cores=threads))
         if spec.compare is None:
             continue
         first = "true" if seed == spec.seeds[0] else "false"
@@ -250,8 +256,9 @@ def _pretraining(spec: RunSpec, threads: int) -> list[Step]:
             *options,
             f"output_dir={directory}",
         )
+        name, module = f"seed{seed}/compare", f"{_RECIPES}.compare"
         steps.append(
-            Command("compare", f"seed{seed}/compare", None, f"{_RECIPES}.compare", args, directory)
+            Command("compare", name, None, module, args, directory, reads=tuple(checkpoints))
         )
     return steps
 
@@ -282,6 +289,7 @@ def _policies(spec: RunSpec, threads: int) -> list[Step]:
             trained = f"{trained_root}/seed{seed}/{policy}"
             if policy == "action_only":
                 latent: tuple[str, ...] = ("policy=action_only",)
+                reads: tuple[str, ...] = ()
             else:
                 encoder_seed = seed if spec.encoder_seed is None else spec.encoder_seed
                 labels = labels_folder(trained_root, policy, encoder_seed)
@@ -299,10 +307,19 @@ def _policies(spec: RunSpec, threads: int) -> list[Step]:
                     encoder = f"{pretrained}/seed{encoder_seed}/{policy}"
                     steps.append(
                         Command(
-                            "label", name, policy, f"{_RECIPES}.label", args, labels, (encoder,)
+                            "label",
+                            name,
+                            policy,
+                            f"{_RECIPES}.label",
+                            args,
+                            labels,
+                            requires=(encoder,),
+                            reads=(encoder,),
+                            cores=threads,
                         )
                     )
                 latent = ("policy=dlam", f"policy.name={policy}", f"labels_path={labels}/latents")
+                reads = (labels,)
             args = (
                 *latent,
                 *spec.policy_train,
@@ -318,7 +335,16 @@ def _policies(spec: RunSpec, threads: int) -> list[Step]:
             source = spec.policy_links.get(name)
             if source is None:
                 trainings.append(
-                    Command("train_policy", f"{name}/train", policy, module, args, trained)
+                    Command(
+                        "train_policy",
+                        f"{name}/train",
+                        policy,
+                        module,
+                        args,
+                        trained,
+                        reads=reads,
+                        cores=threads,
+                    )
                 )
             else:
                 trainings.append(
@@ -352,7 +378,16 @@ def _policies(spec: RunSpec, threads: int) -> list[Step]:
                 )
             else:
                 evaluations.append(
-                    Command("evaluate_policy", f"{name}/eval", policy, module, args, evaluation)
+                    Command(
+                        "evaluate_policy",
+                        f"{name}/eval",
+                        policy,
+                        module,
+                        args,
+                        evaluation,
+                        reads=(trained,),
+                        cores=spec.workers,
+                    )
                 )
     return steps + trainings + evaluations
 

@@ -17,9 +17,9 @@ With ``jobs`` > 1, consecutive commands of the recipes in :data:`SIDE_BY_SIDE` f
 runs side by side on ``jobs × threads`` CPU cores, each command with its output in
 ``<folder>/output.log``; any other step (a collection, a comparison, a printout, a link) waits for
 the group to end and the group for it. Inside a group a command waits for the earlier commands
-whose folders its arguments name (a training for the labels it reads, an evaluation for the
-checkpoint it evaluates) and for its cores: ``threads``, or an evaluation's ``num_workers`` (at
-most all of them); commands start in plan order, none passing a ready one that waits for cores.
+whose folders it reads (``Command.reads``: a training the labels, an evaluation the checkpoint)
+and for its cores (``Command.cores``: its threads, or an evaluation's workers; at most all of
+them); commands start in plan order, none passing a ready one that waits for cores.
 A failing run of a group lets the runs already started finish (their work is kept), starts no
 more, and then stops the experiment.
 """
@@ -53,7 +53,7 @@ __all__ = [
 ]
 
 #: The recipes whose consecutive commands may run side by side (``execute(..., jobs=N)``): each
-#: writes only its own folder and reads the folders of earlier steps through its arguments.
+#: writes only its own folder and reads those of earlier steps named in ``Command.reads``.
 SIDE_BY_SIDE = frozenset(
     {
         "dlam.recipes.pretrain",
@@ -175,34 +175,9 @@ def _run_timed(
     _mark_done(step, start)
 
 
-def _argument_paths(step: Command) -> list[str]:
-    """The values of ``step``'s ``key=value`` arguments, a list value (``[a,b]``) split."""
-    values = []
-    for arg in step.args:
-        value = arg.partition("=")[2].strip("[]'\"")
-        values += [v for v in value.split(",") if v]
-    return values
-
-
 def _needs(step: Command, earlier: Sequence[Command]) -> set[str]:
-    """The names of the ``earlier`` commands whose folder ``step`` reads: an argument's value is
-    the folder or a path inside it."""
-    paths = _argument_paths(step)
-    return {
-        e.name
-        for e in earlier
-        if any(p == e.directory or p.startswith(f"{e.directory}/") for p in paths)
-    }
-
-
-def _cores(step: Command, threads: int, cores: int) -> int:
-    """The CPU cores ``step`` keeps busy: its ``num_workers`` (a policy evaluation's processes,
-    one thread each), else ``threads``; at most ``cores``."""
-    for arg in step.args:
-        key, _, value = arg.partition("=")
-        if key == "num_workers":
-            return min(max(int(value), 1), cores)
-    return min(threads, cores)
+    """The names of the ``earlier`` commands whose folders ``step`` reads (``Command.reads``)."""
+    return {e.name for e in earlier if e.directory in step.reads}
 
 
 def _run_side_by_side(
@@ -211,7 +186,6 @@ def _run_side_by_side(
     env: Mapping[str, str],
     log: Callable,
     cores: int,
-    threads: int,
     record: Recorder,
 ) -> None:
     """Run ``group``'s unfinished commands on ``cores`` CPU cores (see the module doc)."""
@@ -226,7 +200,7 @@ def _run_side_by_side(
             for step in [] if failures else list(waiting):
                 if needs[step.name] & unfinished:
                     continue  # an earlier run it reads has not finished
-                want = _cores(step, threads, cores)
+                want = min(step.cores, cores)
                 if busy + want > cores:
                     break  # the first ready command waits for its cores; no later one passes it
                 waiting.remove(step)
@@ -333,7 +307,7 @@ def execute(
     record = functools.partial(record_launch, settings=settings, env=env)
     for group in _groups(steps, jobs):
         if len(group) > 1:
-            _run_side_by_side(group, python, env, log, jobs * threads, threads, record)
+            _run_side_by_side(group, python, env, log, jobs * threads, record)
             continue
         (step,) = group
         if isinstance(step, Require):

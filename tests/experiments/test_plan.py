@@ -164,6 +164,7 @@ def test_pretrain_experiment_plan(tmp_path: Path) -> None:
                 "output_dir=runs/small/seed0/compare",
             ),
             "runs/small/seed0/compare",
+            reads=("runs/small/seed0/lam", "runs/small/seed0/dlam"),
         ),
         Command(
             "pretrain",
@@ -194,6 +195,7 @@ def test_pretrain_experiment_plan(tmp_path: Path) -> None:
                 "output_dir=runs/small/seed1/compare",
             ),
             "runs/small/seed1/compare",
+            reads=("runs/small/seed1/lam", "runs/small/seed1/dlam"),
         ),
     ]
     assert steps == expected
@@ -225,7 +227,8 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
                 "progress=false",
             ),
             "runs/trained/labels/dlam",
-            ("runs/small/seed0/dlam",),
+            requires=("runs/small/seed0/dlam",),
+            reads=("runs/small/seed0/dlam",),
         ),
         Command(
             "train_policy",
@@ -254,6 +257,7 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
                 "resume=true",
             ),
             "runs/trained/seed0/dlam",
+            reads=("runs/trained/labels/dlam",),
         ),
         Command(
             "evaluate_policy",
@@ -268,6 +272,8 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
                 "output_dir=runs/pol/seed0/action_only/eval",
             ),
             "runs/pol/seed0/action_only/eval",
+            reads=("runs/trained/seed0/action_only",),
+            cores=3,
         ),
         Command(
             "evaluate_policy",
@@ -282,6 +288,8 @@ def test_policy_experiment_plan(tmp_path: Path) -> None:
                 "output_dir=runs/pol/seed0/dlam/eval",
             ),
             "runs/pol/seed0/dlam/eval",
+            reads=("runs/trained/seed0/dlam",),
+            cores=3,
         ),
     ]
     assert steps == expected
@@ -296,6 +304,7 @@ def test_threads_reach_labels_and_trainings_but_not_evaluation_workers(tmp_path:
             # the only difference: the thread option, in the same place
             swapped = tuple(w.replace("num_threads=1", "num_threads=2") for w in a.args)
             assert b.args == swapped and b.args != a.args
+            assert (a.cores, b.cores) == (1, 2)
         else:
             assert b == a  # the evaluations' workers keep one thread each
     with pytest.raises(ValueError, match="threads must be at least 1"):
@@ -337,6 +346,7 @@ def test_a_run_in_place_is_required_and_compared_but_not_trained(tmp_path: Path)
                 "output_dir=runs/probes/seed0/compare",
             ),
             "runs/probes/seed0/compare",
+            reads=("runs/synthetic/seed0/dlam", late),
         ),
     ]
 
@@ -481,7 +491,8 @@ def _label(trained_root: str, folder: str, encoder_seed: int) -> Command:
             "progress=false",
         ),
         f"{trained_root}/{folder}",
-        (f"runs/small/seed{encoder_seed}/dlam",),
+        requires=(f"runs/small/seed{encoder_seed}/dlam",),
+        reads=(f"runs/small/seed{encoder_seed}/dlam",),
     )
 
 
