@@ -58,8 +58,8 @@ class Command:
         reads (tuple of str): folders of runs it reads (a labelling its encoder, a training its
             labels, an evaluation its checkpoint, a comparison its runs): run side by side with
             the steps making them, it waits for them.
-        cores (int): the CPU cores it keeps busy: its threads, or an evaluation's workers (one
-            thread each). Defaults to 1.
+        cores (int): the CPU cores it keeps busy: its threads, or an evaluation's workers (one, in
+            process, for none; one thread each). Defaults to 1.
     """
 
     part: str
@@ -242,8 +242,17 @@ def _pretraining(spec: RunSpec, threads: int) -> list[Step]:
             if key in spec.links:
                 steps.append(Link(key, name, directory, spec.links[key], args))
             else:
-                module = f"{_RECIPES}.pretrain"
-                steps.append(Command("pretrain", key, name, module, args, directory, cores=threads))
+                steps.append(
+                    Command(
+                        "pretrain",
+                        key,
+                        name,
+                        f"{_RECIPES}.pretrain",
+                        args,
+                        directory,
+                        cores=threads,
+                    )
+                )
         if spec.compare is None:
             continue
         first = "true" if seed == spec.seeds[0] else "false"
@@ -256,9 +265,16 @@ def _pretraining(spec: RunSpec, threads: int) -> list[Step]:
             *options,
             f"output_dir={directory}",
         )
-        name, module = f"seed{seed}/compare", f"{_RECIPES}.compare"
         steps.append(
-            Command("compare", name, None, module, args, directory, reads=tuple(checkpoints))
+            Command(
+                "compare",
+                f"seed{seed}/compare",
+                None,
+                f"{_RECIPES}.compare",
+                args,
+                directory,
+                reads=tuple(checkpoints),
+            )
         )
     return steps
 
@@ -386,7 +402,7 @@ def _policies(spec: RunSpec, threads: int) -> list[Step]:
                         args,
                         evaluation,
                         reads=(trained,),
-                        cores=spec.workers,
+                        cores=max(spec.workers, 1),  # num_workers=0: in this one process
                     )
                 )
     return steps + trainings + evaluations

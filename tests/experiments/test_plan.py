@@ -3,6 +3,7 @@ every committed experiment."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 from pathlib import Path
 
@@ -309,6 +310,13 @@ def test_threads_reach_labels_and_trainings_but_not_evaluation_workers(tmp_path:
             assert b == a  # the evaluations' workers keep one thread each
     with pytest.raises(ValueError, match="threads must be at least 1"):
         plan(spec, cpu_kind="unused", threads=0)
+
+
+def test_an_in_process_evaluation_keeps_one_core(tmp_path: Path) -> None:
+    spec = dataclasses.replace(_experiment(tmp_path, POLICY, "pol").run, workers=0)
+    evaluations = [s for s in plan(spec, cpu_kind="unused") if s.part == "evaluate_policy"]
+    assert [s.cores for s in evaluations] == [1, 1]
+    assert all("num_workers=0" in s.args for s in evaluations)
 
 
 def test_a_run_in_place_is_required_and_compared_but_not_trained(tmp_path: Path) -> None:
